@@ -1,0 +1,352 @@
+"""Typed, validated parameter sets with units in their names, and presets.
+
+Every group is a frozen dataclass; derived values (turn radius, r_obs, …) are properties,
+never stored defaults. ``Config.from_dict`` rejects unknown keys with a suggestion, and
+``Config.with_overrides(["planner.mu1=6"])`` is what the command line uses.
+
+The defaults are the ``thesis`` preset (DESIGN.md, "Defaults"). Where the thesis is
+silent the choice is documented next to the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A parameter set, key or value that is not accepted; the message says why."""
+
+
+def _check(condition: bool, message: str) -> None:
+    if not condition:
+        raise ConfigError(message)
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """AscTec Hummingbird at constant altitude (thesis §2.1, §4.2)."""
+
+    max_speed_mps: float = 1.524          # 5 ft/s, thesis §4.2
+    max_yaw_rate_deg_s: float = 60.0      # thesis §4.2
+    max_accel_mps2: float = 1.0           # thesis silent; a gentle indoor value
+    radius_m: float = 0.27                # r_quadrotor, Hummingbird span ≈ 0.54 m
+    altitude_m: float = 1.0               # held altitude after take-off (thesis silent)
+    altitude_gain_per_s: float = 2.0      # P gain of the altitude-hold loop
+    altitude_disturbance_mps: float = 0.05  # std of vertical gust velocity, m/s
+
+    def __post_init__(self) -> None:
+        for name in ("max_speed_mps", "max_yaw_rate_deg_s", "max_accel_mps2", "radius_m",
+                     "altitude_m", "altitude_gain_per_s"):
+            value = getattr(self, name)
+            _check(math.isfinite(value) and value > 0,
+                   f"vehicle.{name} must be a positive number, got {value!r}")
+        _check(self.altitude_disturbance_mps >= 0,
+               "vehicle.altitude_disturbance_mps must be >= 0, "
+               f"got {self.altitude_disturbance_mps!r}")
+
+    @property
+    def max_yaw_rate(self) -> float:
+        """Maximum yaw rate ω_max (rad/s)."""
+        return math.radians(self.max_yaw_rate_deg_s)
+
+    @property
+    def turn_radius_m(self) -> float:
+        """Turn radius at full speed, r_t = v_max / ω_max (m) (thesis §4.2)."""
+        return self.max_speed_mps / self.max_yaw_rate
+
+
+@dataclass(frozen=True)
+class SonarConfig:
+    """LV-MaxSonar-EZ4 model (thesis §2.2, §3.1; EZ4 datasheet)."""
+
+    min_range_m: float = 0.1524           # 6 in
+    max_range_m: float = 6.096            # 20 ft
+    quantum_m: float = 0.0254             # 1 in resolution
+    half_angle_deg: float = 30.0          # beam expands 30° from the centre line ...
+    max_width_m: float = 0.6096           # ... until it is 2 ft wide, then stays 2 ft wide
+    period_s: float = 0.049               # one reading per sonar every 49 ms
+    noise_frac: float = 0.01              # Gaussian range noise σ = 1 % of range
+    p_miss: float = 0.02                  # probability an echo is missed (thesis silent)
+    p_spurious: float = 0.01              # probability of a spurious return (thesis silent)
+    pan_limit_deg: float = 90.0           # the panning sonar sweeps ±90° about forward
+    pan_rate_deg_s: float = 180.0         # sweep rate (thesis silent): one sweep per second
+
+    def __post_init__(self) -> None:
+        _check(0 < self.min_range_m < self.max_range_m,
+               f"sonar ranges must satisfy 0 < min_range_m < max_range_m, got "
+               f"{self.min_range_m!r} and {self.max_range_m!r}")
+        for name in ("quantum_m", "max_width_m", "period_s", "pan_rate_deg_s"):
+            value = getattr(self, name)
+            _check(math.isfinite(value) and value > 0,
+                   f"sonar.{name} must be a positive number, got {value!r}")
+        _check(0 < self.half_angle_deg < 90,
+               f"sonar.half_angle_deg must be in (0, 90), got {self.half_angle_deg!r}")
+        _check(0 <= self.pan_limit_deg <= 180,
+               f"sonar.pan_limit_deg must be in [0, 180], got {self.pan_limit_deg!r}")
+        _check(self.noise_frac >= 0, f"sonar.noise_frac must be >= 0, got {self.noise_frac!r}")
+        for name in ("p_miss", "p_spurious"):
+            value = getattr(self, name)
+            _check(0 <= value <= 1, f"sonar.{name} must be a probability in [0, 1], "
+                                    f"got {value!r}")
+
+    @property
+    def half_angle(self) -> float:
+        """Beam half-angle (rad)."""
+        return math.radians(self.half_angle_deg)
+
+    @property
+    def cone_length_m(self) -> float:
+        """Range (m) at which the expanding cone reaches ``max_width_m``."""
+        return 0.5 * self.max_width_m / math.tan(self.half_angle)
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    """Certainty grid of chapter 3 (voting and de-voting)."""
+
+    cell_m: float = 0.15          # thesis silent; a quarter of the 2 ft beam width
+    vote_up: int = 1              # votes added to each cell on the return arc
+    vote_down: int = 1            # votes removed from each cell in front of the arc
+    c_max: int = 20               # maximum certainty (thesis §3.1)
+    threshold: int = 10           # occupied at >= threshold (thesis §3.1)
+    initial: int = 9              # just below the threshold: unknown (thesis §3.2)
+    devote_on_miss: bool = True   # with no return, de-vote the beam out to max range
+    margin_m: float = 1.0         # the grid extends this far beyond the world bounds
+
+    def __post_init__(self) -> None:
+        _check(math.isfinite(self.cell_m) and self.cell_m > 0,
+               f"grid.cell_m must be a positive number of metres, got {self.cell_m!r}")
+        _check(self.vote_up >= 0 and self.vote_down >= 0,
+               "grid.vote_up and grid.vote_down must be >= 0")
+        _check(0 < self.threshold <= self.c_max,
+               f"grid.threshold must be in (0, c_max={self.c_max}], got {self.threshold!r}")
+        _check(0 <= self.initial <= self.c_max,
+               f"grid.initial must be in [0, c_max={self.c_max}], got {self.initial!r}")
+        _check(self.c_max <= 127, f"grid.c_max must be <= 127, got {self.c_max!r}")
+        _check(self.margin_m >= 0, f"grid.margin_m must be >= 0, got {self.margin_m!r}")
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of VFF, VFH, VFH+ and VFH* (thesis chapter 4).
+
+    All planners read the same object, so a comparison shares its parameters.
+    """
+
+    # --- active window and histogram (§4.1)
+    n_sectors: int = 72               # K sectors of α = 5°
+    window_cells: int = 33            # w_s, odd (VFH paper)
+    smoothing_l: int = 5              # l of eq. 4.6 (VFH paper)
+    s_max: int = 18                   # wide opening: >= s_max sectors (90°)
+    vfh_threshold: float = 6000.0     # VFH single threshold on h'_k (thesis silent)
+    # --- VFH+ (eq. 4.7–4.18)
+    r_buffer_m: float = 0.15          # r_buffer of eq. 4.8
+    tau_low: float = 2000.0           # eq. 4.13 (thesis silent)
+    tau_high: float = 6000.0          # eq. 4.13 (thesis silent)
+    # --- costs (eq. 4.20, 4.22) and VFH* look-ahead (§4.2)
+    mu1: float = 5.0
+    mu2: float = 2.0
+    mu3: float = 2.0
+    mu1_proj: float = 5.0             # μ1' of eq. 4.22
+    mu2_proj: float = 2.0             # μ2'
+    mu3_proj: float = 2.0             # μ3'
+    discount: float = 0.8             # λ of eq. 4.22 (VFH* paper)
+    n_g: int = 5                      # look-ahead depth (thesis §5.2)
+    step_m: float = 0.0               # d_s; 0 means derived: window radius / n_g
+    always_search: bool = False       # run A* even when nothing blocks the target line
+    # --- VFF (eq. 4.1–4.3)
+    vff_attraction: float = 1.0       # |F_a|
+    vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)
+
+    def __post_init__(self) -> None:
+        _check(self.n_sectors >= 4 and 360 % self.n_sectors == 0,
+               f"planner.n_sectors must divide 360 (e.g. 72), got {self.n_sectors!r}")
+        _check(self.window_cells >= 3 and self.window_cells % 2 == 1,
+               f"planner.window_cells must be an odd integer >= 3, got {self.window_cells!r}")
+        _check(self.smoothing_l >= 1, f"planner.smoothing_l must be >= 1, "
+                                      f"got {self.smoothing_l!r}")
+        _check(1 <= self.s_max <= self.n_sectors,
+               f"planner.s_max must be in [1, n_sectors], got {self.s_max!r}")
+        _check(self.vfh_threshold > 0, "planner.vfh_threshold must be > 0")
+        _check(self.r_buffer_m >= 0, f"planner.r_buffer_m must be >= 0, "
+                                     f"got {self.r_buffer_m!r}")
+        _check(0 <= self.tau_low <= self.tau_high,
+               f"planner thresholds must satisfy 0 <= tau_low <= tau_high, got "
+               f"tau_low={self.tau_low!r}, tau_high={self.tau_high!r}")
+        _check(self.mu1 > self.mu2 + self.mu3,
+               f"planner costs must be goal-oriented, mu1 > mu2 + mu3 (thesis §4.2), got "
+               f"{self.mu1!r} <= {self.mu2!r} + {self.mu3!r}")
+        _check(self.mu1_proj > self.mu2_proj + self.mu3_proj,
+               "planner projected costs must be goal-oriented, mu1_proj > mu2_proj + "
+               f"mu3_proj (thesis §4.2), got {self.mu1_proj!r} <= {self.mu2_proj!r} + "
+               f"{self.mu3_proj!r}")
+        _check(0 < self.discount <= 1, f"planner.discount (λ) must be in (0, 1], "
+                                       f"got {self.discount!r}")
+        _check(self.n_g >= 1, f"planner.n_g must be >= 1, got {self.n_g!r}")
+        _check(self.step_m >= 0, f"planner.step_m must be >= 0 (0 = derived), "
+                                 f"got {self.step_m!r}")
+
+    @property
+    def d_max_cells(self) -> float:
+        """d_max = (w_s − 1) / 2, in cells (eq. 4.4)."""
+        return (self.window_cells - 1) / 2
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The multi-rate simulation loop and its end conditions."""
+
+    physics_dt_s: float = 0.01        # kinematics and collision step
+    planner_period_s: float = 0.2     # 5 Hz, the thesis's on-board target (§5.3)
+    goal_tolerance_m: float = 0.3     # thesis silent
+    time_limit_s: float = 180.0       # thesis silent
+    trapped_time_s: float = 30.0      # no progress for this long ends the episode
+    progress_m: float = 0.5           # progress = getting this much closer to the goal
+    snapshot_interval_s: float = 1.0  # certainty-map snapshots in the Trace
+
+    def __post_init__(self) -> None:
+        for name in ("physics_dt_s", "planner_period_s", "goal_tolerance_m", "time_limit_s",
+                     "trapped_time_s", "progress_m", "snapshot_interval_s"):
+            value = getattr(self, name)
+            _check(math.isfinite(value) and value > 0,
+                   f"sim.{name} must be a positive number, got {value!r}")
+        _check(self.planner_period_s >= self.physics_dt_s,
+               "sim.planner_period_s must be >= sim.physics_dt_s")
+
+
+GROUPS: dict[str, type] = {
+    "vehicle": VehicleConfig,
+    "sonar": SonarConfig,
+    "grid": GridConfig,
+    "planner": PlannerConfig,
+    "sim": SimConfig,
+}
+
+
+def _unknown(kind: str, name: str, accepted) -> ConfigError:
+    accepted = sorted(accepted)
+    close = difflib.get_close_matches(name, accepted, n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    return ConfigError(f"unknown {kind} {name!r}{hint} (accepted: {', '.join(accepted)})")
+
+
+def _coerce(group: str, f: dataclasses.Field, value: Any) -> Any:
+    key = f"{group}.{f.name}"
+    target = f.type if isinstance(f.type, type) else {"float": float, "int": int,
+                                                      "bool": bool}.get(str(f.type), str)
+    if target is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "yes", "1", "on"):
+            return True
+        if isinstance(value, str) and value.lower() in ("false", "no", "0", "off"):
+            return False
+        raise ConfigError(f"{key} must be true or false, got {value!r}")
+    if target is int:
+        try:
+            as_float = float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key} must be an integer, got {value!r}") from None
+        if isinstance(value, bool) or not as_float.is_integer():
+            raise ConfigError(f"{key} must be an integer, got {value!r}")
+        return int(as_float)
+    if target is float:
+        if isinstance(value, bool):
+            raise ConfigError(f"{key} must be a number, got {value!r}")
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{key} must be a number, got {value!r}") from None
+    return value
+
+
+def _build(group: str, cls: type, values: dict[str, Any]):
+    if not isinstance(values, dict):
+        raise ConfigError(f"config group {group!r} must be a mapping of keys to values")
+    known = {f.name: f for f in fields(cls)}
+    for name in values:
+        if name not in known:
+            raise _unknown(f"key in group {group!r}", name, known)
+    return cls(**{name: _coerce(group, known[name], v) for name, v in values.items()})
+
+
+@dataclass(frozen=True)
+class Config:
+    """All parameters of a flight: vehicle, sonar, grid, planner and simulation."""
+
+    vehicle: VehicleConfig = field(default_factory=VehicleConfig)
+    sonar: SonarConfig = field(default_factory=SonarConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    sim: SimConfig = field(default_factory=SimConfig)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any] | None) -> Config:
+        """Build from ``{"planner": {"mu1": 6}, …}``; unknown groups or keys are errors."""
+        data = data or {}
+        if not isinstance(data, dict):
+            raise ConfigError("a config must be a mapping of groups "
+                              f"({', '.join(GROUPS)}) to mappings")
+        for group in data:
+            if group not in GROUPS:
+                raise _unknown("config group", group, GROUPS)
+        return cls(**{g: _build(g, GROUPS[g], v) for g, v in data.items()})
+
+    @classmethod
+    def load(cls, path: str | Path) -> Config:
+        """Read a YAML config file (groups of keys, any subset of the defaults)."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+        try:
+            return cls.from_dict(data)
+        except ConfigError as exc:
+            raise ConfigError(f"config file {path}: {exc}") from None
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Plain nested dict (YAML/JSON friendly) of every parameter."""
+        return {g: dataclasses.asdict(getattr(self, g)) for g in GROUPS}
+
+    def replace(self, **groups) -> Config:
+        """A copy with whole groups replaced, e.g. ``cfg.replace(sim=SimConfig(...))``."""
+        return dataclasses.replace(self, **groups)
+
+    def with_overrides(self, assignments) -> Config:
+        """A copy with ``"group.key=value"`` assignments applied (values parsed as YAML)."""
+        data = self.to_dict()
+        for text in assignments:
+            if "=" not in text or "." not in text.split("=", 1)[0]:
+                raise ConfigError(f"override {text!r} must look like group.key=value, "
+                                  "e.g. planner.mu1=6")
+            dotted, raw = text.split("=", 1)
+            group, key = dotted.strip().split(".", 1)
+            if group not in GROUPS:
+                raise _unknown("config group", group, GROUPS)
+            if key not in data[group]:
+                raise _unknown(f"key in group {group!r}", key, data[group])
+            data[group][key] = yaml.safe_load(raw)
+        return Config.from_dict(data)
+
+
+PRESETS: dict[str, Config] = {"thesis": Config()}
+
+
+def preset(name: str) -> Config:
+    """A named parameter set; ``thesis`` is the default."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise _unknown("preset", name, PRESETS) from None
