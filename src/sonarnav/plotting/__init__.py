@@ -1,0 +1,20 @@
+"""Figures drawn from worlds, traces and decisions after the fact.
+
+This package is the only part of sonarnav that imports matplotlib. Drawing functions take
+an ``Axes`` and return the artists they added; figure builders return a ``Figure``.
+"""
+
+from sonarnav.plotting.flight import (
+    draw_beams,
+    draw_certainty,
+    draw_goal,
+    draw_path,
+    draw_vehicle,
+    draw_world,
+    flight_figure,
+    save_figure,
+    world_figure,
+)
+
+__all__ = ["draw_beams", "draw_certainty", "draw_goal", "draw_path", "draw_vehicle",
+           "draw_world", "flight_figure", "save_figure", "world_figure"]

@@ -1,0 +1,163 @@
+"""Flight figures: truth with path, beams and goal (thesis fig. 3.1) beside the
+certainty map (fig. 3.2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
+
+from sonarnav.geometry import Pose  # noqa: E402
+
+BEAM_COLOURS = {"forward": "tab:blue", "pan": "tab:orange"}
+OUTCOME_COLOURS = {"reached": "tab:green", "collision": "tab:red", "timeout": "tab:purple",
+                   "trapped": "tab:brown", "error": "black"}
+
+
+def _frame(ax, geometry_extent, title: str) -> None:
+    x0, x1, y0, y1 = geometry_extent
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m, east)")
+    ax.set_ylabel("y (m, north)")
+    ax.set_title(title)
+
+
+def draw_world(ax, world):
+    """Truth occupancy: obstacles black on white, in metres (``origin="lower"``)."""
+    image = ax.imshow(np.where(world.occupied, 0.0, 1.0), cmap="gray", vmin=0, vmax=1,
+                      origin="lower", extent=world.geometry.extent, interpolation="nearest")
+    _frame(ax, world.geometry.extent, f"{world.name}: truth")
+    return [image]
+
+
+def draw_certainty(ax, counts: np.ndarray, geometry, grid_config, *, title="certainty map"):
+    """Certainty map as in fig. 3.2: black occupied (c ≥ threshold), white declared free
+    (c below the initial value), grey unexplored, with shades for the counts between."""
+    c = counts.astype(float)
+    shade = np.where(c >= grid_config.threshold, 0.0,
+                     np.where(c < grid_config.initial,
+                              1.0 - 0.35 * c / max(grid_config.initial, 1), 0.55))
+    image = ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower",
+                      extent=geometry.extent, interpolation="nearest")
+    _frame(ax, geometry.extent, title)
+    return [image]
+
+
+def draw_path(ax, trace, *, colour="tab:red", label="path"):
+    """The flown path and the start pose."""
+    (line,) = ax.plot(trace.x, trace.y, color=colour, lw=1.6, label=label)
+    (start,) = ax.plot([trace.start.x], [trace.start.y], "o", color=colour, ms=5,
+                       label="start")
+    return [line, start]
+
+
+def draw_goal(ax, goal, tolerance_m: float):
+    """The goal: a red square as in fig. 3.1, of side twice the goal tolerance."""
+    side = max(2 * tolerance_m, 0.2)
+    patch = Rectangle((goal[0] - side / 2, goal[1] - side / 2), side, side, color="red",
+                      zorder=5, label="goal")
+    ax.add_patch(patch)
+    return [patch]
+
+
+def draw_vehicle(ax, pose: Pose, radius_m: float):
+    """The vehicle's disc and a nose tick."""
+    disc = Circle(pose.xy, radius_m, fill=False, color="black", lw=1.2, zorder=6)
+    ax.add_patch(disc)
+    (nose,) = ax.plot([pose.x, pose.x + 1.6 * radius_m * np.cos(pose.yaw)],
+                      [pose.y, pose.y + 1.6 * radius_m * np.sin(pose.yaw)], color="black",
+                      lw=1.2, zorder=6)
+    return [disc, nose]
+
+
+def beam_outline(reading, beam, n: int = 24) -> np.ndarray:
+    """Outline ``(n·2, 2)`` of the beam of ``reading`` out to its range (or max range)."""
+    reach = reading.range_m if np.isfinite(reading.range_m) else beam.max_range
+    f = np.linspace(0.0, reach, n)
+    w = np.array([beam.half_width(v) for v in f])
+    local = np.concatenate([np.stack([f, w], 1), np.stack([f[::-1], -w[::-1]], 1)])
+    c, s = np.cos(reading.heading), np.sin(reading.heading)
+    return np.stack([reading.x + c * local[:, 0] - s * local[:, 1],
+                     reading.y + s * local[:, 0] + c * local[:, 1]], 1)
+
+
+def draw_beams(ax, readings, beam):
+    """The latest beam of each sonar: filled to its return, dashed when nothing came back."""
+    artists = []
+    for reading in readings:
+        colour = BEAM_COLOURS.get(reading.sonar, "tab:gray")
+        returned = bool(np.isfinite(reading.range_m))
+        patch = Polygon(beam_outline(reading, beam), closed=True, alpha=0.3 if returned else 0.1,
+                        facecolor=colour, edgecolor=colour, ls="-" if returned else "--",
+                        label=f"{reading.sonar} sonar", zorder=4)
+        ax.add_patch(patch)
+        artists.append(patch)
+    return artists
+
+
+def _latest_readings(trace):
+    latest = {}
+    for reading in trace.readings:
+        latest[reading.sonar] = reading
+    return list(latest.values())
+
+
+def flight_figure(episode, config, *, planner_name: str = "", title: str | None = None):
+    """Truth with path, latest beams and goal (left) beside the certainty map (right)."""
+    from sonarnav.sonar import Beam
+
+    trace = episode.trace
+    if trace is None:
+        raise ValueError("flight_figure needs an episode run with record=True")
+    world = trace.world
+    fig, (left, right) = plt.subplots(1, 2, figsize=(12.5, 6.2), layout="constrained")
+    draw_world(left, world)
+    final = Pose(trace.x[-1], trace.y[-1], trace.yaw[-1])
+    draw_path(left, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"))
+    draw_beams(left, _latest_readings(trace), Beam.from_config(config.sonar))
+    draw_goal(left, trace.goal, config.sim.goal_tolerance_m)
+    draw_vehicle(left, final, config.vehicle.radius_m)
+    left.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    grid = episode.grid
+    draw_certainty(right, grid.counts, grid.geometry, grid.config,
+                   title=f"certainty map after {episode.time_s:.1f} s "
+                         "(black occupied, white free, grey unexplored)")
+    right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6)
+    draw_goal(right, trace.goal, config.sim.goal_tolerance_m)
+    head = title or (f"{world.name} — {planner_name}: {episode.outcome} in "
+                     f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m")
+    fig.suptitle(head)
+    return fig
+
+
+def world_figure(world, *, goal_tolerance_m: float = 0.3, radius_m: float = 0.27):
+    """One world with its start pose and goal."""
+    fig, ax = plt.subplots(figsize=(6.5, 6.5), layout="constrained")
+    draw_world(ax, world)
+    if world.start is not None:
+        draw_vehicle(ax, world.start, radius_m)
+        ax.plot([world.start.x], [world.start.y], "o", color="tab:blue", label="start")
+    if world.goal is not None:
+        draw_goal(ax, world.goal, goal_tolerance_m)
+    w, h = world.size_m
+    ax.set_title(f"{world.name} ({world.kind}, {w:.0f} m × {h:.0f} m)")
+    if world.start is not None or world.goal is not None:
+        ax.legend(loc="upper left", fontsize=8)
+    return fig
+
+
+def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` (parents created) and close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path

@@ -1,0 +1,68 @@
+import math
+
+import pytest
+
+from sonarnav.config import Config, ConfigError, PlannerConfig, preset
+
+
+def test_thesis_preset_derived_values():
+    c = preset("thesis")
+    assert c.vehicle.max_speed_mps == pytest.approx(1.524)
+    assert c.vehicle.max_yaw_rate == pytest.approx(math.pi / 3)
+    # r_t = v / ω = 1.524 / (π/3) m
+    assert c.vehicle.turn_radius_m == pytest.approx(1.524 * 3 / math.pi)
+    # 30° half-angle reaches 2 ft width at 1 ft / tan 30°
+    assert c.sonar.cone_length_m == pytest.approx(0.3048 / math.tan(math.radians(30)))
+    assert c.planner.d_max_cells == 16
+
+
+def test_unknown_keys_are_rejected_with_a_suggestion():
+    with pytest.raises(ConfigError, match="did you mean 'mu1'"):
+        Config.from_dict({"planner": {"mu_1": 6}})
+    with pytest.raises(ConfigError, match="unknown config group 'planer'.*'planner'"):
+        Config.from_dict({"planer": {}})
+    with pytest.raises(ConfigError, match="preset"):
+        preset("nope")
+
+
+def test_values_are_type_checked():
+    with pytest.raises(ConfigError, match="planner.n_g must be an integer"):
+        Config.from_dict({"planner": {"n_g": 2.5}})
+    with pytest.raises(ConfigError, match="sonar.noise_frac must be a number"):
+        Config.from_dict({"sonar": {"noise_frac": "lots"}})
+    assert Config.from_dict({"grid": {"devote_on_miss": "false"}}).grid.devote_on_miss is False
+
+
+def test_overrides_and_yaml_round_trip(tmp_path):
+    c = Config().with_overrides(["planner.mu1=7", "sim.time_limit_s=60"])
+    assert c.planner.mu1 == 7.0 and c.sim.time_limit_s == 60.0
+    path = tmp_path / "params.yaml"
+    path.write_text("planner:\n  n_g: 3\n")
+    assert Config.load(path).planner.n_g == 3
+    assert Config.from_dict(c.to_dict()) == c
+    with pytest.raises(ConfigError, match="group.key=value"):
+        Config().with_overrides(["mu1=3"])
+
+
+def test_config_file_errors_name_the_file(tmp_path):
+    with pytest.raises(ConfigError, match="missing.yaml"):
+        Config.load(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("planner: [1, 2\n")
+    with pytest.raises(ConfigError, match="bad.yaml"):
+        Config.load(bad)
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    ({"mu1": 4.0}, "mu1 > mu2 \\+ mu3"),
+    ({"mu1_proj": 4.0}, "mu1_proj > mu2_proj \\+ mu3_proj"),
+    ({"tau_low": 10.0, "tau_high": 5.0}, "tau_low <= tau_high"),
+    ({"discount": 0.0}, "discount"),
+    ({"discount": 1.5}, "discount"),
+    ({"n_g": 0}, "n_g"),
+    ({"window_cells": 32}, "odd"),
+    ({"n_sectors": 7}, "divide 360"),
+])
+def test_planner_validation(values, message):
+    with pytest.raises(ConfigError, match=message):
+        PlannerConfig(**values)
