@@ -18,7 +18,8 @@ class CliError(ValueError):
     """A command-line argument that is not accepted."""
 
 
-def _config(args):
+def config_from_args(args):
+    """The ``Config`` of ``--config``, ``--set``, ``--goal-tolerance`` and ``--time-limit``."""
     from sonarnav.config import Config, SimConfig
 
     config = Config.load(args.config) if args.config else Config()
@@ -71,7 +72,7 @@ def cmd_fly(args) -> int:
     from sonarnav.sim import run_episode
     from sonarnav.worlds import load_world
 
-    config = _config(args)
+    config = config_from_args(args)
     world = load_world(args.world)
     planner = make_planner(args.planner, config)
     start, goal = _start_goal(args, world)
@@ -153,6 +154,23 @@ def cmd_worlds(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from tqdm import tqdm
+
+    from sonarnav.bench import format_report, run_benchmarks
+
+    if args.repeat < 1:
+        raise CliError(f"--repeat must be at least 1, got {args.repeat}")
+    with tqdm(desc="bench", disable=args.json, leave=False, bar_format="{desc} {elapsed}") as bar:
+        report = run_benchmarks(args.repeat, config_from_args(args),
+                                progress=lambda name: bar.set_description(f"bench: {name}"))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+    print(json.dumps(report, indent=2) if args.json else format_report(report))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from sonarnav import __version__
 
@@ -190,6 +208,19 @@ def build_parser() -> argparse.ArgumentParser:
     worlds.add_argument("--show", metavar="NAME", help="draw this world (name or map file)")
     worlds.add_argument("--out", metavar="F.png", help="where --show writes its figure")
     worlds.set_defaults(func=cmd_worlds)
+
+    bench = sub.add_parser("bench", help="time the kernels, planners and episodes",
+                           description="Median timings of sensing, each planner's decision "
+                                       "and whole episodes, with ratios to the thesis.")
+    bench.add_argument("--repeat", type=int, default=20, help="repeats per timing (20)")
+    bench.add_argument("--json", action="store_true", help="print JSON")
+    bench.add_argument("--out", metavar="FILE", help="also write the JSON to FILE")
+    _add_config_options(bench)
+    bench.set_defaults(func=cmd_bench)
+
+    from sonarnav import cli_montecarlo
+
+    cli_montecarlo.add_commands(sub, _add_config_options)
     return parser
 
 

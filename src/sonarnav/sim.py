@@ -100,7 +100,7 @@ class Episode:
 
 
 def check_task(world, start: Pose, goal, radius_m: float) -> None:
-    """Raise ``EpisodeError`` unless ``start`` is free for the vehicle and ``goal`` is on the map."""
+    """Raise ``EpisodeError`` unless ``start`` is free for the vehicle and ``goal`` on the map."""
     x_min, y_min, x_max, y_max = world.bounds
     for what, (x, y) in (("start", start.xy), ("goal", goal)):
         if not (x_min <= x <= x_max and y_min <= y <= y_max):

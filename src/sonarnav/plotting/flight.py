@@ -1,19 +1,18 @@
 """Flight figures: truth with path, beams and goal (thesis fig. 3.1) beside the
-certainty map (fig. 3.2)."""
+certainty map (fig. 3.2).
+
+Figures are built as ``matplotlib.figure.Figure`` objects, never through pyplot.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Polygon, Rectangle
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
-
-from sonarnav.geometry import Pose  # noqa: E402
+from sonarnav.geometry import Pose
 
 BEAM_COLOURS = {"forward": "tab:blue", "pan": "tab:orange"}
 OUTCOME_COLOURS = {"reached": "tab:green", "collision": "tab:red", "timeout": "tab:purple",
@@ -118,7 +117,8 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     if trace is None:
         raise ValueError("flight_figure needs an episode run with record=True")
     world = trace.world
-    fig, (left, right) = plt.subplots(1, 2, figsize=(12.5, 6.2), layout="constrained")
+    fig = Figure(figsize=(12.5, 6.2), layout="constrained")
+    left, right = fig.subplots(1, 2)
     draw_world(left, world)
     final = Pose(trace.x[-1], trace.y[-1], trace.yaw[-1])
     draw_path(left, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"))
@@ -140,7 +140,8 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
 
 def world_figure(world, *, goal_tolerance_m: float = 0.3, radius_m: float = 0.27):
     """One world with its start pose and goal."""
-    fig, ax = plt.subplots(figsize=(6.5, 6.5), layout="constrained")
+    fig = Figure(figsize=(6.5, 6.5), layout="constrained")
+    ax = fig.subplots()
     draw_world(ax, world)
     if world.start is not None:
         draw_vehicle(ax, world.start, radius_m)
@@ -155,9 +156,12 @@ def world_figure(world, *, goal_tolerance_m: float = 0.3, radius_m: float = 0.27
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Write ``fig`` to ``path`` (parents created) and close it."""
+    """Write ``fig`` to ``path`` (parents created).
+
+    Figures are plain ``matplotlib.figure.Figure`` objects (no pyplot state, no backend
+    switch), so saving works headless and leaves a user's interactive session alone.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return path
