@@ -154,6 +154,42 @@ def cmd_worlds(args) -> int:
     return 0
 
 
+def cmd_survey(args) -> int:
+    import numpy as np
+
+    from sonarnav.plotting import flight_figure, save_figure
+    from sonarnav.survey import survey
+    from sonarnav.worlds import load_world
+
+    if args.seeds < 1:
+        raise CliError(f"--seeds must be at least 1, got {args.seeds}")
+    config = config_from_args(args)
+    world = load_world(args.world)
+    rows = []
+    for seed in range(args.seed, args.seed + args.seeds):
+        episode, quality = survey(world, config, np.random.default_rng(seed))
+        rows.append({"seed": seed, "outcome": episode.outcome,
+                     "precision": round(quality.precision, 4),
+                     "recall": round(quality.recall, 4), "marked_cells": quality.n_marked,
+                     "boundary_cells": quality.n_boundary})
+        if seed == args.seed:
+            figure = save_figure(flight_figure(episode, config, planner_name="survey route"),
+                                 Path(args.out) / f"survey_{world.name}.png")
+    precision = float(np.mean([r["precision"] for r in rows]))
+    recall = float(np.mean([r["recall"] for r in rows]))
+    if args.json:
+        print(json.dumps({"world": world.name, "runs": rows, "precision_mean": precision,
+                          "recall_mean": recall, "figure": str(figure)}))
+        return 0
+    for r in rows:
+        print(f"seed {r['seed']}: {r['outcome']}, precision {r['precision']:.3f}, "
+              f"recall {r['recall']:.3f} ({r['marked_cells']} cells marked, "
+              f"{r['boundary_cells']} boundary cells within 3 m of the path)")
+    print(f"mean over {len(rows)} flights: precision {precision:.3f}, recall {recall:.3f}")
+    print(f"wrote {figure}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from tqdm import tqdm
 
@@ -208,6 +244,18 @@ def build_parser() -> argparse.ArgumentParser:
     worlds.add_argument("--show", metavar="NAME", help="draw this world (name or map file)")
     worlds.add_argument("--out", metavar="F.png", help="where --show writes its figure")
     worlds.set_defaults(func=cmd_worlds)
+
+    surv = sub.add_parser("survey", help="fly a world's fixed survey route, score the map",
+                          description="Fly the world's survey route (blind waypoint "
+                                      "following) and report the precision and recall of "
+                                      "the certainty map against the truth.")
+    surv.add_argument("--world", default="fig3-1", help="world with a 'route' (fig3-1)")
+    surv.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    surv.add_argument("--seeds", type=int, default=5, help="number of flights (default 5)")
+    surv.add_argument("--out", default="out", metavar="DIR", help="figure folder (./out)")
+    surv.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_config_options(surv)
+    surv.set_defaults(func=cmd_survey)
 
     bench = sub.add_parser("bench", help="time the kernels, planners and episodes",
                            description="Median timings of sensing, each planner's decision "

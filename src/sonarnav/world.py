@@ -25,6 +25,7 @@ Shape worlds are small YAML files::
     resolution_m: 0.05              # optional, default 0.05
     start: [6, 2, 90]               # x, y (m), yaw (deg, optional); optional
     goal: [6, 14]                   # x, y (m); optional
+    route: [[6, 8], [6, 14]]        # survey waypoints (m); optional
     shapes:                         # painted in order
       - {type: rect, min: [1, 1], max: [2, 3]}
       - {type: circle, center: [5, 5], radius: 0.5}
@@ -87,11 +88,15 @@ class World:
         Default start pose; must lie inside the map and not in an obstacle.
     goal : (float, float), optional
         Default goal (m); must lie inside the map and not in an obstacle.
+    route : sequence of (float, float), optional
+        Waypoints (m) of a fixed survey route from ``start`` (used to measure mapping
+        quality along a repeatable flight).
     """
 
     def __init__(self, occupied, geometry: GridGeometry, *, name: str = "map",
                  kind: str = "map", start: Pose | None = None,
-                 goal: tuple[float, float] | None = None, description: str = "") -> None:
+                 goal: tuple[float, float] | None = None, description: str = "",
+                 route=()) -> None:
         grid = np.array(occupied, dtype=bool)
         if grid.shape != geometry.shape:
             raise WorldError(f"world {name!r}: occupied has shape {grid.shape}, "
@@ -107,6 +112,7 @@ class World:
         self.description = description
         self.start = start
         self.goal = None if goal is None else (float(goal[0]), float(goal[1]))
+        self.route = tuple((float(x), float(y)) for x, y in route)
         for label, point in (("start", start), ("goal", self.goal)):
             if point is None:
                 continue
@@ -122,10 +128,10 @@ class World:
     def from_occupancy(cls, occupied, geometry: GridGeometry, *, name: str = "map",
                        kind: str = "map", start: Pose | None = None,
                        goal: tuple[float, float] | None = None,
-                       description: str = "") -> World:
+                       description: str = "", route=()) -> World:
         """A world from a boolean grid ``occupied[iy, ix]`` (see the class)."""
         return cls(occupied, geometry, name=name, kind=kind, start=start, goal=goal,
-                   description=description)
+                   description=description, route=route)
 
     def __repr__(self) -> str:
         width, height = self.size_m
@@ -255,7 +261,7 @@ class World:
 # --------------------------------------------------------------------------- shape worlds
 
 _WORLD_KEYS = ("name", "kind", "description", "bounds", "resolution_m", "start", "goal",
-               "shapes")
+               "route", "shapes")
 _SHAPE_KEYS = {
     "rect": ("min", "max"),
     "circle": ("center", "radius"),
@@ -313,6 +319,7 @@ class ShapeWorld:
     start: Pose | None
     goal: tuple[float, float] | None
     shapes: tuple[Shape, ...] = field(default=())
+    route: tuple[tuple[float, float], ...] = field(default=())
 
     @property
     def size_m(self) -> tuple[float, float]:
@@ -328,7 +335,7 @@ class ShapeWorld:
         geometry = self.geometry()
         return World(rasterise(self.shapes, geometry), geometry, name=self.name,
                      kind=self.kind, start=self.start, goal=self.goal,
-                     description=self.description)
+                     description=self.description, route=self.route)
 
 
 def _parse_shape(where: str, item: Any) -> Shape:
@@ -414,6 +421,10 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
             if not (bounds[0] <= x < bounds[2] and bounds[1] <= y < bounds[3]):
                 raise WorldError(f"{path}: key {label!r} ({x:g}, {y:g}) lies outside "
                                  f"'bounds' {bounds}")
+    route = doc.get("route") or []
+    if not isinstance(route, list):
+        raise WorldError(f"{path}: key 'route' must be a list of [x, y] waypoints (m)")
+    route = tuple(tuple(_numbers(where, f"route[{i}]", p, 2)) for i, p in enumerate(route))
     shapes = doc.get("shapes") or []
     if not isinstance(shapes, list):
         raise WorldError(f"{path}: key 'shapes' must be a list of shapes")
@@ -421,7 +432,7 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
     return ShapeWorld(name=str(doc.get("name", path.stem)), kind=kind,
                       description=str(doc.get("description", "")).strip(),
                       bounds=tuple(bounds), resolution_m=resolution, start=start,
-                      goal=goal, shapes=parsed)
+                      goal=goal, shapes=parsed, route=route)
 
 
 def read_shape_world(path: str | Path) -> World:

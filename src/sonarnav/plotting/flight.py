@@ -31,10 +31,15 @@ def _frame(ax, geometry_extent, title: str) -> None:
 
 def draw_world(ax, world):
     """Truth occupancy: obstacles black on white, in metres (``origin="lower"``)."""
+    extent = world.geometry.extent
     image = ax.imshow(np.where(world.occupied, 0.0, 1.0), cmap="gray", vmin=0, vmax=1,
-                      origin="lower", extent=world.geometry.extent, interpolation="nearest")
-    _frame(ax, world.geometry.extent, f"{world.name}: truth")
-    return [image]
+                      origin="lower", extent=extent, interpolation="nearest")
+    # everything outside the map is solid: draw its edge as a wall
+    border = Rectangle((extent[0], extent[2]), extent[1] - extent[0], extent[3] - extent[2],
+                       fill=False, edgecolor="black", lw=3, zorder=3)
+    ax.add_patch(border)
+    _frame(ax, extent, f"{world.name}: truth")
+    return [image, border]
 
 
 def draw_certainty(ax, counts: np.ndarray, geometry, grid_config, *, title="certainty map"):
@@ -48,6 +53,13 @@ def draw_certainty(ax, counts: np.ndarray, geometry, grid_config, *, title="cert
                       extent=geometry.extent, interpolation="nearest")
     _frame(ax, geometry.extent, title)
     return [image]
+
+
+def certainty_legend() -> list[Rectangle]:
+    """Legend handles for the three shades of a certainty map."""
+    return [Rectangle((0, 0), 1, 1, facecolor=shade, edgecolor="0.3", label=label)
+            for shade, label in (("black", "occupied (c ≥ threshold)"),
+                                 ("white", "declared free"), ("0.55", "unexplored"))]
 
 
 def draw_path(ax, trace, *, colour="tab:red", label="path"):
@@ -128,10 +140,14 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     left.legend(loc="upper left", fontsize=8, framealpha=0.85)
     grid = episode.grid
     draw_certainty(right, grid.counts, grid.geometry, grid.config,
-                   title=f"certainty map after {episode.time_s:.1f} s "
-                         "(black occupied, white free, grey unexplored)")
-    right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6)
+                   title=f"certainty map at {episode.time_s:.1f} s")
+    right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6, label="path")
     draw_goal(right, trace.goal, config.sim.goal_tolerance_m)
+    x0, x1, y0, y1 = world.geometry.extent
+    right.set_xlim(x0, x1)
+    right.set_ylim(y0, y1)
+    right.legend(handles=[*right.get_legend_handles_labels()[0], *certainty_legend()],
+                 loc="upper left", fontsize=8, framealpha=0.85)
     head = title or (f"{world.name} — {planner_name}: {episode.outcome} in "
                      f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m")
     fig.suptitle(head)

@@ -7,6 +7,9 @@ bounds: [0, 0, 14, 11]
 resolution_m: 0.05
 start: [2.5, 1.5, 90]
 goal: [12.0, 9.0]
+# fixed survey route (m) for measuring mapping quality: a tour of both halves of the room
+route: [[1.2, 3.0], [1.2, 7.5], [4.0, 8.6], [6.6, 7.4], [6.6, 2.0], [10.8, 1.6],
+        [12.6, 3.6], [10.2, 4.6], [10.2, 6.2], [12.0, 7.2], [12.0, 9.0]]
 shapes:
   - {type: wall, from: [5, 0], to: [5, 6.5], thickness: 0.2}     # partition
   - {type: wall, from: [11, 5.5], to: [14, 5.5], thickness: 0.2}  # stub from the east wall
