@@ -81,8 +81,10 @@ def cmd_fly(args) -> int:
     from tqdm import tqdm
 
     limit = config.sim.time_limit_s
-    with tqdm(total=round(limit, 1), unit="sim s", delay=2.0, disable=args.json,
-              desc=f"{world.name} · {planner.name}", leave=False) as bar:
+    # shown only on a terminal (disable=None) and only for flights longer than 2 s
+    with tqdm(total=round(limit, 1), unit="sim s", delay=2.0, leave=False,
+              disable=True if args.json else None,
+              desc=f"{world.name} · {planner.name}") as bar:
         def progress(t_s: float) -> None:
             bar.update(round(t_s, 1) - bar.n)
 
@@ -197,7 +199,8 @@ def cmd_bench(args) -> int:
 
     if args.repeat < 1:
         raise CliError(f"--repeat must be at least 1, got {args.repeat}")
-    with tqdm(desc="bench", disable=args.json, leave=False, bar_format="{desc} {elapsed}") as bar:
+    with tqdm(desc="bench", disable=True if args.json else None, leave=False,
+              bar_format="{desc} {elapsed}") as bar:
         report = run_benchmarks(args.repeat, config_from_args(args),
                                 progress=lambda name: bar.set_description(f"bench: {name}"))
     if args.out:

@@ -145,11 +145,20 @@ class PlannerConfig:
     window_cells: int = 33            # w_s, odd (VFH paper)
     smoothing_l: int = 5              # l of eq. 4.6 (VFH paper)
     s_max: int = 18                   # wide opening: >= s_max sectors (90°)
-    vfh_threshold: float = 6000.0     # VFH single threshold on h'_k (thesis silent)
+    # Thresholds (thesis silent), from the magnitude scale of eq. 4.4 with b = 1 per
+    # cell², a = 1 + d_max² = 257 (w_s = 33): one just-confirmed cell (c = threshold = 10)
+    # at d cells adds m = 10²·(257 − d²) to the sectors it covers. The blocking distance
+    # 1.88 m (12.5 cells) is the stopping distance at v_max (v²/2a_max = 1.16 m) plus
+    # one planner period of flight (0.30 m) plus r_obs (0.42 m): m(12.5) = 10,000. A
+    # cell at c = 20 weighs 4×, so a confirmed wall blocks out to the window edge.
+    vfh_threshold: float = 4500.0     # on h'_k (4.6), where a lone cell keeps l/(2l+1) =
+    #                                   5/11 of m: blocks within 12.6 cells (1.89 m)
     # --- VFH+ (eq. 4.7–4.18)
     r_buffer_m: float = 0.15          # r_buffer of eq. 4.8
-    tau_low: float = 2000.0           # eq. 4.13 (thesis silent)
-    tau_high: float = 6000.0          # eq. 4.13 (thesis silent)
+    tau_low: float = 5000.0           # eq. 4.13: a lone c = 10 cell frees its sectors
+    #                                   again only beyond 14.4 cells (2.16 m)
+    tau_high: float = 10000.0         # eq. 4.13: a lone c = 10 cell blocks within 12.5
+    #                                   cells (1.88 m), see above
     # --- costs (eq. 4.20, 4.22) and VFH* look-ahead (§4.2)
     mu1: float = 5.0
     mu2: float = 2.0
@@ -161,6 +170,10 @@ class PlannerConfig:
     n_g: int = 5                      # look-ahead depth (thesis §5.2)
     step_m: float = 0.0               # d_s; 0 means derived: window radius / n_g
     always_search: bool = False       # run A* even when nothing blocks the target line
+    max_expansions: int = 200         # A* expands at most this many nodes per decision
+    brake_limit: bool = True          # fly no faster than lets the vehicle stop short of
+    #                                   the first enlarged obstacle ahead (not in the
+    #                                   thesis, whose vehicle had no acceleration limit)
     # --- VFF (eq. 4.1–4.3)
     vff_attraction: float = 1.0       # |F_a|
     vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)
@@ -192,6 +205,8 @@ class PlannerConfig:
         _check(self.n_g >= 1, f"planner.n_g must be >= 1, got {self.n_g!r}")
         _check(self.step_m >= 0, f"planner.step_m must be >= 0 (0 = derived), "
                                  f"got {self.step_m!r}")
+        _check(self.max_expansions >= 1, f"planner.max_expansions must be >= 1, "
+                                         f"got {self.max_expansions!r}")
 
     @property
     def d_max_cells(self) -> float:
@@ -207,7 +222,7 @@ class SimConfig:
     planner_period_s: float = 0.2     # 5 Hz, the thesis's on-board target (§5.3)
     goal_tolerance_m: float = 0.3     # thesis silent
     time_limit_s: float = 180.0       # thesis silent
-    trapped_time_s: float = 30.0      # no progress for this long ends the episode
+    trapped_time_s: float = 60.0      # no progress for this long ends the episode
     progress_m: float = 0.5           # progress = getting this much closer to the goal
     snapshot_interval_s: float = 1.0  # certainty-map snapshots in the Trace
 
