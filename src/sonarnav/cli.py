@@ -116,15 +116,14 @@ def cmd_fly(args) -> int:
 
 
 def _inspect(episode, step: int, out: Path, world_name: str, planner_name: str):
-    from sonarnav.plotting import save_figure
-    from sonarnav.plotting.inspect import inspection_figure
+    from sonarnav.plotting import inspect_episode
 
     decisions = episode.trace.decisions
     if not 0 <= step < len(decisions):
         raise CliError(f"--inspect {step}: the flight made {len(decisions)} decisions, "
                        f"choose a step in 0..{len(decisions) - 1}")
     path = out / f"inspect_{world_name}_{planner_name}_step{step}.png"
-    return [save_figure(inspection_figure(episode, step), path)]
+    return [inspect_episode(episode, step, path, planner_name=planner_name)]
 
 
 def cmd_worlds(args) -> int:

@@ -15,6 +15,8 @@ from sonarnav.plotting.flight import (
     save_figure,
     world_figure,
 )
+from sonarnav.plotting.inspect import inspect_episode, inspection_figure, save_inspection
 
 __all__ = ["draw_beams", "draw_certainty", "draw_goal", "draw_path", "draw_vehicle",
-           "draw_world", "flight_figure", "save_figure", "world_figure"]
+           "draw_world", "flight_figure", "inspect_episode", "inspection_figure",
+           "save_figure", "save_inspection", "world_figure"]

@@ -1,0 +1,149 @@
+"""VFH+ (thesis §4.2, eq. 4.7–4.20): enlarged, hysteretic, masked polar histogram.
+
+Algorithm at a glance
+---------------------
+1. Cell magnitudes m = c*²·(a − b·d²) in the active window (4.4).
+2. Enlarge every occupied cell by r_obs = r_quadrotor + r_buffer (4.8): it covers the
+   sectors within γ = arcsin(r_obs / d) of its direction β (4.7, 4.9, 4.12); the primary
+   histogram H^p_k sums the magnitudes of the cells covering sector k (4.10–4.11).
+3. Binary histogram with hysteresis against the previous decision's (4.13).
+4. Masked histogram (4.14–4.18): at turn radius r_t = v / ω_max, directions beyond
+   the first occupied cell met by the left or right turning circle are blocked.
+5. Openings of the masked histogram → candidate directions (as VFH).
+6. Choose the candidate c of least cost (4.20):
+   g0(c) = μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}).
+
+Speed for r_t: the planner is given poses, not speeds, so it estimates the current
+speed from the distance flown since the previous decision over ``sim.planner_period_s``
+(``HistogramPlanner.speed_estimate``), clipped to [0, v_max]; 0 after a reset (episodes
+start hovering). At hover r_t = 0 and nothing is masked beyond the enlarged cells
+themselves — the quadrotor can yaw in place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sonarnav.config import Config, PlannerConfig
+from sonarnav.geometry import Pose, sector_delta, sector_width
+from sonarnav.planners.histogram import (
+    ActiveWindow,
+    binary_histogram,
+    candidate_directions,
+    cell_magnitudes,
+    masked_histogram,
+    obstacle_offsets,
+    primary_histogram,
+    turn_limits,
+)
+from sonarnav.planners.vfh import HistogramPlanner, Plan, target_sector
+
+
+def turning_radius(speed: float, max_yaw_rate: float) -> float:
+    """r_t = v / ω_max (m), the radius of the tightest turn at forward ``speed`` (m/s)."""
+    return max(speed, 0.0) / max_yaw_rate
+
+
+@dataclass(frozen=True, eq=False)
+class PolarView:
+    """The VFH+ histograms and candidates at one pose (root or projected node).
+
+    ``primary`` float (K,); ``binary`` and ``masked`` bool (K,), True = blocked;
+    ``left_span``/``right_span`` (rad) give φ_l = θ + left_span, φ_r = θ − right_span;
+    ``candidates`` are float sectors; ``turn_radius`` r_t (m) used for the mask.
+    """
+
+    magnitudes: np.ndarray
+    primary: np.ndarray
+    binary: np.ndarray
+    masked: np.ndarray
+    left_span: float
+    right_span: float
+    turn_radius: float
+    target_sector: float
+    candidates: tuple[float, ...]
+
+    def details(self) -> dict[str, Any]:
+        """The entries a ``Decision.details`` carries for this view."""
+        return {"primary": self.primary, "binary": self.binary, "masked": self.masked,
+                "limits": (self.left_span, self.right_span),
+                "turn_radius": self.turn_radius, "target_sector": self.target_sector,
+                "magnitudes": self.magnitudes.astype(np.float32)}
+
+
+def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config: Config,
+               previous_binary: np.ndarray | None) -> PolarView:
+    """Steps 1–5 of VFH+ at ``pose`` flying at ``speed`` (m/s) on the current map.
+
+    ``previous_binary`` is the hysteresis state H^b_{n−1} of eq. 4.13 (None = all free).
+    """
+    p = config.planner
+    window = grid.window(pose.x, pose.y, p.window_cells)
+    m = cell_magnitudes(window, grid.threshold, table)                   # eq. 4.4
+    primary = primary_histogram(m, table)                                # eq. 4.10–4.12
+    binary = binary_histogram(primary, p.tau_low, p.tau_high, previous_binary)  # 4.13
+    r_t = turning_radius(speed, config.vehicle.max_yaw_rate)
+    dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
+    left, right = turn_limits(dx, dy, pose.yaw, r_t, table.r_obs)        # eq. 4.14–4.17
+    masked = masked_histogram(binary, pose.yaw, left, right)             # eq. 4.18
+    kt = target_sector(pose, goal, p.n_sectors)
+    candidates = tuple(candidate_directions(~masked, kt, p.s_max))
+    return PolarView(m, primary, binary, masked, left, right, r_t, kt, candidates)
+
+
+def initial_cost(candidates, target: float, yaw: float, previous: float,
+                 p: PlannerConfig) -> np.ndarray:
+    """Eq. 4.20: g0(c) = μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}) per candidate.
+
+    ``candidates``, ``target`` and ``previous`` are (float) sectors, ``yaw`` θ in rad;
+    Δ is eq. 4.21. Returns an array of the candidates' shape (sector units).
+    """
+    k = p.n_sectors
+    c = np.asarray(candidates, dtype=float)
+    heading = yaw / sector_width(k)
+    return (p.mu1 * sector_delta(c, target, k) + p.mu2 * sector_delta(c, heading, k)
+            + p.mu3 * sector_delta(c, previous, k))
+
+
+class VFHPlusPlanner(HistogramPlanner):
+    """VFH+: the least-cost (4.20) candidate of the masked histogram (4.18).
+
+    State between decisions: the binary histogram (hysteresis, 4.13), the previous
+    direction k_{d,n−1} and the previous pose (speed estimate); ``reset`` clears it.
+    ``Decision.details``: ``primary``, ``binary``, ``masked``, ``limits`` (left and
+    right turn spans, rad), ``turn_radius``, ``speed_estimate``, ``thresholds``,
+    ``magnitudes``, ``candidates`` as (sector, g0), ``chosen_sector``,
+    ``target_sector``, ``tree``.
+    """
+
+    name = "vfh-plus"
+
+    def __init__(self, config: Config) -> None:
+        super().__init__(config)
+        self._binary: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Clear the hysteresis state, the previous direction and the speed estimate."""
+        super().reset()
+        self._binary = None
+
+    def _plan(self, grid, table: ActiveWindow, pose: Pose, goal, speed: float) -> Plan:
+        p = self.config.planner
+        view = polar_view(grid, table, pose, goal, speed, self.config, self._binary)
+        self._binary = view.binary
+        previous = self.previous_sector(pose)
+        costs = initial_cost(view.candidates, view.target_sector, pose.yaw, previous, p)
+        candidates = [(c, float(g)) for c, g in zip(view.candidates, costs, strict=True)]
+        details = {**view.details(), "thresholds": (p.tau_low, p.tau_high)}
+        return self._choose(grid, table, pose, goal, view, candidates, previous, speed,
+                            details)
+
+    def _choose(self, grid, table: ActiveWindow, pose: Pose, goal, view: PolarView,
+                candidates: list[tuple[float, float]], previous: float, speed: float,
+                details: dict[str, Any]) -> Plan:
+        """VFH+ takes the least-cost candidate (None when there is none: trapped)."""
+        chosen = min(candidates, key=lambda item: item[1])[0] if candidates else None
+        return Plan(chosen, candidates, details)

@@ -1,0 +1,276 @@
+"""VFH* (thesis §4.2, eq. 4.19–4.24): VFH+ candidates with an A* look-ahead.
+
+Algorithm at a glance
+---------------------
+1. Root: the VFH+ view at the vehicle (``vfh_plus.polar_view``); no candidate → trapped.
+2. Search only when an occupied cell of the active window lies between the vehicle and
+   the target — inside the corridor of half-width r_obs along the line to the goal —
+   or when ``planner.always_search`` is set; otherwise take the VFH+ choice (4.20).
+3. A* over projected poses, best first on f(n) = g(n) + h(n) (4.19):
+   a. at a popped node, the VFH+ view rebuilt from the *current* certainty map at the
+      projected pose (hysteresis 4.13 against the parent's binary histogram); when the
+      mask at the node's speed leaves no candidate, the vehicle would brake there, so
+      the node is re-evaluated at hover (r_t = 0) — it is a dead end only if no
+      direction is free at all;
+   b. each candidate c projected one step d_s with the vehicle's own limits (yaw in
+      place while c is more than 90° off the nose, then turn at ω_max while flying at
+      v_max·cos(error); the speed at the node, which sets its r_t, also respects the
+      acceleration limit); k_e is the direction of the resulting step (4.23);
+   c. edge cost g0 (4.20) from the root, λ^i·[μ1'·max{Δ(c, k_t), Δ(k_e, k_t)} +
+      μ2'·Δ(c, θ_i/α) + μ3'·Δ(c, c_{n−1})] (4.22) from a node at depth i ≥ 1;
+   d. heuristic (4.24) h = λ^i·[μ2'·Δ(k_t, θ_i/α) + μ3'·Δ(k_t, c_{n−1})], the cost of
+      the next step if it could head straight at the target — admissible because
+      μ1' > μ2' + μ3' and Δ obeys the triangle inequality;
+   e. goal nodes: depth n_g, or within max(goal tolerance, d_s) of the goal; the first
+      goal node popped is the cheapest.
+4. Command the first step of the branch to that node; no goal node reachable → trapped
+   (full stop and 180° yaw in place).
+
+Map frame throughout: k_e of 4.23 is atan2(Δy, Δx) (the thesis's minus sign belongs to
+image coordinates).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from sonarnav.config import Config, PlannerConfig
+from sonarnav.geometry import Pose, angle_diff, sector_angle, sector_delta, sector_width
+from sonarnav.planners.histogram import ActiveWindow, free_distance, obstacle_offsets
+from sonarnav.planners.vfh import Plan, target_sector
+from sonarnav.planners.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
+
+
+def step_length(p: PlannerConfig, table: ActiveWindow) -> float:
+    """d_s (m): ``planner.step_m``, or the window radius / n_g when that is 0."""
+    return p.step_m if p.step_m > 0 else table.radius_m / p.n_g
+
+
+def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
+                 max_yaw_rate: float, speed: float | None = None,
+                 max_accel: float = math.inf) -> tuple[Pose, float]:
+    """Fly one step of length ``d_s`` (m) towards ``heading`` (rad) from ``pose``.
+
+    The same law the vehicle follows under ``cruise_speed``: while the heading error
+    u exceeds 90° the vehicle yaws in place; then it turns at ω_max while flying at
+    V·cos u (V = v_max). With R = V / ω the turn covers R·(sin u_a − sin u) of path, so
+    the step ends mid-turn at sin u_b = sin u_a − d_s / R, or aligned followed by a
+    straight segment. The turning arc is integrated in closed form at V (the widest
+    arc the vehicle can fly). The speed at the end of the step is V·cos u_b, no more
+    than the vehicle reaches from ``speed`` (m/s) at ``max_accel`` (m/s²) over d_s:
+    √(v² + 2·a·d_s). Returns the projected pose and that speed (m/s).
+    """
+    e0 = float(angle_diff(heading, pose.yaw))
+    s = 1.0 if e0 >= 0 else -1.0          # error e = s·u, u ≥ 0; yaw ψ = heading − s·u
+    u_a = min(abs(e0), math.pi / 2)
+    r = max_speed / max_yaw_rate
+    turn_path = r * math.sin(u_a)
+    if turn_path >= d_s:
+        u_b = math.asin(max(math.sin(u_a) - d_s / r, 0.0))
+        straight = 0.0
+    else:
+        u_b = 0.0
+        straight = d_s - turn_path
+    c = heading
+    # ∫ R·cos u·(cos ψ, sin ψ) du over u in [u_b, u_a], with ψ = c − s·u
+    dx = 0.5 * r * ((u_a - u_b) * math.cos(c)
+                    + (math.sin(c - 2 * s * u_b) - math.sin(c - 2 * s * u_a)) / (2 * s))
+    dy = 0.5 * r * ((u_a - u_b) * math.sin(c)
+                    + (math.cos(c - 2 * s * u_a) - math.cos(c - 2 * s * u_b)) / (2 * s))
+    dx += straight * math.cos(c)
+    dy += straight * math.sin(c)
+    end_speed = max_speed * math.cos(u_b)
+    if speed is not None:
+        end_speed = min(end_speed, math.sqrt(speed**2 + 2 * max_accel * d_s))
+    return Pose(pose.x + dx, pose.y + dy, c - s * u_b), end_speed
+
+
+def effective_direction(p0: Pose, p1: Pose) -> float:
+    """Eq. 4.23: k_e, the direction (rad, map frame) of the step from ``p0`` to ``p1``."""
+    return math.atan2(p1.y - p0.y, p1.x - p0.x)
+
+
+def projected_cost(c, target: float, effective: float, yaw: float, previous: float,
+                   depth: int, p: PlannerConfig):
+    """Eq. 4.22: cost of candidate ``c`` taken from a node at ``depth`` i ≥ 1.
+
+    λ^i·[μ1'·max{Δ(c, k_t), Δ(k_e, k_t)} + μ2'·Δ(c, θ_i/α) + μ3'·Δ(c, c_{n−1})], with
+    sectors ``c``, ``target`` (k_t), ``effective`` (k_e), ``previous`` (c_{n−1}) and the
+    node's yaw θ_i in rad.
+    """
+    k = p.n_sectors
+    heading = yaw / sector_width(k)
+    deviation = np.maximum(sector_delta(c, target, k), sector_delta(effective, target, k))
+    return p.discount**depth * (p.mu1_proj * deviation
+                                + p.mu2_proj * sector_delta(c, heading, k)
+                                + p.mu3_proj * sector_delta(c, previous, k))
+
+
+def heuristic(target: float, yaw: float, previous: float, depth: int,
+              p: PlannerConfig) -> float:
+    """Eq. 4.24: h(n) = λ^i·[μ2'·Δ(k_t, θ_i/α) + μ3'·Δ(k_t, c_{n−1})] at depth i ≥ 1.
+
+    The next step's cost if its candidate were the target direction. At the root
+    (depth 0) the unprimed weights of 4.20 are used, a lower bound of g0. Goal nodes
+    get 0 (no further step is paid for).
+    """
+    k = p.n_sectors
+    heading = yaw / sector_width(k)
+    if depth == 0:
+        return float(p.mu2 * sector_delta(target, heading, k)
+                     + p.mu3 * sector_delta(target, previous, k))
+    return float(p.discount**depth * (p.mu2_proj * sector_delta(target, heading, k)
+                                      + p.mu3_proj * sector_delta(target, previous, k)))
+
+
+def path_blocked(grid, table: ActiveWindow, pose: Pose, goal, r_obs: float) -> bool:
+    """True when an occupied window cell lies between the vehicle and the target.
+
+    "Between": ahead along the line to the goal, no farther than the goal, and nearer to
+    the line than r_obs, i.e. its enlarged disc crosses the straight path (m).
+    """
+    window = grid.window(pose.x, pose.y, table.size)
+    dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
+    return free_distance(dx, dy, pose.bearing_to(goal), r_obs) <= pose.distance_to(goal)
+
+
+@dataclass
+class Node:
+    """A search node: projected pose, depth, costs, and how it was reached."""
+
+    pose: Pose
+    depth: int
+    g: float
+    h: float
+    parent: int                  # index in the tree, −1 for the root
+    sector: float | None         # candidate c taken at the parent (None at the root)
+    effective: float | None      # k_e of the step from the parent (sector)
+    speed: float                 # projected speed (m/s), for r_t at this node
+    hysteresis: np.ndarray | None  # binary histogram the node's view starts from
+    goal: bool
+    expanded: bool = False
+    braked: bool = False         # nothing reachable at speed: the node is left from hover
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"pose": (self.pose.x, self.pose.y, self.pose.yaw), "depth": self.depth,
+                "g": self.g, "h": self.h, "parent": self.parent, "sector": self.sector,
+                "effective_sector": self.effective, "goal": self.goal,
+                "expanded": self.expanded, "braked": self.braked}
+
+
+@dataclass
+class SearchResult:
+    """The chosen first-step sector (None: no goal node reachable), the tree, the
+    branch (node indices root → chosen node) and whether the expansion cap was hit."""
+
+    chosen: float | None
+    tree: list[Node]
+    path: list[int]
+    truncated: bool
+
+
+def lookahead(grid, table: ActiveWindow, pose: Pose, goal, root: PolarView,
+              previous: float, speed: float, config: Config) -> SearchResult:
+    """Steps 3–4: A* to depth n_g from the root view (candidates already known).
+
+    ``previous`` is k_{d,n−1} (sector), ``speed`` the vehicle's current speed (m/s). At
+    most ``planner.max_expansions`` nodes are expanded; when the cap is hit, the open
+    node of least f stands in for the goal.
+    """
+    p, v = config.planner, config.vehicle
+    k = p.n_sectors
+    d_s = step_length(p, table)
+    goal_radius = max(config.sim.goal_tolerance_m, d_s)
+    tree = [Node(pose, 0, 0.0, heuristic(root.target_sector, pose.yaw, previous, 0, p),
+                 -1, None, None, speed, None, False)]
+    heap = [(tree[0].h, 0)]
+    expansions = 0
+    while heap:
+        _, index = heapq.heappop(heap)
+        node = tree[index]
+        if node.goal:
+            return SearchResult(_first_step(tree, index), tree, _branch(tree, index), False)
+        if expansions >= p.max_expansions:
+            heapq.heappush(heap, (node.g + node.h, index))
+            break
+        expansions += 1
+        node.expanded = True
+        view = root if index == 0 else _node_view(grid, table, node, goal, config)
+        kt = view.target_sector
+        for c in view.candidates:
+            child_pose, child_speed = project_step(node.pose, sector_angle(c, k), d_s,
+                                                   v.max_speed_mps, v.max_yaw_rate,
+                                                   node.speed, v.max_accel_mps2)
+            ke = float(np.mod(effective_direction(node.pose, child_pose)
+                              / sector_width(k), k))
+            if node.depth == 0:
+                cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
+            else:
+                cost = float(projected_cost(c, kt, ke, node.pose.yaw, node.sector,
+                                            node.depth, p))                    # 4.22
+            depth = node.depth + 1
+            is_goal = depth >= p.n_g or child_pose.distance_to(goal) <= goal_radius
+            h = 0.0 if is_goal else heuristic(target_sector(child_pose, goal, k),
+                                              child_pose.yaw, c, depth, p)     # 4.24
+            tree.append(Node(child_pose, depth, node.g + cost, h, index, c, ke,
+                             child_speed, view.binary, is_goal))
+            heapq.heappush(heap, (node.g + cost + h, len(tree) - 1))           # 4.19
+    if not heap:
+        return SearchResult(None, tree, [], False)
+    index = min(heap)[1]
+    return SearchResult(_first_step(tree, index), tree, _branch(tree, index), True)
+
+
+def _node_view(grid, table: ActiveWindow, node: Node, goal, config: Config) -> PolarView:
+    """The VFH+ view at a projected node; if nothing is reachable at the node's speed,
+    the vehicle brakes there (it can hover), so the view at speed 0 is used instead."""
+    view = polar_view(grid, table, node.pose, goal, node.speed, config, node.hysteresis)
+    if not view.candidates and node.speed > 0:
+        node.speed = 0.0
+        node.braked = True
+        view = polar_view(grid, table, node.pose, goal, 0.0, config, node.hysteresis)
+    return view
+
+
+def _branch(tree: list[Node], index: int) -> list[int]:
+    path = [index]
+    while tree[path[-1]].parent >= 0:
+        path.append(tree[path[-1]].parent)
+    return path[::-1]
+
+
+def _first_step(tree: list[Node], index: int) -> float | None:
+    branch = _branch(tree, index)
+    return tree[branch[1]].sector if len(branch) > 1 else None
+
+
+class VFHStarPlanner(VFHPlusPlanner):
+    """VFH*: the VFH+ planner whose choice comes from an A* look-ahead when the straight
+    line to the target is blocked.
+
+    ``Decision.details`` adds to VFH+'s: ``tree`` (list of node dicts: pose, depth, g,
+    h, parent, sector, effective_sector, goal, expanded), ``path`` (indices of the
+    chosen branch), ``truncated`` (expansion cap hit) and ``step_m`` (d_s);
+    ``Decision.searched`` says whether the search ran.
+    """
+
+    name = "vfh-star"
+
+    def _choose(self, grid, table: ActiveWindow, pose: Pose, goal, view: PolarView,
+                candidates: list[tuple[float, float]], previous: float, speed: float,
+                details: dict[str, Any]) -> Plan:
+        p = self.config.planner
+        if not candidates or not (p.always_search
+                                  or path_blocked(grid, table, pose, goal, self.r_obs)):
+            return super()._choose(grid, table, pose, goal, view, candidates, previous,
+                                   speed, details)
+        result = lookahead(grid, table, pose, goal, view, previous, speed, self.config)
+        details = {**details, "tree": [n.as_dict() for n in result.tree],
+                   "path": result.path, "truncated": result.truncated,
+                   "step_m": step_length(p, table)}
+        return Plan(result.chosen, candidates, details, searched=True)

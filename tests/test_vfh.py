@@ -1,0 +1,239 @@
+"""VFH and VFH+ planners on synthetic certainty grids, hand-computed choices."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sonarnav.certainty import CertaintyGrid
+from sonarnav.config import Config, ConfigError, PlannerConfig
+from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.planners import (
+    REGISTRY,
+    Command,
+    VFHPlanner,
+    VFHPlusPlanner,
+    VFHStarPlanner,
+    make_planner,
+)
+from sonarnav.planners.histogram import free_distance
+from sonarnav.planners.vfh import stopping_speed
+from sonarnav.planners.vfh_plus import initial_cost
+
+RES = 0.15
+CENTRE = 40                           # the vehicle's cell (40, 40)
+XY = (CENTRE + 0.5) * RES             # its centre: 6.075 m
+
+
+def make_grid() -> CertaintyGrid:
+    return CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
+
+
+def goal_at(bearing_deg: float, distance: float = 5.0) -> tuple[float, float]:
+    b = math.radians(bearing_deg)
+    return XY + distance * math.cos(b), XY + distance * math.sin(b)
+
+
+def test_registry_names_and_aliases():
+    cfg = Config()
+    assert set(REGISTRY) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert isinstance(make_planner("vfh", cfg), VFHPlanner)
+    assert type(make_planner("vfh+", cfg)) is VFHPlusPlanner
+    assert type(make_planner("VFH*", cfg)) is VFHStarPlanner
+    assert make_planner("vfh-star", cfg).name == "vfh-star"
+    with pytest.raises(ValueError, match=r"unknown planner 'vfh\+\+'"):
+        make_planner("vfh++", cfg)
+
+
+@pytest.mark.parametrize(("values", "message"), [
+    ({"mu1": 4.0}, "mu1 > mu2 \\+ mu3"),
+    ({"mu1": 4.0, "mu2": 2.0, "mu3": 2.0}, "goal-oriented"),
+    ({"mu1_proj": 3.0, "mu2_proj": 1.0, "mu3_proj": 2.5}, "mu1_proj > mu2_proj"),
+    ({"tau_low": 10.0, "tau_high": 5.0}, "tau_low <= tau_high"),
+    ({"discount": 0.0}, "discount"),
+    ({"discount": 1.01}, "discount"),
+    ({"n_g": 0}, "n_g"),
+    ({"window_cells": 32}, "odd"),
+    ({"n_sectors": 7}, "divide 360"),
+    ({"max_expansions": 0}, "max_expansions"),
+])
+def test_planner_config_validation(values, message):
+    with pytest.raises(ConfigError, match=message):
+        PlannerConfig(**values)
+
+
+def test_equal_thresholds_and_unit_discount_are_accepted():
+    p = PlannerConfig(tau_low=7000.0, tau_high=7000.0, discount=1.0, n_g=1)
+    assert p.tau_low == p.tau_high and p.discount == 1.0
+
+
+def test_vfh_chooses_the_candidate_least_deviating_from_the_target():
+    # one c = 20 cell 8 cells east: m = 400·(257 − 64) = 77,200 in sector 0; after the
+    # smoothing (l = 5) sectors −4 … 4 exceed 4,500 (the smallest, weight 1/11: 7,018),
+    # sector ±5 gets nothing → one wide opening 5 … 67, candidates 13.5 and 58.5
+    grid = make_grid()
+    grid.counts[CENTRE, CENTRE + 8] = 20
+    planner = VFHPlanner(Config())
+    d = planner.decide(grid, Pose(XY, XY, 0.0), goal_at(5.0))     # k_t = 1
+    blocked = np.flatnonzero(d.details["binary"])
+    assert sorted(blocked % 72) == [0, 1, 2, 3, 4, 68, 69, 70, 71]
+    assert d.details["primary"][0] == pytest.approx(5 / 11 * 77200)
+    assert sorted(c for c, _ in d.details["candidates"]) == [13.5, 58.5]
+    assert d.details["chosen_sector"] == 13.5                     # Δ 12.5 < 14.5
+    assert d.command.heading == pytest.approx(math.radians(67.5))
+    assert d.command.speed == pytest.approx(1.524 * math.cos(math.radians(67.5)))
+    assert not d.trapped and not d.searched
+
+
+def test_vfh_plus_cost_by_hand_and_choice():
+    # the same cell: d = 1.2 m, γ = arcsin(0.42/1.2) = 20.5° → sectors −4 … 4 blocked
+    grid = make_grid()
+    grid.counts[CENTRE, CENTRE + 8] = 20
+    planner = VFHPlusPlanner(Config())
+    d = planner.decide(grid, Pose(XY, XY, 0.0), goal_at(5.0))
+    assert sorted(np.flatnonzero(d.details["masked"]) % 72) == [0, 1, 2, 3, 4, 68, 69, 70,
+                                                                 71]
+    costs = dict(d.details["candidates"])
+    # g0 = 5·Δ(c, 1) + 2·Δ(c, 0) + 2·Δ(c, 0): yaw 0 and no previous direction (= yaw)
+    assert costs[13.5] == pytest.approx(5 * 12.5 + 2 * 13.5 + 2 * 13.5)     # 116.5
+    assert costs[58.5] == pytest.approx(5 * 14.5 + 2 * 13.5 + 2 * 13.5)     # 126.5
+    assert d.details["chosen_sector"] == 13.5
+
+
+def test_initial_cost_by_hand():
+    p = PlannerConfig()                            # μ = 5, 2, 2
+    # c = 10, k_t = 4, θ = 40° (sector 8), k_{d,n−1} = 70 (12 sectors across 0)
+    cost = initial_cost(10.0, 4.0, math.radians(40.0), 70.0, p)
+    assert cost == pytest.approx(5 * 6 + 2 * 2 + 2 * 12)                    # 58
+
+
+def test_vfh_plus_hysteresis_over_decisions_and_reset():
+    # one c = 10 cell east: 12 cells → 100·(257 − 144) = 11,300 > τ_high (blocked);
+    # 13 cells → 8,800, between the thresholds (keeps its state); 15 cells → 3,200 < τ_low
+    grid = make_grid()
+    planner = VFHPlusPlanner(Config())
+    pose, goal = Pose(XY, XY, 0.0), goal_at(0.0)
+
+    def blocked_at(distance_cells):
+        grid.counts[CENTRE, CENTRE + 1:] = 9
+        grid.counts[CENTRE, CENTRE + distance_cells] = 10
+        return bool(planner.decide(grid, pose, goal).details["binary"][0])
+
+    assert [blocked_at(13), blocked_at(12), blocked_at(13), blocked_at(15),
+            blocked_at(13)] == [False, True, True, False, False]
+    blocked_at(12)
+    planner.reset()
+    assert not blocked_at(13)
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_vfh_plus_masks_behind_an_obstacle_in_the_turning_circle(side):
+    # flying east at 0.3 m per 0.2 s = 1.5 m/s: r_t = 1.5 / (π/3) = 1.43 m. A c = 20 cell
+    # 7 cells (1.05 m) to one side is 0.38 m from that side's centre (< r_t + r_obs)
+    grid = make_grid()
+    grid.counts[CENTRE + 7 * side, CENTRE] = 20
+    planner = VFHPlusPlanner(Config())
+    goal = goal_at(0.0)
+    planner.decide(grid, Pose(XY - 0.3, XY, 0.0), goal)
+    d = planner.decide(grid, Pose(XY, XY, 0.0), goal)
+    assert d.details["speed_estimate"] == pytest.approx(1.5)
+    assert d.details["turn_radius"] == pytest.approx(1.5 / (math.pi / 3))
+    left, right = d.details["limits"]
+    masked, binary = d.details["masked"], d.details["binary"]
+    behind_this_side = 30 if side > 0 else 42          # 150° / 210°: free in H^b
+    behind_other_side = 42 if side > 0 else 30
+    assert not binary[behind_this_side] and masked[behind_this_side]
+    assert not masked[behind_other_side]
+    assert (left if side > 0 else right) == pytest.approx(math.pi / 2)
+    assert (right if side > 0 else left) == pytest.approx(math.pi)
+
+
+def boxed_in(grid: CertaintyGrid) -> None:
+    """A ring of c = 20 cells 3 cells around the vehicle: every sector blocked."""
+    for ix in range(CENTRE - 3, CENTRE + 4):
+        for iy in range(CENTRE - 3, CENTRE + 4):
+            if max(abs(ix - CENTRE), abs(iy - CENTRE)) == 3:
+                grid.counts[iy, ix] = 20
+
+
+@pytest.mark.parametrize("name", ["vfh", "vfh-plus", "vfh-star"])
+def test_all_sectors_blocked_gives_stop_and_turn(name):
+    grid = make_grid()
+    boxed_in(grid)
+    planner = make_planner(name, Config())
+    yaw = 0.3
+    d = planner.decide(grid, Pose(XY, XY, yaw), goal_at(0.0))
+    assert d.trapped
+    assert d.details["masked"].all() and d.details["candidates"] == []
+    assert d.command.speed == 0.0
+    assert d.command.heading == pytest.approx(yaw + math.pi - 2 * math.pi)
+    assert math.isfinite(d.command.heading)
+    # the manoeuvre is held (not restarted) while the vehicle turns ...
+    d2 = planner.decide(grid, Pose(XY, XY, yaw + 1.0), goal_at(0.0))
+    assert not d2.trapped and d2.details["escaping"]
+    assert d2.command == d.command
+    # ... and ends once the vehicle points the new way; then it carries on
+    d3 = planner.decide(grid, Pose(XY, XY, d.command.heading), goal_at(0.0))
+    assert d3.trapped and d3.command.heading == pytest.approx(yaw)
+
+
+@pytest.mark.parametrize("name", ["vfh", "vfh-plus", "vfh-star"])
+def test_inside_an_obstacle_never_nan(name):
+    grid = make_grid()
+    grid.counts[:] = 20
+    d = make_planner(name, Config()).decide(grid, Pose(XY, XY, -2.0), goal_at(90.0))
+    assert d.trapped and d.command.speed == 0.0 and math.isfinite(d.command.heading)
+    assert np.all(np.isfinite(d.details["primary"]))
+
+
+def test_empty_grid_heads_straight_at_the_goal():
+    grid = make_grid()
+    for name in ("vfh", "vfh-plus", "vfh-star"):
+        d = make_planner(name, Config()).decide(grid, Pose(XY, XY, 0.5), goal_at(40.0))
+        assert d.command.heading == pytest.approx(math.radians(40.0))
+        assert d.command.speed == pytest.approx(1.524 * math.cos(math.radians(40) - 0.5))
+        assert not d.trapped and not d.searched
+
+
+def test_stopping_speed_by_hand():
+    # v·T + v²/(2a) = D with D = 1 m, a = 1 m/s², T = 0.2 s: v = √(0.04 + 2) − 0.2
+    assert stopping_speed(1.0, 1.0, 0.2) == pytest.approx(math.sqrt(2.04) - 0.2)
+    assert stopping_speed(-0.1, 1.0, 0.2) == 0.0
+    assert stopping_speed(math.inf, 1.0, 0.2) == math.inf
+
+
+def test_free_distance_along_a_heading():
+    dx, dy = np.array([1.0, 2.0, -1.0]), np.array([0.3, 0.0, 0.0])
+    assert free_distance(dx, dy, 0.0, 0.42) == pytest.approx(1.0)
+    assert free_distance(dx, dy, 0.0, 0.2) == pytest.approx(2.0)    # 0.3 m off: clear
+    assert free_distance(dx, dy, math.pi / 2, 0.42) == math.inf
+
+
+@pytest.mark.parametrize("limit", [True, False])
+def test_speed_is_limited_to_stop_short_of_an_obstacle_ahead(limit):
+    # VFH, a = 0.5 m/s²: one c = 10 cell 13 cells (1.95 m) ahead gives h'_0 = 5/11·8,800 =
+    # 4,000 < 4,500 (free), so VFH heads at it; it may fly only as fast as lets it stop
+    # within D = 1.95 − 0.42 m after one 0.2 s period: v = 0.5·(√(0.04 + 4·D) − 0.2)
+    grid = make_grid()
+    grid.counts[CENTRE, CENTRE + 13] = 10
+    cfg = Config.from_dict({"vehicle": {"max_accel_mps2": 0.5},
+                            "planner": {"brake_limit": limit}})
+    d = VFHPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
+    assert d.command.heading == 0.0
+    expected = 0.5 * (math.sqrt(0.04 + 4 * (1.95 - 0.42)) - 0.2) if limit else 1.524
+    assert d.command.speed == pytest.approx(expected)
+
+
+def test_trapped_at_speed_brakes_before_turning():
+    grid = make_grid()
+    planner = VFHPlusPlanner(Config())
+    goal = goal_at(0.0)
+    planner.decide(grid, Pose(XY - 0.3, XY, 0.0), goal)         # free, flying east
+    boxed_in(grid)
+    d = planner.decide(grid, Pose(XY, XY, 0.0), goal)            # 1.5 m/s: trapped
+    assert d.trapped and d.command == Command(heading=0.0, speed=0.0)   # brake, hold
+    d = planner.decide(grid, Pose(XY + 0.1, XY, 0.0), goal)      # still 0.5 m/s
+    assert d.details["escaping"] and d.command == Command(heading=0.0, speed=0.0)
+    d = planner.decide(grid, Pose(XY + 0.1, XY, 0.0), goal)      # stopped: now turn
+    assert d.details["escaping"] and d.command.heading == pytest.approx(math.pi)
+    assert d.command.speed == 0.0
