@@ -55,7 +55,9 @@ def test_draw_functions_return_their_artists():
     assert len(rose) == 1 + n_candidates + 3           # bars, candidates, target, chosen, yaw
     density = inspect.draw_polar_density(ax, decision)
     assert len(density[0]) == 72                       # one bar per sector
-    assert [a.get_label() for a in density[1:3]] == ["τ_low = 5000", "τ_high = 10000"]
+    p = Config().planner
+    assert [a.get_label() for a in density[1:3]] == [f"τ_low = {p.tau_low:g}",
+                                                     f"τ_high = {p.tau_high:g}"]
     tree = inspect.draw_search_tree(ax, decision)
     assert len(tree) >= len(decision.details["tree"]) - 1
     circles = inspect.draw_turning_circles(ax, decision)

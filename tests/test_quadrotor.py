@@ -27,14 +27,15 @@ def test_hover_and_yaw_in_place():
 
 
 def test_speed_is_limited_by_acceleration_and_max_speed():
+    v = VehicleConfig(max_accel_mps2=1.0)
     s = VehicleState(0, 0, 0.0)
-    s = step_planar(s, Command(0.0, 10.0), 0.5, V)
-    assert s.speed == pytest.approx(V.max_accel_mps2 * 0.5)
+    s = step_planar(s, Command(0.0, 10.0), 0.5, v)
+    assert s.speed == pytest.approx(0.5)                         # 1 m/s² for 0.5 s
     # mean speed over the step times dt: 0.5 * (0 + 0.5) * 0.5
     assert s.x == pytest.approx(0.125)
     for _ in range(10):
-        s = step_planar(s, Command(0.0, 10.0), 0.5, V)
-    assert s.speed == pytest.approx(V.max_speed_mps)
+        s = step_planar(s, Command(0.0, 10.0), 0.5, v)
+    assert s.speed == pytest.approx(v.max_speed_mps)
 
 
 def test_cruise_speed_slows_with_heading_error_and_hovers_beyond_90_degrees():

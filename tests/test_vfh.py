@@ -73,7 +73,7 @@ def test_vfh_chooses_the_candidate_least_deviating_from_the_target():
     # sector ±5 gets nothing → one wide opening 5 … 67, candidates 13.5 and 58.5
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 8] = 20
-    planner = VFHPlanner(Config())
+    planner = VFHPlanner(Config.from_dict({"planner": {"vfh_threshold": 4500}}))
     d = planner.decide(grid, Pose(XY, XY, 0.0), goal_at(5.0))     # k_t = 1
     blocked = np.flatnonzero(d.details["binary"])
     assert sorted(blocked % 72) == [0, 1, 2, 3, 4, 68, 69, 70, 71]
@@ -108,10 +108,12 @@ def test_initial_cost_by_hand():
 
 
 def test_vfh_plus_hysteresis_over_decisions_and_reset():
-    # one c = 10 cell east: 12 cells → 100·(257 − 144) = 11,300 > τ_high (blocked);
+    # τ = 5,000 / 10,000; one c = 10 cell east: 12 cells → 100·(257 − 144) = 11,300 >
+    # τ_high (blocked);
     # 13 cells → 8,800, between the thresholds (keeps its state); 15 cells → 3,200 < τ_low
     grid = make_grid()
-    planner = VFHPlusPlanner(Config())
+    planner = VFHPlusPlanner(Config.from_dict({"planner": {"tau_low": 5000,
+                                                           "tau_high": 10000}}))
     pose, goal = Pose(XY, XY, 0.0), goal_at(0.0)
 
     def blocked_at(distance_cells):
@@ -204,23 +206,27 @@ def test_stopping_speed_by_hand():
 
 def test_free_distance_along_a_heading():
     dx, dy = np.array([1.0, 2.0, -1.0]), np.array([0.3, 0.0, 0.0])
-    assert free_distance(dx, dy, 0.0, 0.42) == pytest.approx(1.0)
-    assert free_distance(dx, dy, 0.0, 0.2) == pytest.approx(2.0)    # 0.3 m off: clear
+    # the cell 0.3 m off the line is entered after 1 − √(0.42² − 0.3²) = 0.706 m
+    assert free_distance(dx, dy, 0.0, 0.42) == pytest.approx(1.0 - math.sqrt(0.42**2 - 0.09))
+    assert free_distance(dx, dy, 0.0, 0.2) == pytest.approx(2.0 - 0.2)  # 0.3 m off: clear
     assert free_distance(dx, dy, math.pi / 2, 0.42) == math.inf
+    assert free_distance(np.array([0.1]), np.array([0.0]), 0.0, 0.42) == pytest.approx(-0.32)
 
 
 @pytest.mark.parametrize("limit", [True, False])
 def test_speed_is_limited_to_stop_short_of_an_obstacle_ahead(limit):
     # VFH, a = 0.5 m/s²: one c = 10 cell 13 cells (1.95 m) ahead gives h'_0 = 5/11·8,800 =
     # 4,000 < 4,500 (free), so VFH heads at it; it may fly only as fast as lets it stop
-    # within D = 1.95 − 0.42 m after one 0.2 s period: v = 0.5·(√(0.04 + 4·D) − 0.2)
+    # before its body (0.27 m) comes within half a cell diagonal of the cell centre,
+    # D = 1.95 − 0.27 − 0.15/√2 m, after one 0.2 s period: v = 0.5·(√(0.04 + 4·D) − 0.2)
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 13] = 10
     cfg = Config.from_dict({"vehicle": {"max_accel_mps2": 0.5},
                             "planner": {"brake_limit": limit}})
     d = VFHPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
     assert d.command.heading == 0.0
-    expected = 0.5 * (math.sqrt(0.04 + 4 * (1.95 - 0.42)) - 0.2) if limit else 1.524
+    reach = 0.27 + 0.15 / math.sqrt(2)
+    expected = 0.5 * (math.sqrt(0.04 + 4 * (1.95 - reach)) - 0.2) if limit else 1.524
     assert d.command.speed == pytest.approx(expected)
 
 

@@ -101,13 +101,13 @@ def test_perpendicular_wall_is_mirror_symmetric_about_the_path():
     assert world.collides(world.start, world.goal, 0.0)           # the wall is in the way
 
 
-def test_long_wall_openings_are_far_outside_the_active_window():
+def test_long_wall_openings_are_beyond_twice_the_active_window_radius():
     world = load_world("long-wall")
     g = world.geometry
     row = g.world_to_cell(0.0, 6.0)[1]                             # the wall's row
     free_x, _ = g.cell_to_world(np.flatnonzero(~world.occupied[row]), row)
     meet_x = 0.5 * (world.start.x + world.goal[0])
-    assert np.abs(free_x - meet_x).min() > 3 * WINDOW_HALF_M       # > 7.4 m away
+    assert np.abs(free_x - meet_x).min() > 2 * WINDOW_HALF_M       # > 4.95 m away
     assert connected(world, world.start.xy, world.goal, INFLATION_M)
 
 

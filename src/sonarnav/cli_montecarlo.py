@@ -1,5 +1,292 @@
-"""Sub-commands of the Monte Carlo evaluation: ``montecarlo``, ``report``, ``reproduce``."""
+"""Sub-commands of the Monte Carlo evaluation: ``montecarlo``, ``report``, ``reproduce``.
+
+Bad input (unknown planner or world, a bad tasks CSV, a results DB of another schema, an
+unreachable Dask scheduler) raises a ``ValueError`` before anything is written to the DB;
+``cli.main`` turns it into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+
+COURSES = ("course-a", "course-b", "course-c", "course-d")
+REPRODUCE_PLANNERS = ("vfh", "vfh-star")
+
+
+def _add_executor_options(parser) -> None:
+    group = parser.add_argument_group("executor")
+    group.add_argument("--workers", type=int, metavar="N",
+                       help="local worker processes, or LocalCluster workers with --dask "
+                            "local (default: every core); 1 = serial in this process")
+    group.add_argument("--dask", metavar="ADDRESS",
+                       help="run on a Dask cluster: tcp://HOST:PORT of a scheduler, or "
+                            "'local' for a LocalCluster (needs sonarnav[dask])")
 
 
 def add_commands(sub, add_config_options) -> None:
     """Register the evaluation sub-commands on the ``sonarnav`` sub-parser ``sub``."""
+    mc = sub.add_parser(
+        "montecarlo", help="run a Monte Carlo experiment into a results DB",
+        description="Fly every planner on the same tasks with the same sensor-noise seeds "
+                    "(paired) and store one row per episode in an SQLite DB, committed as "
+                    "each episode finishes.")
+    source = mc.add_mutually_exclusive_group(required=True)
+    source.add_argument("--worlds", nargs="+", metavar="WORLD",
+                        help="worlds (built-in names or map files) to draw random start/goal "
+                             "pairs in; --runs pairs per world")
+    source.add_argument("--tasks", metavar="FILE",
+                        help="tasks CSV: world,start_x,start_y,start_yaw,goal_x,goal_y "
+                             "(m, yaw in rad; world relative to the CSV); extra columns are "
+                             "kept")
+    mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
+                    metavar="NAME", help="planners to compare (default: vfh vfh-star)")
+    mc.add_argument("--runs", type=int, metavar="N",
+                    help="with --worlds: random tasks per world (default 25); with --tasks: "
+                         "runs of each task with fresh sensor noise (default 1)")
+    mc.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    mc.add_argument("--db", default="montecarlo.db", metavar="FILE",
+                    help="SQLite results DB (default ./montecarlo.db)")
+    _add_executor_options(mc)
+    mc.add_argument("--resume", action="store_true",
+                    help="continue an experiment already in the DB, skipping finished "
+                         "episodes")
+    mc.add_argument("--json", action="store_true", help="print the JSON summary")
+    add_config_options(mc)
+    mc.set_defaults(func=cmd_montecarlo)
+
+    rep = sub.add_parser(
+        "report", help="tables and figures from a results DB",
+        description="Success table per course and overall (95 %% Wilson intervals), "
+                    "failure reasons, path length relative to the shortest path, paired "
+                    "comparison; with --out also figures, JSON, CSV and the parameters.")
+    rep.add_argument("db", metavar="DB", help="results DB written by `sonarnav montecarlo`")
+    rep.add_argument("--experiment", metavar="ID",
+                     help="experiment id (default: the latest one in the DB)")
+    rep.add_argument("--json", action="store_true", help="print the JSON summary")
+    rep.add_argument("--out", metavar="DIR", help="write report.md, summary.json, "
+                     "episodes.csv, params.yaml and the figures into DIR")
+    rep.set_defaults(func=cmd_report)
+
+    rp = sub.add_parser(
+        "reproduce", help="the thesis's Table 5.1 experiment, with its report",
+        description="VFH and VFH* on course-a … course-d, 25 random start/goal pairs each "
+                    "(thesis §5.3), default parameters; writes the report into DIR. Running "
+                    "it again continues an unfinished run.")
+    rp.add_argument("--out", default="reproduce", metavar="DIR",
+                    help="output folder (default ./reproduce); holds results.db")
+    rp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    rp.add_argument("--runs", type=int, default=25, metavar="N",
+                    help="random tasks per course (default 25, as the thesis)")
+    _add_executor_options(rp)
+    rp.add_argument("--json", action="store_true", help="print the JSON summary")
+    add_config_options(rp)
+    rp.set_defaults(func=cmd_reproduce)
+
+
+# --------------------------------------------------------------------------- running
+
+def _positive(value, option: str) -> None:
+    from sonarnav.cli import CliError
+
+    if value is not None and value < 1:
+        raise CliError(f"{option} must be >= 1, got {value}")
+
+
+def _check_executor(args) -> None:
+    from sonarnav.cli import CliError
+
+    _positive(args.workers, "--workers")
+    if args.workers is not None and args.dask not in (None, "local"):
+        raise CliError("--workers sets the number of local processes (or of --dask local "
+                       "workers); a remote Dask cluster has its own workers, drop --workers")
+
+
+def _run(experiment, db: Path, *, workers, dask, resume: bool, quiet: bool) -> None:
+    """Check the DB, start the executor, run with a progress bar (on a terminal, not with
+    ``quiet``); the DB is untouched on bad input."""
+    from tqdm import tqdm
+
+    from sonarnav.experiment import ExperimentError, open_executor, run_experiment
+    from sonarnav.store import ResultStore, StoreError, check_compatible
+
+    eid = experiment.experiment_id
+    if check_compatible(db):
+        with ResultStore(db, create=False) as store:
+            done = len(store.finished(eid))
+        if done and not resume:
+            raise StoreError(f"results DB {db} already holds {done} episodes of experiment "
+                             f"{eid}; add --resume to continue it or choose another --db")
+    else:
+        done = 0
+        db.parent.mkdir(parents=True, exist_ok=True)
+    total = len(experiment.tasks) * experiment.runs * len(experiment.planners)
+    tally: dict[str, list[int]] = {p: [0, 0] for p in experiment.planners}
+
+    with open_executor(workers, dask) as executor, ResultStore(db) as store, \
+            tqdm(total=total, initial=done, unit="episode", disable=True if quiet else None,
+                 desc=f"experiment {eid}", dynamic_ncols=True) as bar:
+        def on_result(row: dict) -> None:
+            counts = tally[row["planner"]]
+            counts[0] += row["outcome"] == "reached"
+            counts[1] += 1
+            bar.set_postfix_str(" · ".join(f"{p} {k}/{n}" for p, (k, n) in tally.items()),
+                                refresh=False)
+            bar.update()
+
+        try:
+            run_experiment(experiment, store, executor=executor, resume=resume,
+                           on_result=on_result)
+        except KeyboardInterrupt:
+            stored = len(store.finished(eid))
+            print(f"sonarnav: interrupted; {stored} of {total} episodes are stored in {db}, "
+                  "run the same command with --resume to continue", file=sys.stderr)
+            raise SystemExit(130) from None
+        except ExperimentError as exc:
+            raise SystemExit(f"sonarnav: error: {exc}") from None
+
+
+def _summary_json(summary: dict, eid: str, db: Path) -> str:
+    return json.dumps({"experiment_id": eid, "db": str(db)} | summary, indent=1)
+
+
+def cmd_montecarlo(args) -> int:
+    from sonarnav.cli import config_from_args
+    from sonarnav.experiment import make_experiment, random_experiment
+    from sonarnav.report import success_table, summarize
+    from sonarnav.store import ResultStore
+    from sonarnav.tasks import read_tasks_csv
+
+    _positive(args.runs, "--runs")
+    _check_executor(args)
+    config = config_from_args(args)
+    if args.worlds:
+        experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
+                                       seed=args.seed, config=config)
+    else:
+        experiment = make_experiment(read_tasks_csv(args.tasks), args.planners,
+                                     runs=args.runs or 1, seed=args.seed, config=config,
+                                     description=f"tasks file {args.tasks}")
+    db = Path(args.db)
+    _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
+         quiet=args.json)
+    with ResultStore(db, create=False) as store:
+        summary = summarize(store.episodes(experiment.experiment_id))
+    if args.json:
+        print(_summary_json(summary, experiment.experiment_id, db))
+    else:
+        print("\n".join(success_table(summary)))
+        print(f"experiment {experiment.experiment_id} in {db}; `sonarnav report {db} --out "
+              "DIR` writes the full report and figures")
+    return 0
+
+
+# --------------------------------------------------------------------------- reporting
+
+def _machine() -> str:
+    return (f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, "
+            f"Python {platform.python_version()}")
+
+
+def write_report(store, eid: str, out: Path) -> list[Path]:
+    """Write report.md, summary.json, episodes.csv, params.yaml and the figures of
+    experiment ``eid`` into ``out``; returns the paths written."""
+    import yaml
+
+    from sonarnav.plotting import save_figure
+    from sonarnav.plotting.report import paths_figure, success_figure
+    from sonarnav.report import markdown_report, summarize, thesis_reference
+    from sonarnav.worlds import load_world
+
+    out.mkdir(parents=True, exist_ok=True)
+    rows = store.episodes(eid)
+    summary = summarize(rows)
+    meta = next(e for e in store.experiments() if e["experiment_id"] == eid)
+    params = out / "params.yaml"
+    params.write_text(yaml.safe_dump(json.loads(meta["params"]), sort_keys=False))
+    worlds = {}
+    for row in rows:
+        if row["world"] not in worlds:
+            try:
+                worlds[row["world"]] = load_world(row["world_source"])
+            except (ValueError, OSError):
+                worlds[row["world"]] = None  # map moved: draw the paths alone
+    figures = [save_figure(paths_figure(worlds, rows, store.paths(eid)), out / "paths.png"),
+               save_figure(success_figure(summary, reference=thesis_reference(summary)),
+                           out / "success.png")]
+    wall = sum(r["wall_s"] or 0.0 for r in rows)
+    intro = (f"Experiment `{eid}` ({meta['description']}; sonarnav {meta['version']}): "
+             f"seed {meta['seed']}, "
+             f"{meta['n_tasks']} tasks × {meta['runs']} run(s) × planners "
+             f"{', '.join(json.loads(meta['planners']))}; {len(rows)} episodes, "
+             f"{wall / 60:.1f} min of episode compute time on {_machine()}. Parameters: "
+             f"`{params.name}`.")
+    report = out / "report.md"
+    report.write_text(markdown_report(summary, rows, intro=intro,
+                                      figures=[f.name for f in figures]), encoding="utf-8")
+    summary_path = out / "summary.json"
+    summary_path.write_text(_summary_json(summary, eid, store.path) + "\n")
+    csv_path = store.export_csv(out / "episodes.csv", eid)
+    return [report, summary_path, csv_path, params, *figures]
+
+
+def _pick_experiment(store, wanted: str | None) -> str:
+    from sonarnav.store import StoreError
+
+    ids = [e["experiment_id"] for e in store.experiments()]
+    if not ids:
+        raise StoreError(f"results DB {store.path} holds no experiment yet")
+    if wanted is None:
+        return ids[-1]
+    if wanted not in ids:
+        raise StoreError(f"results DB {store.path} has no experiment {wanted!r} "
+                         f"(it has: {', '.join(ids)})")
+    return wanted
+
+
+def cmd_report(args) -> int:
+    from sonarnav.report import markdown_report, summarize
+    from sonarnav.store import ResultStore
+
+    with ResultStore(args.db, create=False) as store:
+        eid = _pick_experiment(store, args.experiment)
+        written = write_report(store, eid, Path(args.out)) if args.out else []
+        rows = store.episodes(eid)
+        summary = summarize(rows)
+        if args.json:
+            print(_summary_json(summary, eid, store.path))
+        else:
+            print(markdown_report(summary, rows, title=f"Monte Carlo results, experiment "
+                                                       f"{eid}"), end="")
+            for path in written:
+                print(f"wrote {path}")
+    return 0
+
+
+def cmd_reproduce(args) -> int:
+    from sonarnav.cli import config_from_args
+    from sonarnav.experiment import random_experiment
+    from sonarnav.report import success_table, summarize
+    from sonarnav.store import ResultStore
+
+    _positive(args.runs, "--runs")
+    _check_executor(args)
+    config = config_from_args(args)
+    experiment = random_experiment(COURSES, REPRODUCE_PLANNERS, n_tasks=args.runs,
+                                   seed=args.seed, config=config)
+    out = Path(args.out)
+    db = out / "results.db"
+    _run(experiment, db, workers=args.workers, dask=args.dask, resume=True, quiet=args.json)
+    with ResultStore(db, create=False) as store:
+        written = write_report(store, experiment.experiment_id, out)
+        summary = summarize(store.episodes(experiment.experiment_id))
+    if args.json:
+        print(_summary_json(summary, experiment.experiment_id, db))
+    else:
+        print("\n".join(success_table(summary)))
+        for path in written:
+            print(f"wrote {path}")
+    return 0

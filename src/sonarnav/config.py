@@ -35,7 +35,7 @@ class VehicleConfig:
 
     max_speed_mps: float = 1.524          # 5 ft/s, thesis §4.2
     max_yaw_rate_deg_s: float = 60.0      # thesis §4.2
-    max_accel_mps2: float = 1.0           # thesis silent; a gentle indoor value
+    max_accel_mps2: float = 2.5           # thesis silent; ≈ 15° of tilt, well within a Hummingbird
     radius_m: float = 0.27                # r_quadrotor, Hummingbird span ≈ 0.54 m
     altitude_m: float = 1.0               # held altitude after take-off (thesis silent)
     altitude_gain_per_s: float = 2.0      # P gain of the altitude-hold loop
@@ -147,18 +147,18 @@ class PlannerConfig:
     s_max: int = 18                   # wide opening: >= s_max sectors (90°)
     # Thresholds (thesis silent), from the magnitude scale of eq. 4.4 with b = 1 per
     # cell², a = 1 + d_max² = 257 (w_s = 33): one just-confirmed cell (c = threshold = 10)
-    # at d cells adds m = 10²·(257 − d²) to the sectors it covers. The blocking distance
-    # 1.88 m (12.5 cells) is the stopping distance at v_max (v²/2a_max = 1.16 m) plus
-    # one planner period of flight (0.30 m) plus r_obs (0.42 m): m(12.5) = 10,000. A
-    # cell at c = 20 weighs 4×, so a confirmed wall blocks out to the window edge.
-    vfh_threshold: float = 4500.0     # on h'_k (4.6), where a lone cell keeps l/(2l+1) =
-    #                                   5/11 of m: blocks within 12.6 cells (1.89 m)
+    # at d cells adds m = 10²·(257 − d²) to the sectors it covers. It must block from
+    # 1.19 m (7.93 cells): the stopping distance at v_max (v²/2a_max = 0.46 m) plus one
+    # planner period of flight (0.30 m) plus r_obs (0.42 m), so m(7.93) = 19,400. A cell
+    # at c = 20 weighs 4×, blocking within 14.5 cells (2.2 m).
+    vfh_threshold: float = 8800.0     # on h'_k (4.6), where a lone cell keeps l/(2l+1) =
+    #                                   5/11 of m: blocks within 7.9 cells (1.19 m)
     # --- VFH+ (eq. 4.7–4.18)
     r_buffer_m: float = 0.15          # r_buffer of eq. 4.8
-    tau_low: float = 5000.0           # eq. 4.13: a lone c = 10 cell frees its sectors
-    #                                   again only beyond 14.4 cells (2.16 m)
-    tau_high: float = 10000.0         # eq. 4.13: a lone c = 10 cell blocks within 12.5
-    #                                   cells (1.88 m), see above
+    tau_low: float = 9700.0           # eq. 4.13, τ_high / 2: a lone c = 10 cell frees its
+    #                                   sectors again only beyond 12.65 cells (1.9 m)
+    tau_high: float = 19400.0         # eq. 4.13: a lone c = 10 cell blocks within 7.93
+    #                                   cells (1.19 m), see above
     # --- costs (eq. 4.20, 4.22) and VFH* look-ahead (§4.2)
     mu1: float = 5.0
     mu2: float = 2.0

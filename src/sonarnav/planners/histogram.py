@@ -356,14 +356,19 @@ def obstacle_offsets(window: np.ndarray, threshold: int, table: ActiveWindow,
     return table.dx[occupied] + (cx - pose.x), table.dy[occupied] + (cy - pose.y)
 
 
-def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, r_obs: float) -> float:
-    """Distance (m) along ``heading`` to the first occupied cell whose enlarged disc
-    (radius r_obs) crosses the line ahead; ``math.inf`` when none does.
+def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float) -> float:
+    """Distance (m) the vehicle can fly along ``heading`` before its centre comes within
+    ``radius`` of an occupied cell; ``math.inf`` when no cell's disc crosses the line.
 
-    ``dx``, ``dy`` are the cells' offsets from the vehicle (m), e.g. ``obstacle_offsets``.
+    For a cell ``along`` the line and ``across`` from it (|across| < radius) the centre
+    enters the cell's disc after ``along − √(radius² − across²)`` (negative: already
+    inside, and the cell is ahead). ``dx``, ``dy`` are the cells' offsets from the vehicle
+    (m), e.g. ``obstacle_offsets``.
     """
     ux, uy = math.cos(heading), math.sin(heading)
     along = np.asarray(dx) * ux + np.asarray(dy) * uy
     across = np.abs(np.asarray(dy) * ux - np.asarray(dx) * uy)
-    ahead = along[(along > 0) & (across < r_obs)]
-    return float(ahead.min()) if ahead.size else math.inf
+    crossing = (along > 0) & (across < radius)
+    if not crossing.any():
+        return math.inf
+    return float(np.min(along[crossing] - np.sqrt(radius**2 - across[crossing] ** 2)))

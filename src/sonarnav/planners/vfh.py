@@ -127,9 +127,12 @@ class HistogramPlanner:
 
     Each decision: the subclass's ``_plan`` (histograms, candidates, choice); then the
     command — the chosen direction at ``cruise_speed``, limited (``planner.brake_limit``)
-    so the vehicle can still stop short of the first enlarged obstacle ahead
+    so the vehicle can still stop before its body could touch a mapped obstacle ahead
     (``stopping_speed``; the thesis's simulated vehicle changed speed at will, ours has an
-    acceleration limit), or the stop-and-turn manoeuvre when nothing is free.
+    acceleration limit), or the stop-and-turn manoeuvre when nothing is free. The brake
+    keeps the body radius plus half a cell diagonal from occupied cell centres; the wider
+    r_obs margin is the histogram's job (eq. 4.9), so the two never disagree into a hover
+    in a direction the histogram calls free.
 
     State between decisions: the manoeuvre, the previous commanded direction and the
     previous pose (speed estimate); ``reset`` clears it.
@@ -187,8 +190,9 @@ class HistogramPlanner:
         if self.config.planner.brake_limit:
             window = grid.window(pose.x, pose.y, table.size)
             dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
-            ahead = free_distance(dx, dy, heading, self.r_obs)
-            speed = min(speed, stopping_speed(ahead - self.r_obs, v.max_accel_mps2,
+            reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
+            ahead = free_distance(dx, dy, heading, reach)
+            speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,
                                               self.config.sim.planner_period_s))
         return speed
 

@@ -1,0 +1,396 @@
+"""Monte Carlo experiments: planners × tasks × runs, seeded, on any executor.
+
+An ``Experiment`` is a list of tasks, the planners that fly each of them, a number of
+runs per task (fresh sensor noise each run), a seed and one parameter set. It is a
+**paired** design: every planner flies the same tasks with the same noise seed.
+
+Seeding. The episode seed depends only on the experiment seed, the task id and the run,
+never on the planner, the executor or the number of workers::
+
+    SeedSequence(entropy=seed, spawn_key=(EPISODE_STREAM, key(task_id), run))
+
+and is stored as a 63-bit integer; ``numpy.random.default_rng(episode_seed)`` is the
+episode's generator, so ``sonarnav fly --seed EPISODE_SEED`` replays any stored episode.
+Random tasks of a world come from ``spawn_key=(TASK_STREAM, key(world))``, so a world's
+tasks do not depend on which other worlds are in the experiment.
+
+Executors. ``None`` runs episodes in this process; otherwise any
+``concurrent.futures.Executor``: ``open_executor`` gives a local process pool or a Dask
+cluster's executor (``distributed.Client.get_executor``). Each finished episode is
+committed to the ``ResultStore`` before the next result is awaited, so an interruption
+loses only the episodes still running.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import multiprocessing
+import os
+import signal
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from sonarnav.config import Config
+from sonarnav.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
+
+TASK_STREAM, EPISODE_STREAM = 0, 1
+PATH_SAMPLE_S = 0.2  # recorded paths keep one pose every 0.2 s
+
+
+class ExperimentError(RuntimeError):
+    """An experiment stopped before all episodes ran (e.g. a worker process died)."""
+
+
+def stable_key(text: str) -> int:
+    """A 64-bit integer from a string, the same on every machine and Python run."""
+    return int.from_bytes(hashlib.sha256(text.encode()).digest()[:8], "little")
+
+
+def episode_seed(seed: int, task_id: str, run: int) -> int:
+    """The seed of episode (task, run) of an experiment: 63-bit, planner-independent."""
+    state = np.random.SeedSequence(entropy=seed, spawn_key=(
+        EPISODE_STREAM, stable_key(task_id), run)).generate_state(1, np.uint64)
+    return int(state[0] >> np.uint64(1))
+
+
+def task_rng(seed: int, world: str) -> np.random.Generator:
+    """Generator for the random tasks of ``world`` in an experiment of ``seed``."""
+    return np.random.default_rng(np.random.SeedSequence(
+        entropy=seed, spawn_key=(TASK_STREAM, stable_key(world))))
+
+
+@lru_cache(maxsize=8)
+def _world(source: str):
+    """Load a world once per process (worlds are read-only during episodes)."""
+    from sonarnav.worlds import load_world
+
+    return load_world(source)
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Everything a worker needs to fly one episode (picklable)."""
+
+    experiment_id: str
+    task: Task
+    planner: str
+    run: int
+    seed: int
+    config: Config
+    shortest_path_m: float
+    record_path: bool
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return (self.planner, self.task.task_id, self.run)
+
+
+@dataclass
+class Experiment:
+    """Planners × tasks × runs with one seed and one parameter set.
+
+    Build it with ``make_experiment`` (checks the tasks and measures shortest paths).
+    ``path_runs``: episodes of runs ``< path_runs`` keep their flown path for figures.
+    """
+
+    tasks: list[Task]
+    planners: list[str]
+    runs: int
+    seed: int
+    config: Config
+    shortest_path_m: dict[str, float] = field(default_factory=dict)
+    path_runs: int = 1
+    description: str = ""
+
+    @property
+    def experiment_id(self) -> str:
+        """12 hex digits identifying seed, parameters and tasks (not planners or runs,
+        so adding either later extends the same paired experiment)."""
+        definition = {"seed": self.seed, "config": self.config.to_dict(), "tasks": [
+            [t.label, t.task_id, t.start.x, t.start.y, t.start.yaw, *t.goal]
+            for t in self.tasks]}
+        text = json.dumps(definition, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    def specs(self) -> list[EpisodeSpec]:
+        """Every episode, ordered task, run, planner."""
+        eid = self.experiment_id
+        return [EpisodeSpec(eid, task, planner, run, episode_seed(self.seed, task.task_id, run),
+                            self.config, self.shortest_path_m.get(task.task_id, math.nan),
+                            run < self.path_runs)
+                for task in self.tasks for run in range(self.runs) for planner in self.planners]
+
+
+def canonical_planners(names: Sequence[str], config: Config) -> list[str]:
+    """Canonical planner names (aliases resolved); unknown names raise ``ValueError``."""
+    from sonarnav.planners import make_planner
+
+    out: list[str] = []
+    for name in names:
+        canonical = make_planner(name, config).name
+        if canonical not in out:
+            out.append(canonical)
+    if not out:
+        raise ValueError("give at least one planner")
+    return out
+
+
+def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int = 1,
+                    seed: int = 0, config: Config | None = None, path_runs: int = 1,
+                    description: str = "") -> Experiment:
+    """Check ``tasks`` against their worlds and build the ``Experiment``.
+
+    Loads every world once, rejects starts and goals the vehicle cannot fly
+    (``TaskError`` naming the task's origin) and measures each task's shortest path.
+    """
+    from sonarnav.sim import check_task
+
+    config = config or Config()
+    if runs < 1:
+        raise TaskError(f"runs must be >= 1, got {runs!r}")
+    repeated = sorted(i for i, n in Counter(t.task_id for t in tasks).items() if n > 1)
+    if repeated:
+        raise TaskError(f"task ids must be unique within an experiment; repeated: "
+                        f"{', '.join(repeated)}")
+    free: dict[str, FreeSpace] = {}
+    shortest: dict[str, float] = {}
+    for task in tasks:
+        try:
+            world = _world(task.world)
+            check_task(world, task.start, task.goal, config.vehicle.radius_m)
+        except ValueError as exc:
+            raise TaskError(f"{task.origin or task.task_id}: {exc}") from None
+        if task.world not in free:
+            free[task.world] = FreeSpace(world, config.vehicle.radius_m)
+        shortest[task.task_id] = free[task.world].shortest_path_m(
+            task.start.xy, task.goal, config.sim.goal_tolerance_m)
+    return Experiment(list(tasks), canonical_planners(planners, config), runs, seed, config,
+                      shortest, path_runs, description)
+
+
+def random_experiment(worlds: Sequence[str], planners: Sequence[str], *, n_tasks: int = 25,
+                      seed: int = 0, config: Config | None = None, **sampling) -> Experiment:
+    """``n_tasks`` random start/goal pairs in each world (``tasks.sample_tasks``), flown
+    once each by every planner (the thesis's Table 5.1 design)."""
+    config = config or Config()
+    tasks: list[Task] = []
+    for source in worlds:
+        world = _world(source)
+        tasks += sample_tasks(world, n_tasks, task_rng(seed, world_label(source)), config,
+                              source=source, **sampling)
+    return make_experiment(tasks, planners, runs=1, seed=seed, config=config,
+                           path_runs=1, description=f"random tasks: {', '.join(worlds)}")
+
+
+# --------------------------------------------------------------------------- one episode
+
+def _path_polyline(trace) -> list[list[float]]:
+    """Flown path every ``PATH_SAMPLE_S`` seconds plus the final pose, ``[[x, y], …]`` (m)."""
+    picks = np.searchsorted(trace.t, np.arange(0.0, trace.t[-1], PATH_SAMPLE_S))
+    picks = np.unique(np.append(picks, len(trace.t) - 1))
+    return [[round(float(trace.x[i]), 3), round(float(trace.y[i]), 3)] for i in picks]
+
+
+def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
+    """Fly one episode; returns its store row and its path (or None).
+
+    Any exception of the world, planner or simulation is caught and recorded as outcome
+    ``"error"`` with its message, so one failing episode never loses the others.
+    """
+    from sonarnav.planners import make_planner
+    from sonarnav.sim import run_episode
+
+    task = spec.task
+    row = {
+        "experiment_id": spec.experiment_id, "planner": spec.planner, "world": task.label,
+        "world_source": task.world, "task_id": task.task_id, "run": spec.run,
+        "seed": spec.seed, "start_x": task.start.x, "start_y": task.start.y,
+        "start_yaw": task.start.yaw, "goal_x": task.goal[0], "goal_y": task.goal[1],
+        "shortest_path_m": (spec.shortest_path_m if math.isfinite(spec.shortest_path_m)
+                            else None),
+        "extra": json.dumps(task.extra, sort_keys=True),
+        "params": json.dumps(spec.config.to_dict(), sort_keys=True),
+    }
+    started = time.perf_counter()
+    path = None
+    try:
+        episode = run_episode(_world(task.world), make_planner(spec.planner, spec.config),
+                              spec.config, np.random.default_rng(spec.seed), start=task.start,
+                              goal=task.goal, record=spec.record_path)
+    except Exception as exc:  # recorded, not raised: the experiment goes on
+        row.update(outcome="error", reached=0, collided=0,
+                   message=f"{type(exc).__name__}: {exc}"[:1000])
+    else:
+        row.update(
+            outcome=episode.outcome, reached=int(episode.reached),
+            collided=int(episode.collided), time_s=episode.time_s,
+            path_length_m=episode.path_length_m, min_clearance_m=episode.min_clearance_m,
+            steps=episode.steps, decision_time_mean_s=episode.decision_time_mean_s,
+            decision_time_p95_s=episode.decision_time_p95_s, searches=episode.searches,
+            trapped_count=episode.trapped_count)
+        if episode.trace is not None:
+            path = _path_polyline(episode.trace)
+    row["wall_s"] = time.perf_counter() - started
+    return row, path
+
+
+# --------------------------------------------------------------------------- running
+
+def run_experiment(experiment: Experiment, store, *, executor: Executor | None = None,
+                   resume: bool = False,
+                   on_result: Callable[[dict], None] | None = None) -> int:
+    """Run the episodes of ``experiment`` not yet in ``store``; returns how many ran.
+
+    Parameters
+    ----------
+    experiment : Experiment
+    store : ResultStore
+        Each finished episode is committed before ``on_result`` is called.
+    executor : concurrent.futures.Executor, optional
+        None runs serially in this process.
+    resume : bool
+        Skip episodes already stored. Without it, an experiment that already has rows in
+        the store is refused (``StoreError``) so that nothing is overwritten.
+    on_result : callable, optional
+        Called with each stored row (e.g. to advance a progress bar). An exception it
+        raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
+    """
+    from sonarnav.store import StoreError
+
+    eid = experiment.experiment_id
+    done = store.finished(eid)
+    if done and not resume:
+        raise StoreError(f"results DB {store.path} already holds {len(done)} episodes of "
+                         f"experiment {eid}; add --resume to continue it or choose another "
+                         "--db")
+    store.register(eid, seed=experiment.seed, runs=experiment.runs,
+                   planners=experiment.planners, n_tasks=len(experiment.tasks),
+                   params=experiment.config.to_dict(), description=experiment.description)
+    todo = [s for s in experiment.specs() if s.key not in done]
+
+    def finish(result) -> None:
+        row, path = result
+        store.add(row, path)
+        if on_result is not None:
+            on_result(row)
+
+    if executor is None:
+        for spec in todo:
+            finish(run_episode_spec(spec))
+        return len(todo)
+    futures = [executor.submit(run_episode_spec, spec) for spec in todo]
+    stored = 0
+    try:
+        for future in as_completed(futures):
+            finish(future.result())
+            stored += 1
+    except BrokenProcessPool as exc:
+        raise ExperimentError(
+            f"a worker process died after {stored} of {len(todo)} episodes of experiment "
+            f"{eid}; the finished ones are stored, run again with --resume") from exc
+    finally:
+        for future in futures:
+            future.cancel()
+    return len(todo)
+
+
+# --------------------------------------------------------------------------- executors
+
+class ExecutorError(ValueError):
+    """An executor that cannot be started: a bad worker count or Dask address."""
+
+
+def default_workers() -> int:
+    """Number of local worker processes by default: every core."""
+    return os.cpu_count() or 1
+
+
+def _ignore_sigint() -> None:
+    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Stop running workers at once (their unfinished episodes are simply not stored)."""
+    stop = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if stop is not None:
+        stop()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+
+
+@contextmanager
+def open_executor(workers: int | None = None, dask: str | None = None):
+    """An executor for ``run_experiment`` (a context manager).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Local worker processes (default: every core); 1 means serial (yields None). With
+        ``dask="local"``, the number of LocalCluster workers.
+    dask : str, optional
+        ``"local"`` to start a ``distributed.LocalCluster``, or a scheduler address such as
+        ``"tcp://10.0.0.5:8786"``. Needs the optional extra ``sonarnav[dask]``; the
+        workers must have sonarnav installed and see the same map files.
+    """
+    if workers is not None and workers < 1:
+        raise ExecutorError(f"--workers must be >= 1, got {workers}")
+    if dask is not None:
+        with _dask_executor(dask, workers) as executor:
+            yield executor
+        return
+    n = workers or default_workers()
+    if n == 1:
+        yield None
+        return
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint,
+                               mp_context=multiprocessing.get_context("forkserver"))
+    try:
+        yield pool
+    except BaseException:
+        _terminate(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextmanager
+def _dask_executor(address: str, workers: int | None):
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise ExecutorError("--dask needs the optional Dask extra: pip install "
+                            "'sonarnav[dask]'") from None
+    cluster = None
+    try:
+        if address == "local":
+            cluster = LocalCluster(n_workers=workers or default_workers(),
+                                   threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+        else:
+            client = Client(address, timeout="5s")
+    except Exception as exc:
+        if cluster is not None:
+            cluster.close()
+        raise ExecutorError(f"cannot reach the Dask scheduler at {address!r} "
+                            f"({type(exc).__name__}: {exc}); give tcp://HOST:PORT of a "
+                            "running scheduler or 'local'") from None
+    try:
+        yield client.get_executor(pure=False)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

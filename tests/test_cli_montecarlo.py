@@ -1,0 +1,135 @@
+"""`sonarnav montecarlo`, `report` and `reproduce`: outputs, resume, and one-line errors
+(exit 2) that leave the results DB untouched."""
+
+import hashlib
+import importlib.util
+import json
+import sqlite3
+
+import pytest
+
+from sonarnav.cli import main
+
+TINY = """kind: demo
+description: a 6 m room with a box in the middle
+bounds: [0, 0, 6, 6]
+resolution_m: 0.05
+shapes:
+  - {type: rect, min: [2.6, 2.6], max: [3.4, 3.4]}
+"""
+FAST = ["--time-limit", "3", "--set", "sim.trapped_time_s=2"]
+
+
+@pytest.fixture
+def tasks_csv(tmp_path):
+    (tmp_path / "maps").mkdir()
+    (tmp_path / "maps" / "tiny.yaml").write_text(TINY)
+    path = tmp_path / "tasks.csv"
+    path.write_text("world,start_x,start_y,start_yaw,goal_x,goal_y,level\n"
+                    "maps/tiny.yaml,1,1,0,2.5,1.2,easy\n"
+                    "maps/tiny.yaml,1,3,0.3,5,3,hard\n")
+    return path
+
+
+def _hash(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _montecarlo(tasks_csv, db, *more):
+    return main(["montecarlo", "--tasks", str(tasks_csv), "--planners", "vfh", "vfh*",
+                 "--db", str(db), "--workers", "1", *FAST, *more])
+
+
+def test_montecarlo_json_report_and_resume(tasks_csv, tmp_path, capsys):
+    db = tmp_path / "r.db"
+    assert _montecarlo(tasks_csv, db, "--json", "--runs", "2") == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary["planners"]) == {"vfh", "vfh-star"}
+    star = summary["planners"]["vfh-star"]
+    assert star["episodes"] == 4 and star["per_world"]["tiny"]["episodes"] == 4
+    for key in ("successes", "success_rate", "ci95", "collisions", "timeouts", "trapped",
+                "errors"):
+        assert key in star and key in star["per_world"]["tiny"]
+    extra = sqlite3.connect(db).execute("SELECT DISTINCT extra FROM episodes").fetchall()
+    assert sorted(json.loads(e[0])["level"] for e in extra) == ["easy", "hard"]
+
+    before = _hash(db)  # the same experiment again without --resume: refused, untouched
+    assert _montecarlo(tasks_csv, db, "--runs", "2") == 2
+    assert "add --resume" in capsys.readouterr().err
+    assert _hash(db) == before
+    assert _montecarlo(tasks_csv, db, "--runs", "2", "--resume", "--json") == 0
+    assert json.loads(capsys.readouterr().out)["planners"] == summary["planners"]
+
+    assert main(["report", str(db), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["planners"] == summary["planners"]
+    out = tmp_path / "report"
+    assert main(["report", str(db), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| Course | VFH | VFH* |" in printed and "wrote" in printed
+    for name in ("report.md", "summary.json", "episodes.csv", "params.yaml", "paths.png",
+                 "success.png"):
+        assert (out / name).stat().st_size > 0
+    assert "time_limit_s: 3.0" in (out / "params.yaml").read_text()
+
+
+def _error(argv, capsys) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("sonarnav: error: ")
+    return err
+
+
+def test_bad_input_is_one_line_and_exit_2_with_the_db_untouched(tasks_csv, tmp_path, capsys):
+    db = tmp_path / "r.db"
+    assert _montecarlo(tasks_csv, db) == 0
+    capsys.readouterr()
+    before = _hash(db)
+    common = ["--db", str(db), "--workers", "1", *FAST]
+    assert "unknown planner 'vfx'" in _error(
+        ["montecarlo", "--tasks", str(tasks_csv), "--planners", "vfx", *common], capsys)
+    assert "unknown world 'nowhere'" in _error(
+        ["montecarlo", "--worlds", "nowhere", *common], capsys)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("world,start_x,start_y\ntiny,1,1\n")
+    assert "missing column(s) start_yaw, goal_x, goal_y" in _error(
+        ["montecarlo", "--tasks", str(bad), *common], capsys)
+    assert "--runs must be >= 1" in _error(
+        ["montecarlo", "--tasks", str(tasks_csv), "--runs", "0", *common], capsys)
+    assert _hash(db) == before
+
+    conn = sqlite3.connect(db)
+    with conn:
+        conn.execute("UPDATE schema_version SET version = 99")
+    conn.close()
+    before = _hash(db)
+    assert "schema version 99" in _error(
+        ["montecarlo", "--tasks", str(tasks_csv), "--resume", *common], capsys)
+    assert "schema version 99" in _error(["report", str(db)], capsys)
+    assert _hash(db) == before
+
+
+def test_unreachable_dask_scheduler_is_one_line(tasks_csv, tmp_path, capsys):
+    if importlib.util.find_spec("distributed") is None:
+        pytest.skip("dask[distributed] is not installed")
+    db = tmp_path / "r.db"
+    err = _error(["montecarlo", "--tasks", str(tasks_csv), "--db", str(db), "--dask",
+                  "tcp://127.0.0.1:9", *FAST], capsys)
+    assert "cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'" in err
+    assert not db.exists()
+    assert "a remote Dask cluster has its own workers" in _error(
+        ["montecarlo", "--tasks", str(tasks_csv), "--db", str(db), "--dask",
+         "tcp://127.0.0.1:9", "--workers", "2"], capsys)
+
+
+def test_reproduce_writes_the_table_51_report(tmp_path, capsys):
+    out = tmp_path / "repro"
+    assert main(["reproduce", "--out", str(out), "--runs", "1", "--workers", "1",
+                 "--time-limit", "1.5"]) == 0
+    printed = capsys.readouterr().out
+    assert "| Course | VFH | VFH* | VFH (thesis) | VFH* (thesis) |" in printed
+    report = (out / "report.md").read_text()
+    for course in ("course-a", "course-b", "course-c", "course-d"):
+        assert f"| {course} |" in report
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["planners"]["vfh"]["episodes"] == 4
+    assert (out / "paths.png").exists() and (out / "results.db").exists()

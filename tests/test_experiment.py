@@ -1,0 +1,205 @@
+"""Experiments: paired, executor-independent seeding; identical rows on every executor;
+interrupted runs resume to the same table; failures are recorded, never lose rows."""
+
+import importlib.util
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+
+import pytest
+
+from sonarnav import planners
+from sonarnav.config import Config
+from sonarnav.experiment import (
+    ExperimentError,
+    episode_seed,
+    make_experiment,
+    open_executor,
+    random_experiment,
+    run_experiment,
+)
+from sonarnav.geometry import Pose
+from sonarnav.planners.base import Command, Decision
+from sonarnav.report import summarize
+from sonarnav.store import TIMING_COLUMNS, ResultStore, StoreError
+from sonarnav.tasks import Task, TaskError
+
+TINY = """kind: demo
+description: a 6 m room with a box in the middle
+bounds: [0, 0, 6, 6]
+resolution_m: 0.05
+shapes:
+  - {type: rect, min: [2.6, 2.6], max: [3.4, 3.4]}
+"""
+FAST = Config().with_overrides(["sim.time_limit_s=3", "sim.trapped_time_s=2"])
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    return str(path)
+
+
+def _tasks(world):
+    return [Task(world, Pose(1.0, 1.0, 0.0), (2.5, 1.2), "near"),
+            Task(world, Pose(1.0, 3.0, 0.3), (5.0, 3.0), "behind-box")]
+
+
+def _experiment(world, **kw):
+    return make_experiment(_tasks(world), ["vfh", "vfh*"], seed=5, config=FAST, **kw)
+
+
+def _deterministic(rows):
+    return sorted(tuple((k, v) for k, v in r.items() if k not in TIMING_COLUMNS)
+                  for r in rows)
+
+
+def _run(experiment, db, **kw):
+    with ResultStore(db) as store:
+        run_experiment(experiment, store, **kw)
+        return store.episodes(experiment.experiment_id), store.paths(experiment.experiment_id)
+
+
+# --------------------------------------------------------------------------- seeding
+
+def test_episode_seeds_pair_planners_and_differ_between_tasks_and_runs(tiny):
+    experiment = _experiment(tiny, runs=2)
+    specs = experiment.specs()
+    assert experiment.planners == ["vfh", "vfh-star"]  # alias resolved
+    by_key = {(s.task.task_id, s.run, s.planner): s.seed for s in specs}
+    for task in ("near", "behind-box"):
+        for run in (0, 1):
+            assert by_key[(task, run, "vfh")] == by_key[(task, run, "vfh-star")]
+            assert by_key[(task, run, "vfh")] == episode_seed(5, task, run)
+    assert len({by_key[(t, r, "vfh")] for t in ("near", "behind-box") for r in (0, 1)}) == 4
+    assert all(0 <= s < 2 ** 63 for s in by_key.values())
+    # the planner list (order, length) does not change the seeds
+    other = make_experiment(_tasks(tiny), ["vfh-star"], runs=2, seed=5, config=FAST)
+    assert {(s.task.task_id, s.run): s.seed for s in other.specs()} == \
+        {(t, r): s for (t, r, p), s in by_key.items() if p == "vfh-star"}
+    assert episode_seed(6, "near", 0) != episode_seed(5, "near", 0)
+
+
+def test_experiment_id_depends_on_seed_parameters_and_tasks_only(tiny):
+    base = _experiment(tiny)
+    assert base.experiment_id == make_experiment(_tasks(tiny), ["vff"], runs=3, seed=5,
+                                                 config=FAST).experiment_id
+    assert base.experiment_id != make_experiment(_tasks(tiny), ["vfh"], seed=6,
+                                                 config=FAST).experiment_id
+    slower = FAST.with_overrides(["vehicle.max_speed_mps=1.0"])
+    assert base.experiment_id != make_experiment(_tasks(tiny), ["vfh"], seed=5,
+                                                 config=slower).experiment_id
+
+
+def test_random_tasks_of_a_world_do_not_depend_on_the_other_worlds(tiny, tmp_path):
+    other = tmp_path / "other.yaml"
+    other.write_text(TINY.replace("[2.6, 2.6], max: [3.4, 3.4]", "[1.0, 1.0], max: [2.0, 2.0]"))
+    alone = random_experiment([tiny], ["vfh"], n_tasks=3, seed=1, config=FAST)
+    both = random_experiment([str(other), tiny], ["vfh"], n_tasks=3, seed=1, config=FAST)
+    assert both.tasks[3:] == alone.tasks
+    assert [t.label for t in both.tasks] == ["other"] * 3 + ["tiny"] * 3
+    assert all(v > 0 for v in alone.shortest_path_m.values())
+
+
+def test_tasks_the_vehicle_cannot_fly_are_refused_with_their_origin(tiny):
+    bad = Task(tiny, Pose(3.0, 3.0, 0.0), (5.0, 5.0), "in-box", origin="t.csv, row 4")
+    with pytest.raises(TaskError, match=r"t\.csv, row 4: start \(3\.00, 3\.00\) is inside"):
+        make_experiment([bad], ["vfh"], config=FAST)
+    with pytest.raises(ValueError, match="unknown planner 'nope'"):
+        make_experiment(_tasks(tiny), ["nope"], config=FAST)
+
+
+# --------------------------------------------------------------------------- executors
+
+def test_serial_two_processes_and_dask_give_identical_rows(tiny, tmp_path):
+    experiment = _experiment(tiny)
+    serial, serial_paths = _run(experiment, tmp_path / "serial.db")
+    assert len(serial) == 4
+    assert {r["outcome"] for r in serial} <= {"reached", "timeout", "trapped", "collision"}
+    assert serial_paths and all(len(p) >= 2 for p in serial_paths.values())
+    with open_executor(workers=2) as pool:
+        pooled, pooled_paths = _run(experiment, tmp_path / "pool.db", executor=pool)
+    assert _deterministic(pooled) == _deterministic(serial)
+    assert pooled_paths == serial_paths
+    if importlib.util.find_spec("distributed") is None:
+        pytest.skip("dask[distributed] is not installed")
+    with open_executor(workers=2, dask="local") as dask:
+        dasked, dask_paths = _run(experiment, tmp_path / "dask.db", executor=dask)
+    assert _deterministic(dasked) == _deterministic(serial)
+    assert dask_paths == serial_paths
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_interrupted_run_resumes_to_the_uninterrupted_table(tiny, tmp_path, workers):
+    experiment = _experiment(tiny)
+    full, _ = _run(experiment, tmp_path / "full.db")
+    db = tmp_path / "cut.db"
+    seen = []
+
+    def stop_after_two(row):
+        seen.append(row)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt), open_executor(workers=workers) as executor, \
+            ResultStore(db) as store:
+        run_experiment(experiment, store, executor=executor, on_result=stop_after_two)
+    with ResultStore(db) as store:
+        assert len(store.episodes()) == 2
+        with pytest.raises(StoreError, match="add --resume"):
+            run_experiment(experiment, store)
+    with open_executor(workers=workers) as executor:
+        resumed, _ = _run(experiment, db, executor=executor, resume=True)
+    assert _deterministic(resumed) == _deterministic(full)
+    assert summarize(resumed) == summarize(full)
+
+
+class _Boom:
+    """A planner that fails on its third decision."""
+
+    name = "boom"
+
+    def __init__(self, config):
+        self.calls = 0
+
+    def reset(self):
+        self.calls = 0
+
+    def decide(self, grid, pose, goal):
+        self.calls += 1
+        if self.calls == 3:
+            raise RuntimeError("histogram exploded")
+        return Decision(Command(heading=0.0, speed=0.5))
+
+
+class _Crash(_Boom):
+    """A planner whose worker process dies."""
+
+    name = "crash"
+
+    def decide(self, grid, pose, goal):
+        os._exit(3)
+
+
+def test_planner_exception_is_recorded_as_error_and_others_kept(tiny, tmp_path, monkeypatch):
+    monkeypatch.setitem(planners.REGISTRY, "boom", _Boom)
+    experiment = make_experiment(_tasks(tiny), ["vfh", "boom"], seed=5, config=FAST)
+    rows, _ = _run(experiment, tmp_path / "r.db")
+    errors = [r for r in rows if r["planner"] == "boom"]
+    assert [r["outcome"] for r in errors] == ["error", "error"]
+    assert errors[0]["message"] == "RuntimeError: histogram exploded"
+    assert errors[0]["reached"] == 0 and errors[0]["time_s"] is None
+    assert [r["outcome"] != "error" for r in rows if r["planner"] == "vfh"] == [True, True]
+
+
+def test_a_killed_worker_stops_the_run_keeping_finished_rows(tiny, tmp_path, monkeypatch):
+    monkeypatch.setitem(planners.REGISTRY, "crash", _Crash)
+    experiment = make_experiment(_tasks(tiny)[:1], ["vfh"], seed=5, config=FAST)
+    with ResultStore(tmp_path / "r.db") as store:
+        run_experiment(experiment, store)
+        crashing = make_experiment(_tasks(tiny)[:1], ["vfh", "crash"], seed=5, config=FAST)
+        pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+        with pool, pytest.raises(ExperimentError, match=r"worker process died.*--resume"):
+            run_experiment(crashing, store, executor=pool, resume=True)
+        assert [r["planner"] for r in store.episodes()] == ["vfh"]
