@@ -185,7 +185,7 @@ class FreeSpace:
 # --------------------------------------------------------------------------- sampling
 
 def sample_tasks(world, n: int, rng: np.random.Generator, config, *, source: str | None = None,
-                 margin_m: float = 0.2, min_separation_m: float | None = None,
+                 margin_m: float = 0.5, min_separation_m: float | None = None,
                  free: FreeSpace | None = None, max_attempts: int = 200) -> list[Task]:
     """Draw ``n`` random start/goal tasks in ``world`` (thesis §5 Monte Carlo).
 
