@@ -129,7 +129,9 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     if trace is None:
         raise ValueError("flight_figure needs an episode run with record=True")
     world = trace.world
-    fig = Figure(figsize=(12.5, 6.2), layout="constrained")
+    width, height = world.size_m
+    fig = Figure(figsize=(13.0, 1.3 + 6.0 * min(max(height / width, 0.4), 1.4)),
+                 layout="constrained")
     left, right = fig.subplots(1, 2)
     draw_world(left, world)
     final = Pose(trace.x[-1], trace.y[-1], trace.yaw[-1])
