@@ -94,3 +94,13 @@ def test_python_dash_m_runs_the_cli():
     done = subprocess.run([sys.executable, "-m", "sonarnav", "--version"],
                           capture_output=True, text=True, check=False)
     assert done.returncode == 0 and done.stdout.startswith("sonarnav ")
+
+
+def test_compare_flies_each_planner_on_the_same_task(capsys, tmp_path):
+    status, out, _ = run(capsys, "compare", "--world", "perpendicular-wall", "--planners",
+                         "vff", "vfh", "--time-limit", "4", "--json", "--out", str(tmp_path))
+    assert status == 0
+    result = json.loads(out)
+    assert [e["planner"] for e in result["episodes"]] == ["vff", "vfh"]
+    assert all(e["time_s"] <= 4.0 for e in result["episodes"])
+    assert (tmp_path / "compare_perpendicular-wall_vff_vfh.png").is_file()

@@ -115,6 +115,36 @@ def cmd_fly(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    import numpy as np
+
+    from sonarnav.planners import make_planner
+    from sonarnav.plotting import comparison_figure, save_figure
+    from sonarnav.sim import run_episode
+    from sonarnav.worlds import load_world
+
+    config = config_from_args(args)
+    world = load_world(args.world)
+    planners = [make_planner(name, config) for name in args.planners]
+    start, goal = _start_goal(args, world)
+    episodes = [run_episode(world, planner, config, np.random.default_rng(args.seed),
+                            start=start, goal=goal, record=True) for planner in planners]
+    names = [p.name for p in planners]
+    path = Path(args.out) / f"compare_{world.name}_{'_'.join(names)}.png"
+    save_figure(comparison_figure(episodes, config, names), path)
+    results = [{"planner": name, **ep.summary()} for name, ep in zip(names, episodes,
+                                                                      strict=True)]
+    if args.json:
+        print(json.dumps({"world": world.name, "seed": args.seed, "episodes": results,
+                          "figure": str(path)}))
+        return 0
+    for r in results:
+        print(f"{world.name} · {r['planner']} · seed {args.seed}: {r['outcome']} after "
+              f"{r['time_s']:.1f} s, path {r['path_length_m']:.1f} m")
+    print(f"wrote {path}")
+    return 0
+
+
 def _inspect(episode, step: int, out: Path, world_name: str, planner_name: str):
     from sonarnav.plotting import inspect_episode
 
@@ -240,6 +270,23 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     _add_config_options(fly)
     fly.set_defaults(func=cmd_fly)
+
+    compare = sub.add_parser("compare", help="fly several planners on one task, side by side",
+                             description="Fly each planner from the same start to the same "
+                                         "goal with the same noise seed; draw the paths "
+                                         "side by side.")
+    compare.add_argument("--world", default="long-wall", help="world name or map file")
+    compare.add_argument("--planners", nargs="+", default=["vfh", "vfh-star"],
+                         metavar="NAME", help="planners to compare (default: vfh vfh-star)")
+    compare.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "YAW"),
+                         help="start pose: metres, metres, degrees (default: the world's)")
+    compare.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"),
+                         help="goal position in metres (default: the world's)")
+    compare.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    compare.add_argument("--out", default="out", metavar="DIR", help="figure folder (./out)")
+    compare.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_config_options(compare)
+    compare.set_defaults(func=cmd_compare)
 
     worlds = sub.add_parser("worlds", help="list or draw the built-in worlds")
     worlds.add_argument("--json", action="store_true", help="print a JSON list")

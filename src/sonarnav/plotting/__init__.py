@@ -5,6 +5,7 @@ an ``Axes`` and return the artists they added; figure builders return a ``Figure
 """
 
 from sonarnav.plotting.flight import (
+    comparison_figure,
     draw_beams,
     draw_certainty,
     draw_goal,
@@ -17,6 +18,6 @@ from sonarnav.plotting.flight import (
 )
 from sonarnav.plotting.inspect import inspect_episode, inspection_figure, save_inspection
 
-__all__ = ["draw_beams", "draw_certainty", "draw_goal", "draw_path", "draw_vehicle",
-           "draw_world", "flight_figure", "inspect_episode", "inspection_figure",
-           "save_figure", "save_inspection", "world_figure"]
+__all__ = ["comparison_figure", "draw_beams", "draw_certainty", "draw_goal", "draw_path",
+           "draw_vehicle", "draw_world", "flight_figure", "inspect_episode",
+           "inspection_figure", "save_figure", "save_inspection", "world_figure"]

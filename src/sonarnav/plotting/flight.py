@@ -156,6 +156,32 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     return fig
 
 
+def comparison_figure(episodes, config, names):
+    """One panel per planner: the truth, the flown path, coloured by outcome, and the goal.
+
+    ``episodes`` are recorded episodes of the same world, start and goal; ``names`` label
+    them (e.g. the planner names).
+    """
+    world = episodes[0].trace.world
+    width, height = world.size_m
+    n = len(episodes)
+    fig = Figure(figsize=(6.2 * n, 1.2 + 6.0 * min(max(height / width, 0.4), 1.4)),
+                 layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, n))
+    for ax, episode, name in zip(axes, episodes, names, strict=True):
+        trace = episode.trace
+        draw_world(ax, world)
+        draw_path(ax, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"))
+        draw_goal(ax, trace.goal, config.sim.goal_tolerance_m)
+        draw_vehicle(ax, Pose(trace.x[-1], trace.y[-1], trace.yaw[-1]),
+                     config.vehicle.radius_m)
+        ax.set_title(f"{name}: {episode.outcome} after {episode.time_s:.0f} s, "
+                     f"path {episode.path_length_m:.1f} m")
+        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    fig.suptitle(f"{world.name}: same start, goal and sensor-noise seed")
+    return fig
+
+
 def world_figure(world, *, goal_tolerance_m: float = 0.3, radius_m: float = 0.27):
     """One world with its start pose and goal."""
     fig = Figure(figsize=(6.5, 6.5), layout="constrained")
