@@ -207,13 +207,16 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
                                  altitude)
         tick += 1
         p0, p1 = (state.x, state.y), (new_state.x, new_state.y)
-        path_length += math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+        step = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+        path_length += step
         state = new_state
-        if world.collides(p0, p1, vehicle.radius_m):
+        clearance = float(world.clearance(*p1)) - vehicle.radius_m
+        # clearance is 1-Lipschitz: every point of the step lies within `step` of p1, so
+        # the swept disc can only touch an obstacle when clearance(p1) - radius <= step
+        if clearance <= step and world.collides(p0, p1, vehicle.radius_m):
             outcome = "collision"
             break
-        min_clearance = min(min_clearance,
-                            float(world.clearance(*p1)) - vehicle.radius_m)
+        min_clearance = min(min_clearance, clearance)
         distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
         if distance <= sim.goal_tolerance_m:
             outcome = "reached"
