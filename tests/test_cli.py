@@ -104,3 +104,24 @@ def test_compare_flies_each_planner_on_the_same_task(capsys, tmp_path):
     assert [e["planner"] for e in result["episodes"]] == ["vff", "vfh"]
     assert all(e["time_s"] <= 4.0 for e in result["episodes"])
     assert (tmp_path / "compare_perpendicular-wall_vff_vfh.png").is_file()
+
+
+@pytest.mark.parametrize("world", ["fig3-1", "unstructured", "room", "three-walls",
+                                   "close-quarters", "perpendicular-wall", "long-wall",
+                                   "course-a", "course-b", "course-c", "course-d"])
+def test_fly_completes_on_every_built_in_world(capsys, tmp_path, world):
+    status, out, _ = run(capsys, "fly", "--world", world, "--time-limit", "3", "--json",
+                         "--out", str(tmp_path))
+    assert status == 0 and json.loads(out)["world"] == world
+
+
+def test_fly_saves_the_certainty_map(capsys, tmp_path):
+    from sonarnav.certainty import CertaintyGrid
+
+    status, _, _ = run(capsys, "fly", "--world", "room", "--time-limit", "3",
+                         "--save-map", "--json", "--out", str(tmp_path))
+    assert status == 0
+    assert (tmp_path / "map_room_vfh-star.png").is_file()
+    grid = CertaintyGrid.load_ros_map(tmp_path / "map_room_vfh-star.yaml")
+    assert grid.counts.max() >= grid.threshold           # walls were seen in 3 s
+    assert (grid.counts < grid.config.initial).any()     # and free space declared

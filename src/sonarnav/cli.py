@@ -96,6 +96,10 @@ def cmd_fly(args) -> int:
     figure = out / f"flight_{world.name}_{planner.name}.png"
     save_figure(flight_figure(episode, config, planner_name=planner.name), figure)
     written = [figure]
+    if args.save_map:
+        stem = out / f"map_{world.name}_{planner.name}"
+        written += [episode.grid.save_png(stem.with_suffix(".png")),
+                    episode.grid.save_ros_map(stem.with_suffix(".yaml"))]
     if args.inspect is not None:
         written += _inspect(episode, args.inspect, out, world.name, planner.name)
     if args.json:
@@ -267,6 +271,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="folder for the figures (default ./out)")
     fly.add_argument("--inspect", type=int, metavar="STEP",
                      help="also draw the planner's intermediates at decision STEP")
+    fly.add_argument("--save-map", action="store_true",
+                     help="also write the certainty map: a PNG (black occupied, white "
+                          "free, grey unexplored) and a raw-mode ROS map with exact counts")
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     _add_config_options(fly)
     fly.set_defaults(func=cmd_fly)

@@ -1,0 +1,58 @@
+"""The vectorised histogram kernels against straightforward per-cell loops (the oracle).
+
+The loops restate eq. 4.4, 4.5 and 4.9–4.11 from first principles, cell by cell and
+sector by sector, with no precomputed tables.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from sonarnav.geometry import angle_diff
+from sonarnav.planners.histogram import (
+    ActiveWindow,
+    cell_magnitudes,
+    polar_density,
+    primary_histogram,
+)
+
+SIZE, K, RES, R_OBS, THRESHOLD = 33, 72, 0.15, 0.42, 10
+
+
+def reference_histograms(window):
+    """(h_k of 4.5, H^p_k of 4.10) by explicit loops over cells and sectors."""
+    half = SIZE // 2
+    d_max = (SIZE - 1) / 2
+    a, b = 1.0 + d_max**2, 1.0                       # a − b·d_max² = 1, b = 1 per cell²
+    alpha = 2 * math.pi / K
+    density, primary = np.zeros(K), np.zeros(K)
+    for j in range(SIZE):
+        for i in range(SIZE):
+            c = int(window[j, i])
+            d_cells = math.hypot(i - half, j - half)
+            if c < THRESHOLD or d_cells == 0 or d_cells > d_max:
+                continue
+            m = c * c * (a - b * d_cells**2)                                  # eq. 4.4
+            beta = math.atan2(j - half, i - half)                             # eq. 4.12
+            own = round((beta % (2 * math.pi)) / alpha) % K
+            density[own] += m                                                 # eq. 4.5
+            d_m = d_cells * RES
+            gamma = math.pi / 2 if d_m <= R_OBS else math.asin(R_OBS / d_m)  # eq. 4.9
+            for k in range(K):
+                if k == own or abs(angle_diff(k * alpha, beta)) <= gamma + 1e-12:
+                    primary[k] += m                                  # eq. 4.10–4.11
+    return density, primary
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_vectorised_histograms_equal_the_loops(seed):
+    rng = np.random.default_rng(seed)
+    window = rng.integers(0, 21, size=(SIZE, SIZE)).astype(np.int16)
+    window[rng.random((SIZE, SIZE)) < 0.85] = 9       # mostly unknown, some obstacles
+    table = ActiveWindow.build(SIZE, K, RES, R_OBS)
+    m = cell_magnitudes(window, THRESHOLD, table)
+    density, primary = reference_histograms(window)
+    assert np.count_nonzero(primary) > 0
+    np.testing.assert_allclose(polar_density(m, table), density, rtol=1e-12)
+    np.testing.assert_allclose(primary_histogram(m, table), primary, rtol=1e-12)
