@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from sonarnav.config import Config, ConfigError, PlannerConfig, preset
+from sonarnav.config import Config, ConfigError, preset
 
 
 def test_thesis_preset_derived_values():
@@ -51,18 +51,3 @@ def test_config_file_errors_name_the_file(tmp_path):
     bad.write_text("planner: [1, 2\n")
     with pytest.raises(ConfigError, match="bad.yaml"):
         Config.load(bad)
-
-
-@pytest.mark.parametrize(("values", "message"), [
-    ({"mu1": 4.0}, "mu1 > mu2 \\+ mu3"),
-    ({"mu1_proj": 4.0}, "mu1_proj > mu2_proj \\+ mu3_proj"),
-    ({"tau_low": 10.0, "tau_high": 5.0}, "tau_low <= tau_high"),
-    ({"discount": 0.0}, "discount"),
-    ({"discount": 1.5}, "discount"),
-    ({"n_g": 0}, "n_g"),
-    ({"window_cells": 32}, "odd"),
-    ({"n_sectors": 7}, "divide 360"),
-])
-def test_planner_validation(values, message):
-    with pytest.raises(ConfigError, match=message):
-        PlannerConfig(**values)

@@ -51,6 +51,14 @@ def _add_config_options(parser: argparse.ArgumentParser) -> None:
                        help="episode time limit (s)")
 
 
+def _add_task_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "YAW"),
+                        help="start pose: metres, metres, degrees (default: the world's)")
+    parser.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"),
+                        help="goal position in metres (default: the world's)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+
+
 def _start_goal(args, world):
     from sonarnav.geometry import Pose
 
@@ -262,11 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--planner", default="vfh-star",
                      help="vff, vfh, vfh-plus or vfh-star (aliases vfh+, vfh*); "
                           "default vfh-star")
-    fly.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "YAW"),
-                     help="start pose: metres, metres, degrees (default: the world's)")
-    fly.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"),
-                     help="goal position in metres (default: the world's)")
-    fly.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_task_options(fly)
     fly.add_argument("--out", default="out", metavar="DIR",
                      help="folder for the figures (default ./out)")
     fly.add_argument("--inspect", type=int, metavar="STEP",
@@ -285,11 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--world", default="long-wall", help="world name or map file")
     compare.add_argument("--planners", nargs="+", default=["vfh", "vfh-star"],
                          metavar="NAME", help="planners to compare (default: vfh vfh-star)")
-    compare.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "YAW"),
-                         help="start pose: metres, metres, degrees (default: the world's)")
-    compare.add_argument("--goal", nargs=2, type=float, metavar=("X", "Y"),
-                         help="goal position in metres (default: the world's)")
-    compare.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    _add_task_options(compare)
     compare.add_argument("--out", default="out", metavar="DIR", help="figure folder (./out)")
     compare.add_argument("--json", action="store_true", help="print one JSON object")
     _add_config_options(compare)
