@@ -17,7 +17,7 @@ from sonarnav.planners import (
     make_planner,
 )
 from sonarnav.planners.histogram import free_distance
-from sonarnav.planners.vfh import stopping_speed
+from sonarnav.planners.vfh import goal_reach_speed, stopping_speed
 from sonarnav.planners.vfh_plus import initial_cost
 
 RES = 0.15
@@ -202,6 +202,26 @@ def test_stopping_speed_by_hand():
     assert stopping_speed(1.0, 1.0, 0.2) == pytest.approx(math.sqrt(2.04) - 0.2)
     assert stopping_speed(-0.1, 1.0, 0.2) == 0.0
     assert stopping_speed(math.inf, 1.0, 0.2) == math.inf
+
+
+def test_goal_reach_speed_by_hand():
+    # The goal stays outside the turning circles while d >= 2·(v/ω)·|sin e|:
+    # d = 1 m, e = 30°, ω = 60°/s = π/3 rad/s gives v <= (π/3)·1 / (2·0.5) = π/3 m/s.
+    omega = math.radians(60.0)
+    assert goal_reach_speed(1.0, math.radians(30.0), omega) == pytest.approx(math.pi / 3)
+    assert goal_reach_speed(1.0, math.radians(-90.0), omega) == pytest.approx(math.pi / 6)
+    assert goal_reach_speed(1.0, 0.0, omega) == math.inf          # dead ahead
+    assert goal_reach_speed(0.0, 1.0, omega) == 0.0
+
+
+def test_speed_near_a_goal_off_the_nose_keeps_it_reachable():
+    # Open grid, goal 1.2 m away 30° left of the nose: cruise speed would be
+    # 1.524·cos 30° = 1.32 m/s (r_t = 1.26 m, the goal inside the left turning circle);
+    # the limit is ω·d / (2·sin 30°) = (π/3)·1.2 = 1.257 m/s.
+    grid = make_grid()
+    d = VFHPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), goal_at(30.0, 1.2))
+    assert d.command.heading == pytest.approx(math.radians(30.0))
+    assert d.command.speed == pytest.approx(math.pi / 3 * 1.2)
 
 
 def test_free_distance_along_a_heading():

@@ -11,7 +11,8 @@ Algorithm at a glance (VFH)
    (≥ s_max sectors) and the target direction if it lies inside.
 6. Choose the candidate least deviating from the target direction, Δ(c, k_t) (4.21);
    fly towards it at ``cruise_speed`` (no faster than lets the vehicle stop short of
-   the first obstacle ahead) until the next decision (5 Hz).
+   the first obstacle ahead, nor than keeps the goal outside its turning circles)
+   until the next decision (5 Hz).
 7. No candidate (every sector blocked): full stop, then a 180° yaw in place (§4.2),
    held until the turn is done; then carry on.
 
@@ -79,6 +80,21 @@ def stopping_speed(distance: float, max_accel: float, reaction_s: float) -> floa
     return max_accel * (math.sqrt(reaction_s**2 + 2 * distance / max_accel) - reaction_s)
 
 
+def goal_reach_speed(distance: float, bearing_error: float, max_yaw_rate: float) -> float:
+    """Highest speed (m/s) at which a goal ``distance`` (m) away stays reachable.
+
+    Flying at v the vehicle turns on circles of radius r_t = v / ω_max (as in 4.14–4.17);
+    a point at distance d and bearing error e (rad, off the nose) lies inside one of
+    them — the vehicle would orbit it — when d < 2·r_t·|sin e| (the chord of the circle
+    through the vehicle). Keeping the goal outside gives v ≤ ω_max·d / (2·|sin e|);
+    inf when the goal is straight ahead or behind (sin e = 0).
+    """
+    s = abs(math.sin(bearing_error))
+    if s == 0.0:
+        return math.inf
+    return max_yaw_rate * max(distance, 0.0) / (2.0 * s)
+
+
 class EscapeTurn:
     """The trapped manoeuvre of §4.2: full stop, then a 180° yaw in place.
 
@@ -129,7 +145,10 @@ class HistogramPlanner:
     command — the chosen direction at ``cruise_speed``, limited (``planner.brake_limit``)
     so the vehicle can still stop before its body could touch a mapped obstacle ahead
     (``stopping_speed``; the thesis's simulated vehicle changed speed at will, ours has an
-    acceleration limit), or the stop-and-turn manoeuvre when nothing is free. The brake
+    acceleration limit), and slow enough near the goal that it does not lie inside a
+    turning circle (``goal_reach_speed``: at full speed a goal within 2·r_t = 2.9 m,
+    off to one side, could only be orbited, never reached); or the stop-and-turn
+    manoeuvre when nothing is free. The brake
     keeps the body radius plus half a cell diagonal from occupied cell centres; the wider
     r_obs margin is the histogram's job (eq. 4.9), so the two never disagree into a hover
     in a direction the histogram calls free.
@@ -184,9 +203,13 @@ class HistogramPlanner:
     def _plan(self, grid, table: ActiveWindow, pose: Pose, goal, speed: float) -> Plan:
         raise NotImplementedError
 
-    def _speed(self, grid, table: ActiveWindow, pose: Pose, heading: float) -> float:
+    def _speed(self, grid, table: ActiveWindow, pose: Pose, heading: float,
+               goal) -> float:
         v = self.config.vehicle
         speed = cruise_speed(heading, pose.yaw, v.max_speed_mps)
+        speed = min(speed, goal_reach_speed(pose.distance_to(goal),
+                                            angle_diff(pose.bearing_to(goal), pose.yaw),
+                                            v.max_yaw_rate))
         if self.config.planner.brake_limit:
             window = grid.window(pose.x, pose.y, table.size)
             dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
@@ -214,7 +237,7 @@ class HistogramPlanner:
         if command is None:
             heading = sector_angle(plan.chosen, n)
             command = Command(heading=heading,
-                              speed=self._speed(grid, table, pose, heading))
+                              speed=self._speed(grid, table, pose, heading, goal))
         self._previous_heading = command.heading
         details = {
             "candidates": plan.candidates,
