@@ -52,6 +52,12 @@ def test_fly_json_reports_the_outcome_and_writes_the_figure(capsys, tmp_path):
     (["fly", "--set", "sim.time_limit=3"], "did you mean 'time_limit_s'"),
     (["fly", "--world", "room", "--goal", "500", "0"], "goal .* outside the map"),
     (["fly", "--world", "room", "--start", "-50", "0", "0"], "start .* outside the map"),
+    (["fly", "--set", "planner.mu1=["], "not a number"),
+    (["fly", "--set", "planner.mu2=-1"], "mu2 must be >= 0"),
+    (["fly", "--set", "grid.margin_m=.inf"], "finite"),
+    (["fly", "--set", "grid.initial=10"], "below grid.threshold"),
+    (["fly", "--time-limit", "1e308"], "ticks"),
+    (["report", "missing.db"], "does not exist"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(capsys, tmp_path, argv, message):
     import re
@@ -112,7 +118,9 @@ def test_compare_flies_each_planner_on_the_same_task(capsys, tmp_path):
 def test_fly_completes_on_every_built_in_world(capsys, tmp_path, world):
     status, out, _ = run(capsys, "fly", "--world", world, "--time-limit", "3", "--json",
                          "--out", str(tmp_path))
-    assert status == 0 and json.loads(out)["world"] == world
+    result = json.loads(out)
+    assert status == 0 and result["world"] == world and result["steps"] >= 1
+    assert result["outcome"] in {"timeout", "reached"} and result["time_s"] <= 3.0
 
 
 def test_fly_saves_the_certainty_map(capsys, tmp_path):

@@ -9,6 +9,7 @@ from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.planners import make_planner
+from sonarnav.planners.histogram import thresholds
 from sonarnav.plotting import inspect
 
 RES, CENTRE = 0.15, 40
@@ -55,9 +56,9 @@ def test_draw_functions_return_their_artists():
     assert len(rose) == 1 + n_candidates + 3           # bars, candidates, target, chosen, yaw
     density = inspect.draw_polar_density(ax, decision)
     assert len(density[0]) == 72                       # one bar per sector
-    p = Config().planner
-    assert [a.get_label() for a in density[1:3]] == [f"τ_low = {p.tau_low:g}",
-                                                     f"τ_high = {p.tau_high:g}"]
+    tau = thresholds(Config())
+    assert [a.get_label() for a in density[1:3]] == [f"τ_low = {tau.low:g}",
+                                                     f"τ_high = {tau.high:g}"]
     tree = inspect.draw_search_tree(ax, decision)
     assert len(tree) >= len(decision.details["tree"]) - 1
     circles = inspect.draw_turning_circles(ax, decision)

@@ -242,7 +242,7 @@ def test_speed_is_limited_to_stop_short_of_an_obstacle_ahead(limit):
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 13] = 10
     cfg = Config.from_dict({"vehicle": {"max_accel_mps2": 0.5},
-                            "planner": {"brake_limit": limit}})
+                            "planner": {"brake_limit": limit, "vfh_threshold": 4500}})
     d = VFHPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
     assert d.command.heading == 0.0
     reach = 0.27 + 0.15 / math.sqrt(2)

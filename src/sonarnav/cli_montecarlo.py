@@ -146,7 +146,8 @@ def _run(experiment, db: Path, *, workers, dask, resume: bool, quiet: bool) -> N
                   "run the same command with --resume to continue", file=sys.stderr)
             raise SystemExit(130) from None
         except ExperimentError as exc:
-            raise SystemExit(f"sonarnav: error: {exc}") from None
+            print(f"sonarnav: error: {exc}", file=sys.stderr)
+            raise SystemExit(2) from None
 
 
 def _summary_json(summary: dict, eid: str, db: Path) -> str:

@@ -130,7 +130,11 @@ class GridConfig:
         _check(0 <= self.initial <= self.c_max,
                f"grid.initial must be in [0, c_max={self.c_max}], got {self.initial!r}")
         _check(self.c_max <= 127, f"grid.c_max must be <= 127, got {self.c_max!r}")
-        _check(self.margin_m >= 0, f"grid.margin_m must be >= 0, got {self.margin_m!r}")
+        _check(math.isfinite(self.margin_m) and self.margin_m >= 0,
+               f"grid.margin_m must be a finite number >= 0, got {self.margin_m!r}")
+        _check(self.initial < self.threshold,
+               f"grid.initial must be below grid.threshold={self.threshold} (unknown cells "
+               f"start just below it, thesis §3.2), got {self.initial!r}")
 
 
 @dataclass(frozen=True)
@@ -145,20 +149,15 @@ class PlannerConfig:
     window_cells: int = 33            # w_s, odd (VFH paper)
     smoothing_l: int = 5              # l of eq. 4.6 (VFH paper)
     s_max: int = 18                   # wide opening: >= s_max sectors (90°)
-    # Thresholds (thesis silent), from the magnitude scale of eq. 4.4 with b = 1 per
-    # cell², a = 1 + d_max² = 257 (w_s = 33): one just-confirmed cell (c = threshold = 10)
-    # at d cells adds m = 10²·(257 − d²) to the sectors it covers. It must block from
-    # 1.19 m (7.93 cells): the stopping distance at v_max (v²/2a_max = 0.46 m) plus one
-    # planner period of flight (0.30 m) plus r_obs (0.42 m), so m(7.93) = 19,400. A cell
-    # at c = 20 weighs 4×, blocking within 14.5 cells (2.2 m).
-    vfh_threshold: float = 8800.0     # on h'_k (4.6), where a lone cell keeps l/(2l+1) =
-    #                                   5/11 of m: blocks within 7.9 cells (1.19 m)
+    # Thresholds (thesis silent): 0 means derived from the vehicle, the grid and the
+    # window (``planners.histogram.thresholds``): one just-confirmed cell must block its
+    # sectors from the stopping distance at v_max plus one planner period of flight plus
+    # r_obs (1.19 m with the defaults: τ_high = 19,414, τ_low = τ_high / 2, VFH 8,825).
+    vfh_threshold: float = 0.0        # on h'_k (4.6); 0 = derived
     # --- VFH+ (eq. 4.7–4.18)
     r_buffer_m: float = 0.15          # r_buffer of eq. 4.8
-    tau_low: float = 9700.0           # eq. 4.13, τ_high / 2: a lone c = 10 cell frees its
-    #                                   sectors again only beyond 12.65 cells (1.9 m)
-    tau_high: float = 19400.0         # eq. 4.13: a lone c = 10 cell blocks within 7.93
-    #                                   cells (1.19 m), see above
+    tau_low: float = 0.0              # eq. 4.13; 0 = derived (τ_high / 2)
+    tau_high: float = 0.0             # eq. 4.13; 0 = derived
     # --- costs (eq. 4.20, 4.22) and VFH* look-ahead (§4.2)
     mu1: float = 5.0
     mu2: float = 2.0
@@ -187,12 +186,16 @@ class PlannerConfig:
                                       f"got {self.smoothing_l!r}")
         _check(1 <= self.s_max <= self.n_sectors,
                f"planner.s_max must be in [1, n_sectors], got {self.s_max!r}")
-        _check(self.vfh_threshold > 0, "planner.vfh_threshold must be > 0")
+        _check(self.vfh_threshold >= 0, "planner.vfh_threshold must be >= 0 (0 = derived)")
         _check(self.r_buffer_m >= 0, f"planner.r_buffer_m must be >= 0, "
                                      f"got {self.r_buffer_m!r}")
-        _check(0 <= self.tau_low <= self.tau_high,
-               f"planner thresholds must satisfy 0 <= tau_low <= tau_high, got "
-               f"tau_low={self.tau_low!r}, tau_high={self.tau_high!r}")
+        _check(self.tau_low >= 0 and self.tau_high >= 0
+               and (self.tau_low <= self.tau_high or self.tau_high == 0),
+               f"planner thresholds must satisfy 0 <= tau_low <= tau_high (0 = derived), "
+               f"got tau_low={self.tau_low!r}, tau_high={self.tau_high!r}")
+        for name in ("mu1", "mu2", "mu3", "mu1_proj", "mu2_proj", "mu3_proj"):
+            _check(getattr(self, name) >= 0, f"planner.{name} must be >= 0 (a cost weight), "
+                                             f"got {getattr(self, name)!r}")
         _check(self.mu1 > self.mu2 + self.mu3,
                f"planner costs must be goal-oriented, mu1 > mu2 + mu3 (thesis §4.2), got "
                f"{self.mu1!r} <= {self.mu2!r} + {self.mu3!r}")
@@ -234,6 +237,9 @@ class SimConfig:
                    f"sim.{name} must be a positive number, got {value!r}")
         _check(self.planner_period_s >= self.physics_dt_s,
                "sim.planner_period_s must be >= sim.physics_dt_s")
+        _check(self.time_limit_s / self.physics_dt_s <= 1e8,
+               f"sim.time_limit_s / sim.physics_dt_s must be <= 1e8 ticks, got "
+               f"{self.time_limit_s!r} / {self.physics_dt_s!r}")
 
 
 GROUPS: dict[str, type] = {
@@ -352,7 +358,11 @@ class Config:
                 raise _unknown("config group", group, GROUPS)
             if key not in data[group]:
                 raise _unknown(f"key in group {group!r}", key, data[group])
-            data[group][key] = yaml.safe_load(raw)
+            try:
+                data[group][key] = yaml.safe_load(raw)
+            except yaml.YAMLError:
+                raise ConfigError(f"override {text!r}: the value {raw!r} is not a number, "
+                                  "boolean or word") from None
         return Config.from_dict(data)
 
 

@@ -108,7 +108,7 @@ def _paired(rows: list[dict], planners: list[str]) -> list[dict]:
             "a": a, "b": b, "both": sum(1 for x, y in pairs if x and y),
             "only_a": only_a, "only_b": only_b,
             "neither": sum(1 for x, y in pairs if not (x or y)),
-            "p_value": (round(float(binomtest(only_a, discordant).pvalue), 6)
+            "p_value": (float(f"{binomtest(only_a, discordant).pvalue:.3g}")
                         if discordant else 1.0),
         })
     return out

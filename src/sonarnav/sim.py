@@ -57,11 +57,6 @@ class Trace:
     decisions: list[tuple[float, Pose, Decision]] = field(default_factory=list)
     snapshots: list[tuple[float, np.ndarray]] = field(default_factory=list)
 
-    def pose_at(self, t_s: float) -> Pose:
-        """The recorded pose at the last tick not after ``t_s``."""
-        i = max(0, int(np.searchsorted(self.t, t_s, side="right")) - 1)
-        return Pose(self.x[i], self.y[i], self.yaw[i])
-
 
 @dataclass
 class Episode:

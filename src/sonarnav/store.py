@@ -115,6 +115,9 @@ class ResultStore:
             raise StoreError(f"results DB {self.path} does not exist")
         self.conn = sqlite3.connect(self.path)
         self.conn.row_factory = sqlite3.Row
+        if not create and not self._tables():
+            self.conn.close()
+            raise StoreError(f"results DB {self.path} is empty: no experiments to report")
         if not exists or not self._tables():
             with self.conn:
                 self.conn.executescript(_SCHEMA)

@@ -33,10 +33,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
-from sonarnav.geometry import TWO_PI, Pose, angle_diff, sector_delta, sector_width
+from sonarnav.config import ConfigError
+from sonarnav.geometry import Pose, angle_diff, sector_delta, sector_of, sector_width
 from sonarnav.planners.vff import window_offsets
 
 
@@ -50,6 +52,43 @@ def magnitude_constants(d_max: float) -> tuple[float, float]:
     b = 1.0
     a = 1.0 + b * d_max**2
     return a, b
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Histogram thresholds in magnitude units (eq. 4.4): VFH's single one on h'_k (4.6)
+    and VFH+'s τ_low / τ_high of the hysteresis (4.13)."""
+
+    vfh: float
+    low: float
+    high: float
+
+
+@lru_cache(maxsize=64)
+def thresholds(config) -> Thresholds:
+    """The thresholds of ``config.planner``; those left at 0 are derived.
+
+    The thesis gives none. Derived rule: one just-confirmed cell (c = the grid's
+    occupancy threshold) must block its sectors once it is nearer than
+    d_b = v_max²/(2 a_max) + v_max·T + r_obs (m) — the stopping distance at full speed,
+    plus one planner period T of flight, plus r_obs (4.8). With d_b in cells, eq. 4.4
+    gives τ_high = c²·max(a − b·d_b², 1); τ_low = τ_high / 2 (the cell frees its sectors
+    again a little farther out); VFH thresholds the smoothed h'_k, where a lone cell keeps
+    l/(2l+1) of its magnitude, so its threshold is τ_high·l/(2l+1).
+    """
+    p, v = config.planner, config.vehicle
+    r_obs = v.radius_m + p.r_buffer_m
+    reach_m = (v.max_speed_mps**2 / (2 * v.max_accel_mps2)
+               + v.max_speed_mps * config.sim.planner_period_s + r_obs)
+    a, b = magnitude_constants(p.d_max_cells)
+    d_cells = reach_m / config.grid.cell_m
+    high = p.tau_high or config.grid.threshold**2 * max(a - b * d_cells**2, 1.0)
+    low = p.tau_low or high / 2
+    vfh = p.vfh_threshold or high * p.smoothing_l / (2 * p.smoothing_l + 1)
+    if low > high:
+        raise ConfigError(f"planner.tau_low ({low:g}) must be <= tau_high ({high:g}, "
+                          "derived when 0)")
+    return Thresholds(vfh=vfh, low=low, high=high)
 
 
 def enlargement_angle(distance_m, r_obs: float):
@@ -132,7 +171,7 @@ class ActiveWindow:
         inside = (distance_cells > 0) & (distance_cells <= d_max)
         factor = np.where(inside, a - b * distance_cells**2, 0.0)      # eq. 4.4
         alpha = sector_width(n_sectors)
-        sector = np.mod(np.rint(np.mod(direction, TWO_PI) / alpha).astype(int), n_sectors)
+        sector = sector_of(direction, n_sectors)
         gamma = enlargement_angle(distance_m, r_obs)                   # eq. 4.9
         centres = np.arange(n_sectors) * alpha
         offset = np.abs(angle_diff(centres[None, :], direction.reshape(-1, 1)))

@@ -48,6 +48,7 @@ from sonarnav.planners.histogram import (
     obstacle_offsets,
     polar_density,
     smoothed_density,
+    thresholds,
 )
 
 
@@ -273,12 +274,13 @@ class VFHPlanner(HistogramPlanner):
         m = cell_magnitudes(window, grid.threshold, table)                # eq. 4.4
         density = polar_density(m, table)                                 # eq. 4.5
         smooth = smoothed_density(density, p.smoothing_l)                 # eq. 4.6
-        blocked = smooth > p.vfh_threshold
+        threshold = thresholds(self.config).vfh
+        blocked = smooth > threshold
         kt = target_sector(pose, goal, p.n_sectors)
         candidates = candidate_directions(~blocked, kt, p.s_max)
         costs = [(c, sector_delta(c, kt, p.n_sectors)) for c in candidates]
         chosen = min(costs, key=lambda item: item[1])[0] if costs else None
         details = {"density": density, "primary": smooth, "binary": blocked,
-                   "masked": blocked.copy(), "thresholds": (p.vfh_threshold,),
+                   "masked": blocked.copy(), "thresholds": (threshold,),
                    "magnitudes": m.astype(np.float32), "target_sector": kt}
         return Plan(chosen, costs, details)

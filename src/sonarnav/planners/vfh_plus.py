@@ -37,6 +37,7 @@ from sonarnav.planners.histogram import (
     masked_histogram,
     obstacle_offsets,
     primary_histogram,
+    thresholds,
     turn_limits,
 )
 from sonarnav.planners.vfh import HistogramPlanner, Plan, target_sector
@@ -84,7 +85,8 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     window = grid.window(pose.x, pose.y, p.window_cells)
     m = cell_magnitudes(window, grid.threshold, table)                   # eq. 4.4
     primary = primary_histogram(m, table)                                # eq. 4.10–4.12
-    binary = binary_histogram(primary, p.tau_low, p.tau_high, previous_binary)  # 4.13
+    tau = thresholds(config)
+    binary = binary_histogram(primary, tau.low, tau.high, previous_binary)     # 4.13
     r_t = turning_radius(speed, config.vehicle.max_yaw_rate)
     dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
     left, right = turn_limits(dx, dy, pose.yaw, r_t, table.r_obs)        # eq. 4.14–4.17
@@ -137,7 +139,8 @@ class VFHPlusPlanner(HistogramPlanner):
         previous = self.previous_sector(pose)
         costs = initial_cost(view.candidates, view.target_sector, pose.yaw, previous, p)
         candidates = [(c, float(g)) for c, g in zip(view.candidates, costs, strict=True)]
-        details = {**view.details(), "thresholds": (p.tau_low, p.tau_high)}
+        tau = thresholds(self.config)
+        details = {**view.details(), "thresholds": (tau.low, tau.high)}
         return self._choose(grid, table, pose, goal, view, candidates, previous, speed,
                             details)
 
