@@ -110,7 +110,12 @@ def draw_polar_density(ax, decision):
     label = "smoothed density h'_k (eq. 4.6)" if len(thresholds) == 1 else \
         "primary density H^p_k (eq. 4.10)"
     ax.set_ylabel(label)
-    ax.set_title("Polar obstacle density (fig. 4.3)")
+    title = "Polar obstacle density (fig. 4.3)"
+    if thresholds and h.max() > 4 * max(thresholds):
+        # near obstacles dwarf the thresholds: clip so the threshold lines stay readable
+        ax.set_ylim(0, 4 * max(thresholds))
+        title += "\n(bars clipped at 4 × the highest threshold)"
+    ax.set_title(title)
     return artists
 
 
