@@ -10,20 +10,13 @@ import pytest
 
 from sonarnav.cli import main
 
-TINY = """kind: demo
-description: a 6 m room with a box in the middle
-bounds: [0, 0, 6, 6]
-resolution_m: 0.05
-shapes:
-  - {type: rect, min: [2.6, 2.6], max: [3.4, 3.4]}
-"""
 FAST = ["--time-limit", "3", "--set", "sim.trapped_time_s=2"]
 
 
 @pytest.fixture
-def tasks_csv(tmp_path):
+def tasks_csv(tmp_path, tiny_world_yaml):
     (tmp_path / "maps").mkdir()
-    (tmp_path / "maps" / "tiny.yaml").write_text(TINY)
+    (tmp_path / "maps" / "tiny.yaml").write_text(tiny_world_yaml)
     path = tmp_path / "tasks.csv"
     path.write_text("world,start_x,start_y,start_yaw,goal_x,goal_y,level\n"
                     "maps/tiny.yaml,1,1,0,2.5,1.2,easy\n"

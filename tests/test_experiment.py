@@ -24,20 +24,13 @@ from sonarnav.report import summarize
 from sonarnav.store import TIMING_COLUMNS, ResultStore, StoreError
 from sonarnav.tasks import Task, TaskError
 
-TINY = """kind: demo
-description: a 6 m room with a box in the middle
-bounds: [0, 0, 6, 6]
-resolution_m: 0.05
-shapes:
-  - {type: rect, min: [2.6, 2.6], max: [3.4, 3.4]}
-"""
 FAST = Config().with_overrides(["sim.time_limit_s=3", "sim.trapped_time_s=2"])
 
 
 @pytest.fixture
-def tiny(tmp_path):
+def tiny(tmp_path, tiny_world_yaml):
     path = tmp_path / "tiny.yaml"
-    path.write_text(TINY)
+    path.write_text(tiny_world_yaml)
     return str(path)
 
 
@@ -92,9 +85,11 @@ def test_experiment_id_depends_on_seed_parameters_and_tasks_only(tiny):
                                                  config=slower).experiment_id
 
 
-def test_random_tasks_of_a_world_do_not_depend_on_the_other_worlds(tiny, tmp_path):
+def test_random_tasks_of_a_world_do_not_depend_on_the_other_worlds(tiny, tmp_path,
+                                                                    tiny_world_yaml):
     other = tmp_path / "other.yaml"
-    other.write_text(TINY.replace("[2.6, 2.6], max: [3.4, 3.4]", "[1.0, 1.0], max: [2.0, 2.0]"))
+    other.write_text(tiny_world_yaml.replace("[2.6, 2.6], max: [3.4, 3.4]",
+                                             "[1.0, 1.0], max: [2.0, 2.0]"))
     alone = random_experiment([tiny], ["vfh"], n_tasks=3, seed=1, config=FAST)
     both = random_experiment([str(other), tiny], ["vfh"], n_tasks=3, seed=1, config=FAST)
     assert both.tasks[3:] == alone.tasks
