@@ -80,6 +80,8 @@ def cmd_fly(args) -> int:
     from sonarnav.sim import run_episode
     from sonarnav.worlds import load_world
 
+    if args.inspect is not None and args.inspect < 0:
+        raise CliError(f"--inspect takes a decision number >= 0, got {args.inspect}")
     config = config_from_args(args)
     world = load_world(args.world)
     planner = make_planner(args.planner, config)
@@ -197,6 +199,15 @@ def cmd_worlds(args) -> int:
     return 0
 
 
+def _finite(value: float) -> float | None:
+    """``value``, or None where it is NaN (JSON has no NaN)."""
+    return None if math.isnan(value) else value
+
+
+def _nan(value: float | None) -> float:
+    return math.nan if value is None else value
+
+
 def cmd_survey(args) -> int:
     import numpy as np
 
@@ -212,23 +223,25 @@ def cmd_survey(args) -> int:
     for seed in range(args.seed, args.seed + args.seeds):
         episode, quality = survey(world, config, np.random.default_rng(seed))
         rows.append({"seed": seed, "outcome": episode.outcome,
-                     "precision": round(quality.precision, 4),
-                     "recall": round(quality.recall, 4), "marked_cells": quality.n_marked,
+                     "precision": _finite(round(quality.precision, 4)),
+                     "recall": _finite(round(quality.recall, 4)),
+                     "marked_cells": quality.n_marked,
                      "boundary_cells": quality.n_boundary})
         if seed == args.seed:
             figure = save_figure(flight_figure(episode, config, planner_name="survey route"),
                                  Path(args.out) / f"survey_{world.name}.png")
-    precision = float(np.mean([r["precision"] for r in rows]))
-    recall = float(np.mean([r["recall"] for r in rows]))
+    precision = _finite(float(np.nanmean([_nan(r["precision"]) for r in rows])))
+    recall = _finite(float(np.nanmean([_nan(r["recall"]) for r in rows])))
     if args.json:
         print(json.dumps({"world": world.name, "runs": rows, "precision_mean": precision,
                           "recall_mean": recall, "figure": str(figure)}))
         return 0
     for r in rows:
-        print(f"seed {r['seed']}: {r['outcome']}, precision {r['precision']:.3f}, "
-              f"recall {r['recall']:.3f} ({r['marked_cells']} cells marked, "
+        print(f"seed {r['seed']}: {r['outcome']}, precision {_nan(r['precision']):.3f}, "
+              f"recall {_nan(r['recall']):.3f} ({r['marked_cells']} cells marked, "
               f"{r['boundary_cells']} boundary cells within 3 m of the path)")
-    print(f"mean over {len(rows)} flights: precision {precision:.3f}, recall {recall:.3f}")
+    print(f"mean over {len(rows)} flights: precision {_nan(precision):.3f}, "
+          f"recall {_nan(recall):.3f}")
     print(f"wrote {figure}")
     return 0
 

@@ -221,8 +221,9 @@ def write_report(store, eid: str, out: Path) -> list[Path]:
     wall = sum(r["wall_s"] or 0.0 for r in rows)
     intro = (f"Experiment `{eid}` ({meta['description']}; sonarnav {meta['version']}): "
              f"seed {meta['seed']}, "
-             f"{meta['n_tasks']} tasks × {meta['runs']} run(s) × planners "
-             f"{', '.join(json.loads(meta['planners']))}; {len(rows)} episodes, "
+             f"{meta['n_tasks']} tasks × {1 + max(r['run'] for r in rows)} run(s) × "
+             f"planners {', '.join(sorted({r['planner'] for r in rows}))}; "
+             f"{len(rows)} episodes, "
              f"{wall / 60:.1f} min of episode compute time on {_machine()}. Parameters: "
              f"`{params.name}`.")
     report = out / "report.md"

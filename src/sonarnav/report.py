@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import shlex
 from collections import defaultdict
 from itertools import combinations
 
@@ -265,9 +266,9 @@ def _failures(rows: list[dict], limit: int) -> list[str]:
         what = r["message"] if r["outcome"] == "error" else f"after {r['time_s']:.1f} s"
         lines.append(
             f"* {display_name(r['planner'])} · {r['world']} · {r['task_id']} run {r['run']}: "
-            f"**{r['outcome']}** {what} — `sonarnav fly --world {r['world_source']} "
-            f"--planner {r['planner']} --start {r['start_x']:.10g} {r['start_y']:.10g} "
-            f"{math.degrees(r['start_yaw']):.10g} --goal {r['goal_x']:.10g} {r['goal_y']:.10g} "
+            f"**{r['outcome']}** {what} — `sonarnav fly --world {shlex.quote(r['world_source'])} "
+            f"--planner {r['planner']} --start {r['start_x']!r} {r['start_y']!r} "
+            f"{math.degrees(r['start_yaw']):.12g} --goal {r['goal_x']!r} {r['goal_y']!r} "
             f"--seed {r['seed']}{config}`")
     if len(failed) > len(shown):
         lines.append(f"* … and {len(failed) - len(shown)} more (see the CSV export)")
