@@ -72,7 +72,7 @@ def test_markdown_has_table_51_rows_thesis_columns_and_replays():
     assert "| course-a | 2/5 · 40 % [" in text
     assert "| **All** | 4/10 · 40 % [17–69 %] | 9/10 · 90 % [60–98 %] | 28/50" in text
     assert "**error** RuntimeError: boom" in text
-    assert ("sonarnav fly --world course-a --planner vfh --start 1 2 90 --goal 8 9 --seed 1"
+    assert ("sonarnav fly --world course-a --planner vfh --start 1.0 2.0 90 --goal 8.0 9.0 --seed 1"
             in text)
     assert display_name("vfh-plus") == "VFH+"
 
