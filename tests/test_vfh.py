@@ -26,7 +26,10 @@ XY = (CENTRE + 0.5) * RES             # its centre: 6.075 m
 
 
 def make_grid() -> CertaintyGrid:
-    return CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
+    """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
+    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
+    grid.counts[:] = 0
+    return grid
 
 
 def goal_at(bearing_deg: float, distance: float = 5.0) -> tuple[float, float]:
@@ -117,7 +120,7 @@ def test_vfh_plus_hysteresis_over_decisions_and_reset():
     pose, goal = Pose(XY, XY, 0.0), goal_at(0.0)
 
     def blocked_at(distance_cells):
-        grid.counts[CENTRE, CENTRE + 1:] = 9
+        grid.counts[CENTRE, CENTRE + 1:] = 0
         grid.counts[CENTRE, CENTRE + distance_cells] = 10
         return bool(planner.decide(grid, pose, goal).details["binary"][0])
 
@@ -263,3 +266,17 @@ def test_trapped_at_speed_brakes_before_turning():
     d = planner.decide(grid, Pose(XY + 0.1, XY, 0.0), goal)      # stopped: now turn
     assert d.details["escaping"] and d.command.heading == pytest.approx(math.pi)
     assert d.command.speed == 0.0
+
+
+def test_the_brake_stops_short_of_unexplored_cells_too():
+    # an unexplored cell (c = initial = 9, not an obstacle for the histograms) 5 cells
+    # (0.75 m) ahead: D = 0.75 − 0.27 − 0.15/√2 m; v = a·(√(T² + 2D/a) − T), a = 2.5,
+    # T = 0.2: 0.96 m/s
+    grid = make_grid()
+    grid.counts[CENTRE, CENTRE + 5] = 9
+    d = VFHPlusPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
+    reach = 0.27 + 0.15 / math.sqrt(2)
+    expected = 2.5 * (math.sqrt(0.04 + 2 * (0.75 - reach) / 2.5) - 0.2)
+    assert d.command.heading == 0.0 and d.command.speed == pytest.approx(expected)
+    off = VFHPlusPlanner(Config.from_dict({"planner": {"brake_unknown": False}}))
+    assert off.decide(grid, Pose(XY, XY, 0.0), goal_at(0.0)).command.speed == 1.524

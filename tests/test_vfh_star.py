@@ -28,7 +28,10 @@ V, W = 1.524, math.radians(60.0)
 
 
 def make_grid() -> CertaintyGrid:
-    return CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
+    """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
+    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
+    grid.counts[:] = 0
+    return grid
 
 
 def euler_step(pose: Pose, heading: float, d_s: float, dt: float = 1e-4):

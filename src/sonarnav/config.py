@@ -173,6 +173,8 @@ class PlannerConfig:
     brake_limit: bool = True          # fly no faster than lets the vehicle stop short of
     #                                   the first enlarged obstacle ahead (not in the
     #                                   thesis, whose vehicle had no acceleration limit)
+    brake_unknown: bool = True        # the brake also stops short of unexplored cells
+    #                                   (c >= grid.initial), not only occupied ones
     # --- VFF (eq. 4.1–4.3)
     vff_attraction: float = 1.0       # |F_a|
     vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)

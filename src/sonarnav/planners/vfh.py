@@ -213,7 +213,11 @@ class HistogramPlanner:
                                             v.max_yaw_rate))
         if self.config.planner.brake_limit:
             window = grid.window(pose.x, pose.y, table.size)
-            dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
+            # brake for every cell not yet declared free (c >= initial): the vehicle may
+            # plan through unexplored space (§3.2) but must be able to stop before it
+            limit = (grid.config.initial if self.config.planner.brake_unknown
+                     else grid.threshold)
+            dx, dy = obstacle_offsets(window, limit, table, pose, grid.geometry)
             reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = free_distance(dx, dy, heading, reach)
             speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,
