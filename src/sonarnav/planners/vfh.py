@@ -149,10 +149,13 @@ class HistogramPlanner:
     acceleration limit), and slow enough near the goal that it does not lie inside a
     turning circle (``goal_reach_speed``: at full speed a goal within 2·r_t = 2.9 m,
     off to one side, could only be orbited, never reached); or the stop-and-turn
-    manoeuvre when nothing is free. The brake
-    keeps the body radius plus half a cell diagonal from occupied cell centres; the wider
-    r_obs margin is the histogram's job (eq. 4.9), so the two never disagree into a hover
-    in a direction the histogram calls free.
+    manoeuvre when nothing is free. The brake keeps the body radius plus half a cell
+    diagonal from the centres of occupied cells and (``planner.brake_unknown``) of cells
+    not yet declared free: the thesis lets the vehicle plan through unexplored space,
+    cells starting just below the threshold (§3.2), but a vehicle that needs v·T + v²/2a
+    to stop must not outrun its sonars round a corner. The wider r_obs margin is the
+    histogram's job (eq. 4.9), so the two never disagree into a hover in a direction the
+    histogram calls free.
 
     State between decisions: the manoeuvre, the previous commanded direction and the
     previous pose (speed estimate); ``reset`` clears it.
