@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.world import Shape, World, WorldError, rasterise, read_shape_world
+from sonarnav.shapes import Shape, rasterise, read_shape_world
+from sonarnav.world import World, WorldError
 
 RES = 0.05
 

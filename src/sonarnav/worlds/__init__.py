@@ -26,13 +26,8 @@ import yaml
 
 from sonarnav.geometry import Pose
 from sonarnav.mapio import read_ascii_map, read_ros_map
-from sonarnav.world import (
-    DEFAULT_RESOLUTION_M,
-    World,
-    WorldError,
-    parse_shape_world,
-    read_shape_world,
-)
+from sonarnav.shapes import parse_shape_world, read_shape_world
+from sonarnav.world import DEFAULT_RESOLUTION_M, World, WorldError
 
 BUILTIN = ("fig3-1", "unstructured", "room", "three-walls", "close-quarters",
            "perpendicular-wall", "long-wall", "course-a", "course-b", "course-c", "course-d")
