@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from sonarnav.certainty import CertaintyGrid, MapQuality, map_quality
 from sonarnav.config import Config, GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
-from sonarnav.sonar import Beam, Reading
+from sonarnav.mapping.certainty import CertaintyGrid, MapQuality, map_quality
+from sonarnav.sensing.sonar import Beam, Reading
 
 # Small hand-drawn case: 0.1 m cells, sensor at the centre of cell (ix=0, iy=5),
 # pointing +x. Cell (i, 5 + j) has its centre at (0.1 i, 0.1 j) from the sensor.
@@ -152,7 +152,7 @@ def test_save_png_north_up(tmp_path):
 
 
 def test_save_ros_map_round_trip(tmp_path):
-    from sonarnav.mapio import read_ros_map
+    from sonarnav.world.mapio import read_ros_map
 
     geometry = GridGeometry(-1.5, 2.0, 0.15, 4, 3)
     grid = CertaintyGrid(geometry)

@@ -124,7 +124,7 @@ def test_fly_completes_on_every_built_in_world(capsys, tmp_path, world):
 
 
 def test_fly_saves_the_certainty_map(capsys, tmp_path):
-    from sonarnav.certainty import CertaintyGrid
+    from sonarnav.mapping.certainty import CertaintyGrid
 
     status, _, _ = run(capsys, "fly", "--world", "room", "--time-limit", "3",
                          "--save-map", "--json", "--out", str(tmp_path))

@@ -8,9 +8,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from sonarnav import planners
+from sonarnav import planning as planners
 from sonarnav.config import Config
-from sonarnav.experiment import (
+from sonarnav.evaluation.experiment import (
     ExperimentError,
     episode_seed,
     make_experiment,
@@ -18,11 +18,11 @@ from sonarnav.experiment import (
     random_experiment,
     run_experiment,
 )
+from sonarnav.evaluation.store import TIMING_COLUMNS, ResultStore, StoreError
+from sonarnav.evaluation.summary import summarize
+from sonarnav.evaluation.tasks import Task, TaskError
 from sonarnav.geometry import Pose
-from sonarnav.planners.base import Command, Decision
-from sonarnav.report import summarize
-from sonarnav.store import TIMING_COLUMNS, ResultStore, StoreError
-from sonarnav.tasks import Task, TaskError
+from sonarnav.planning.base import Command, Decision
 
 FAST = Config().with_overrides(["sim.time_limit_s=3", "sim.trapped_time_s=2"])
 

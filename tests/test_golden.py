@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from golden_episodes import CASES, PATH, fingerprint  # noqa: E402
+from golden_episodes import CASES, PATH, fingerprint
 
 GOLDEN = {(row["world"], row["planner"]): row
           for row in json.loads(PATH.read_text(encoding="utf-8"))}

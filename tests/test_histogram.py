@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from sonarnav.geometry import sector_delta
-from sonarnav.planners.histogram import (
+from sonarnav.planning.histogram import (
     ActiveWindow,
     binary_histogram,
     candidate_directions,

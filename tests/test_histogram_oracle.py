@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sonarnav.geometry import angle_diff
-from sonarnav.planners.histogram import (
+from sonarnav.planning.histogram import (
     ActiveWindow,
     cell_magnitudes,
     polar_density,
@@ -60,7 +60,7 @@ def test_vectorised_histograms_equal_the_loops(seed):
 
 def test_thresholds_are_derived_from_the_stopping_distance():
     from sonarnav.config import Config, ConfigError
-    from sonarnav.planners.histogram import thresholds
+    from sonarnav.planning.histogram import thresholds
 
     # d_b = 1.524²/(2·2.5) + 1.524·0.2 + 0.42 = 1.18931 m = 7.9288 cells of 0.15 m
     d_b = 1.524**2 / 5 + 1.524 * 0.2 + 0.42

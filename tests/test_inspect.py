@@ -5,11 +5,11 @@ from types import SimpleNamespace
 import matplotlib.pyplot as plt
 import pytest
 
-from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.planners import make_planner
-from sonarnav.planners.histogram import thresholds
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning import make_planner
+from sonarnav.planning.histogram import thresholds
 from sonarnav.plotting import inspect
 
 RES, CENTRE = 0.15, 40

@@ -5,7 +5,7 @@ import pytest
 from PIL import Image
 
 from sonarnav.geometry import GridGeometry
-from sonarnav.mapio import (
+from sonarnav.world.mapio import (
     occupancy_to_pixels,
     read_ascii_map,
     read_ros_map,

@@ -2,8 +2,8 @@ import math
 from types import SimpleNamespace
 
 from sonarnav.geometry import Pose
-from sonarnav.metrics import heading_reversals
-from sonarnav.planners import Command, Decision
+from sonarnav.planning import Command, Decision
+from sonarnav.sim.metrics import heading_reversals
 
 
 def trace_of(headings_deg, speed=1.0):

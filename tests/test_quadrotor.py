@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from sonarnav.config import VehicleConfig
-from sonarnav.planners.base import Command, cruise_speed
-from sonarnav.quadrotor import VehicleState, step_altitude, step_planar
+from sonarnav.planning.base import Command, cruise_speed
+from sonarnav.vehicle.quadrotor import VehicleState, step_altitude, step_planar
 
 V = VehicleConfig()
 

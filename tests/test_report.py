@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from sonarnav.report import display_name, markdown_report, summarize, wilson_interval
+from sonarnav.evaluation.summary import display_name, markdown_report, summarize, wilson_interval
 
 
 def test_wilson_interval_24_of_25_by_hand():

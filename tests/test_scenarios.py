@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from sonarnav.config import Config
-from sonarnav.metrics import heading_reversals
-from sonarnav.planners import make_planner
+from sonarnav.planning import make_planner
 from sonarnav.sim import run_episode
-from sonarnav.worlds import load_world
+from sonarnav.sim.metrics import heading_reversals
+from sonarnav.world import load_world
 
 SCENARIOS = ("unstructured", "room", "three-walls", "close-quarters", "perpendicular-wall",
              "long-wall")

@@ -5,7 +5,7 @@ import pytest
 
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.planners import Command, Decision, make_planner
+from sonarnav.planning import Command, Decision, make_planner
 from sonarnav.sim import EpisodeError, run_episode
 from sonarnav.world import World
 

@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
 from sonarnav.geometry import Pose
-from sonarnav.sonar import Beam, Reading, SonarArray, nearest_echo, noisy_range
+from sonarnav.sensing.sonar import Beam, Reading, SonarArray, nearest_echo, noisy_range
 
 BEAM = Beam.from_config(SonarConfig())
 TAN30 = math.tan(math.radians(30))

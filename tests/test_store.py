@@ -6,7 +6,7 @@ import sqlite3
 
 import pytest
 
-from sonarnav.store import (
+from sonarnav.evaluation.store import (
     COLUMN_NAMES,
     SCHEMA_VERSION,
     ResultStore,

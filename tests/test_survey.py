@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from sonarnav.config import Config
+from sonarnav.evaluation.survey import RouteFollower, survey
 from sonarnav.geometry import Pose
-from sonarnav.survey import RouteFollower, survey
-from sonarnav.worlds import load_world
+from sonarnav.world import load_world
 
 
 def test_route_follower_heads_at_the_current_waypoint_and_moves_on():

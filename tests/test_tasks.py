@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from sonarnav.config import Config
+from sonarnav.evaluation.tasks import (
+    FreeSpace,
+    TaskError,
+    read_tasks_csv,
+    sample_tasks,
+    world_label,
+)
 from sonarnav.geometry import GridGeometry
-from sonarnav.tasks import FreeSpace, TaskError, read_tasks_csv, sample_tasks, world_label
 from sonarnav.world import World
 
 HEADER = "world,start_x,start_y,start_yaw,goal_x,goal_y"

@@ -3,10 +3,10 @@ import math
 import numpy as np
 import pytest
 
-from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.planners.vff import VFFPlanner, repulsive_force
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning.vff import VFFPlanner, repulsive_force
 
 
 def test_repulsive_force_of_one_cell_eq_4_1():

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config, ConfigError, PlannerConfig
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.planners import (
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning import (
     REGISTRY,
     Command,
     VFHPlanner,
@@ -16,9 +16,9 @@ from sonarnav.planners import (
     VFHStarPlanner,
     make_planner,
 )
-from sonarnav.planners.histogram import free_distance
-from sonarnav.planners.vfh import goal_reach_speed, stopping_speed
-from sonarnav.planners.vfh_plus import initial_cost
+from sonarnav.planning.histogram import free_distance
+from sonarnav.planning.vfh import goal_reach_speed, stopping_speed
+from sonarnav.planning.vfh_plus import initial_cost
 
 RES = 0.15
 CENTRE = 40                           # the vehicle's cell (40, 40)

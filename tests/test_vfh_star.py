@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import GridGeometry, Pose, angle_diff, sector_width
-from sonarnav.planners import vfh_star
-from sonarnav.planners.vfh_plus import initial_cost
-from sonarnav.planners.vfh_star import (
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning import vfh_star
+from sonarnav.planning.vfh_plus import initial_cost
+from sonarnav.planning.vfh_star import (
     VFHStarPlanner,
     effective_direction,
     heuristic,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.shapes import Shape, rasterise, read_shape_world
 from sonarnav.world import World, WorldError
+from sonarnav.world.shapes import Shape, rasterise, read_shape_world
 
 RES = 0.05
 

@@ -9,8 +9,8 @@ import pytest
 from scipy import ndimage
 
 from sonarnav.geometry import GridGeometry
-from sonarnav.mapio import occupancy_to_pixels, write_ros_map
-from sonarnav.worlds import BUILTIN, list_worlds, load_world
+from sonarnav.world.builtin import BUILTIN, list_worlds, load_world
+from sonarnav.world.mapio import occupancy_to_pixels, write_ros_map
 
 VEHICLE_RADIUS_M = 0.27
 INFLATION_M = 0.3
@@ -48,7 +48,7 @@ def test_list_worlds_matches_the_files():
     infos = list_worlds()
     assert [i.name for i in infos] == list(BUILTIN)
     assert {i.name: i.kind for i in infos} == KINDS
-    shipped = {p.name[:-5] for p in resources.files("sonarnav.worlds").iterdir()
+    shipped = {p.name[:-5] for p in resources.files("sonarnav.world").joinpath("data").iterdir()
                if p.name.endswith(".yaml")}
     assert shipped == set(BUILTIN)
     for info in infos:

@@ -23,9 +23,9 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 _EXPORTS = {
     "Config": "sonarnav.config", "ConfigError": "sonarnav.config",
     "Pose": "sonarnav.geometry",
-    "make_planner": "sonarnav.planners", "planner_names": "sonarnav.planners",
+    "make_planner": "sonarnav.planning", "planner_names": "sonarnav.planning",
     "Episode": "sonarnav.sim", "Trace": "sonarnav.sim", "run_episode": "sonarnav.sim",
-    "list_worlds": "sonarnav.worlds", "load_world": "sonarnav.worlds",
+    "list_worlds": "sonarnav.world", "load_world": "sonarnav.world",
 }
 __all__ = [*sorted(_EXPORTS), "__version__"]
 

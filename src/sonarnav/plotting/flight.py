@@ -123,7 +123,7 @@ def _latest_readings(trace):
 
 def flight_figure(episode, config, *, planner_name: str = "", title: str | None = None):
     """Truth with path, latest beams and goal (left) beside the certainty map (right)."""
-    from sonarnav.sonar import Beam
+    from sonarnav.sensing.sonar import Beam
 
     trace = episode.trace
     if trace is None:

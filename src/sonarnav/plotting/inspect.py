@@ -27,7 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch, Wedge
 
 from sonarnav.geometry import sector_width
-from sonarnav.planners.histogram import turning_centres
+from sonarnav.planning.histogram import turning_centres
 
 FREE, BLOCKED, MASKED = "tab:green", "tab:red", "tab:orange"
 TARGET, CHOSEN, CANDIDATE = "tab:blue", "black", "tab:purple"

@@ -7,8 +7,8 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from sonarnav.evaluation.summary import display_name, world_order
 from sonarnav.plotting.flight import OUTCOME_COLOURS
-from sonarnav.report import display_name, world_order
 
 OUTCOME_LABELS = {"reached": "reached the goal", "collision": "collision",
                   "timeout": "time limit", "trapped": "trapped (no progress)",

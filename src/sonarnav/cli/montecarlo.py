@@ -110,8 +110,8 @@ def _run(experiment, db: Path, *, workers, dask, resume: bool, quiet: bool) -> N
     ``quiet``); the DB is untouched on bad input."""
     from tqdm import tqdm
 
-    from sonarnav.experiment import ExperimentError, open_executor, run_experiment
-    from sonarnav.store import ResultStore, StoreError, check_compatible
+    from sonarnav.evaluation.experiment import ExperimentError, open_executor, run_experiment
+    from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 
     eid = experiment.experiment_id
     if check_compatible(db):
@@ -156,10 +156,10 @@ def _summary_json(summary: dict, eid: str, db: Path) -> str:
 
 def cmd_montecarlo(args) -> int:
     from sonarnav.cli import config_from_args
-    from sonarnav.experiment import make_experiment, random_experiment
-    from sonarnav.report import success_table, summarize
-    from sonarnav.store import ResultStore
-    from sonarnav.tasks import read_tasks_csv
+    from sonarnav.evaluation.experiment import make_experiment, random_experiment
+    from sonarnav.evaluation.store import ResultStore
+    from sonarnav.evaluation.summary import success_table, summarize
+    from sonarnav.evaluation.tasks import read_tasks_csv
 
     _positive(args.runs, "--runs")
     _check_executor(args)
@@ -197,10 +197,10 @@ def write_report(store, eid: str, out: Path) -> list[Path]:
     experiment ``eid`` into ``out``; returns the paths written."""
     import yaml
 
+    from sonarnav.evaluation.summary import markdown_report, summarize, thesis_reference
     from sonarnav.plotting import save_figure
     from sonarnav.plotting.report import paths_figure, success_figure
-    from sonarnav.report import markdown_report, summarize, thesis_reference
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     out.mkdir(parents=True, exist_ok=True)
     rows = store.episodes(eid)
@@ -236,7 +236,7 @@ def write_report(store, eid: str, out: Path) -> list[Path]:
 
 
 def _pick_experiment(store, wanted: str | None) -> str:
-    from sonarnav.store import StoreError
+    from sonarnav.evaluation.store import StoreError
 
     ids = [e["experiment_id"] for e in store.experiments()]
     if not ids:
@@ -250,8 +250,8 @@ def _pick_experiment(store, wanted: str | None) -> str:
 
 
 def cmd_report(args) -> int:
-    from sonarnav.report import markdown_report, summarize
-    from sonarnav.store import ResultStore
+    from sonarnav.evaluation.store import ResultStore
+    from sonarnav.evaluation.summary import markdown_report, summarize
 
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
@@ -270,9 +270,9 @@ def cmd_report(args) -> int:
 
 def cmd_reproduce(args) -> int:
     from sonarnav.cli import config_from_args
-    from sonarnav.experiment import random_experiment
-    from sonarnav.report import success_table, summarize
-    from sonarnav.store import ResultStore
+    from sonarnav.evaluation.experiment import random_experiment
+    from sonarnav.evaluation.store import ResultStore
+    from sonarnav.evaluation.summary import success_table, summarize
 
     _positive(args.runs, "--runs")
     _check_executor(args)

@@ -13,24 +13,11 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
 from sonarnav.geometry import Pose, angle_diff
+from sonarnav.types import Command
 
 if TYPE_CHECKING:
-    from sonarnav.certainty import CertaintyGrid
     from sonarnav.config import Config
-
-
-@dataclass(frozen=True)
-class Command:
-    """What the vehicle should do until the next decision.
-
-    heading : desired yaw in the ``map`` frame (rad); the vehicle yaws towards it at no
-        more than its maximum yaw rate.
-    speed : desired forward speed (m/s), 0 to hover; the vehicle reaches it with its
-        acceleration limit.
-    """
-
-    heading: float
-    speed: float
+    from sonarnav.mapping.certainty import CertaintyGrid
 
 
 @dataclass
@@ -74,14 +61,14 @@ def cruise_speed(heading: float, yaw: float, max_speed: float) -> float:
 
 def planner_names() -> list[str]:
     """Canonical names of the registered planners."""
-    from sonarnav.planners import REGISTRY
+    from sonarnav.planning import REGISTRY
 
     return sorted(REGISTRY)
 
 
 def make_planner(name: str, config: Config) -> Planner:
     """Build the planner called ``name`` (aliases ``vfh+`` and ``vfh*`` accepted)."""
-    from sonarnav.planners import ALIASES, REGISTRY
+    from sonarnav.planning import ALIASES, REGISTRY
 
     key = ALIASES.get(name.lower(), name.lower())
     if key not in REGISTRY:

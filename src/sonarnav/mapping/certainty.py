@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
-from sonarnav.sonar import Beam
+from sonarnav.sensing.sonar import Beam
 
 # Pixel values of ``CertaintyGrid.to_image`` (thesis figure 3.2).
 OCCUPIED_PIXEL = 0
@@ -159,7 +159,7 @@ class CertaintyGrid:
         """Vote and de-vote the cells of one sonar reading (§3.1–3.2, module docstring).
 
         ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
-        rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.sonar.Reading`.
+        rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.sensing.sonar.Reading`.
         """
         r = float(reading.range_m)
         half = 0.5 * self.geometry.resolution
@@ -220,7 +220,7 @@ class CertaintyGrid:
         :meth:`counts_path` (``numpy.save``), so :meth:`load_ros_map` restores them exactly.
         Returns the YAML path.
         """
-        from sonarnav.mapio import write_ros_map
+        from sonarnav.world.mapio import write_ros_map
 
         pixels = np.rint(self.counts * (100.0 / self.config.c_max)).astype(np.uint8)
         path = write_ros_map(yaml_path, pixels, self.geometry, mode="raw")
@@ -235,7 +235,7 @@ class CertaintyGrid:
         The counts come from :meth:`counts_path` when that file exists; otherwise they
         are ``round(occupancy·c_max / 100)``, unknown (−1) cells reading ``initial``.
         """
-        from sonarnav.mapio import read_ros_map
+        from sonarnav.world.mapio import read_ros_map
 
         ros = read_ros_map(yaml_path)
         grid = cls(ros.geometry, config, beam)

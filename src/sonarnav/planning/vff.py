@@ -20,7 +20,7 @@ import numpy as np
 
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
-from sonarnav.planners.base import Command, Decision, cruise_speed
+from sonarnav.planning.base import Command, Decision, cruise_speed
 
 
 def window_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ Derived data, each built once on first use:
   ``obstacle_tree`` is a ``scipy.spatial.cKDTree`` over them.
 
 Shape worlds (YAML files of rectangles, circles, polygons and walls) are read by
-``sonarnav.shapes``.
+``sonarnav.world.shapes``.
 """
 
 

@@ -19,12 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sonarnav.certainty import CertaintyGrid
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
-from sonarnav.planners.base import Command, Decision, Planner
-from sonarnav.quadrotor import VehicleState, step_altitude, step_planar
-from sonarnav.sonar import Reading, SonarArray
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning.base import Command, Decision, Planner
+from sonarnav.sensing.sonar import Reading, SonarArray
+from sonarnav.vehicle.quadrotor import VehicleState, step_altitude, step_planar
 
 OUTCOMES = ("reached", "collision", "timeout", "trapped", "error")
 

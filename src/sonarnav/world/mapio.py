@@ -40,7 +40,7 @@ import yaml
 from PIL import Image, UnidentifiedImageError
 
 from sonarnav.geometry import GridGeometry
-from sonarnav.world import WorldError
+from sonarnav.world.truth import WorldError
 
 MODES = ("trinary", "scale", "raw")
 IMAGE_FORMATS = ("pgm", "png")

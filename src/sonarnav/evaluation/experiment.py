@@ -42,7 +42,7 @@ from functools import lru_cache
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
+from sonarnav.evaluation.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
 
 TASK_STREAM, EPISODE_STREAM = 0, 1
 PATH_SAMPLE_S = 0.2  # recorded paths keep one pose every 0.2 s
@@ -73,7 +73,7 @@ def task_rng(seed: int, world: str) -> np.random.Generator:
 @lru_cache(maxsize=8)
 def _world(source: str):
     """Load a world once per process (worlds are read-only during episodes)."""
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     return load_world(source)
 
@@ -134,7 +134,7 @@ class Experiment:
 
 def canonical_planners(names: Sequence[str], config: Config) -> list[str]:
     """Canonical planner names (aliases resolved); unknown names raise ``ValueError``."""
-    from sonarnav.planners import make_planner
+    from sonarnav.planning import make_planner
 
     out: list[str] = []
     for name in names:
@@ -208,7 +208,7 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
     Any exception of the world, planner or simulation is caught and recorded as outcome
     ``"error"`` with its message, so one failing episode never loses the others.
     """
-    from sonarnav.planners import make_planner
+    from sonarnav.planning import make_planner
     from sonarnav.sim import run_episode
 
     task = spec.task
@@ -266,7 +266,7 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         Called with each stored row (e.g. to advance a progress bar). An exception it
         raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
     """
-    from sonarnav.store import StoreError
+    from sonarnav.evaluation.store import StoreError
 
     eid = experiment.experiment_id
     done = store.finished(eid)

@@ -39,8 +39,8 @@ from sonarnav.geometry import (
     sector_width,
     wrap_angle,
 )
-from sonarnav.planners.base import Command, Decision, cruise_speed
-from sonarnav.planners.histogram import (
+from sonarnav.planning.base import Command, Decision, cruise_speed
+from sonarnav.planning.histogram import (
     ActiveWindow,
     candidate_directions,
     cell_magnitudes,

@@ -76,9 +76,9 @@ def _start_goal(args, world):
 def cmd_fly(args) -> int:
     import numpy as np
 
-    from sonarnav.planners import make_planner
+    from sonarnav.planning import make_planner
     from sonarnav.sim import run_episode
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     if args.inspect is not None and args.inspect < 0:
         raise CliError(f"--inspect takes a decision number >= 0, got {args.inspect}")
@@ -132,10 +132,10 @@ def cmd_fly(args) -> int:
 def cmd_compare(args) -> int:
     import numpy as np
 
-    from sonarnav.planners import make_planner
+    from sonarnav.planning import make_planner
     from sonarnav.plotting import comparison_figure, save_figure
     from sonarnav.sim import run_episode
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     config = config_from_args(args)
     world = load_world(args.world)
@@ -171,7 +171,7 @@ def _inspect(episode, step: int, out: Path, world_name: str, planner_name: str):
 
 
 def cmd_worlds(args) -> int:
-    from sonarnav.worlds import list_worlds, load_world
+    from sonarnav.world import list_worlds, load_world
 
     if args.show:
         from sonarnav.plotting import save_figure, world_figure
@@ -211,9 +211,9 @@ def _nan(value: float | None) -> float:
 def cmd_survey(args) -> int:
     import numpy as np
 
+    from sonarnav.evaluation.survey import survey
     from sonarnav.plotting import flight_figure, save_figure
-    from sonarnav.survey import survey
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     if args.seeds < 1:
         raise CliError(f"--seeds must be at least 1, got {args.seeds}")
@@ -249,7 +249,7 @@ def cmd_survey(args) -> int:
 def cmd_bench(args) -> int:
     from tqdm import tqdm
 
-    from sonarnav.bench import format_report, run_benchmarks
+    from sonarnav.evaluation.bench import format_report, run_benchmarks
 
     if args.repeat < 1:
         raise CliError(f"--repeat must be at least 1, got {args.repeat}")
@@ -335,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_config_options(bench)
     bench.set_defaults(func=cmd_bench)
 
-    from sonarnav import cli_montecarlo
+    from sonarnav.cli import montecarlo as cli_montecarlo
 
     cli_montecarlo.add_commands(sub, _add_config_options)
     return parser

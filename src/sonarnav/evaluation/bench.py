@@ -49,9 +49,9 @@ def measure(name: str, fn: Callable[[], object], repeats: int, note: str = "") -
 
 def _mapped_state(world_name: str, config, seconds: float, seed: int):
     """Fly VFH* for ``seconds`` to build a realistic certainty map; return grid and poses."""
-    from sonarnav.planners import make_planner
+    from sonarnav.planning import make_planner
     from sonarnav.sim import run_episode
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     world = load_world(world_name)
     cfg = config.with_overrides([f"sim.time_limit_s={seconds}"])
@@ -64,10 +64,10 @@ def _mapped_state(world_name: str, config, seconds: float, seed: int):
 def run_benchmarks(repeats: int = 20, config=None, progress=None) -> dict:
     """Run every benchmark; returns a JSON-friendly dict of medians and ratios."""
     from sonarnav.config import Config
-    from sonarnav.planners import make_planner, planner_names
+    from sonarnav.planning import make_planner, planner_names
+    from sonarnav.sensing.sonar import Beam, Reading, nearest_echo
     from sonarnav.sim import run_episode
-    from sonarnav.sonar import Beam, Reading, nearest_echo
-    from sonarnav.worlds import load_world
+    from sonarnav.world import load_world
 
     config = config or Config()
     step = progress or (lambda _name: None)

@@ -39,7 +39,7 @@ import numpy as np
 
 from sonarnav.config import ConfigError
 from sonarnav.geometry import Pose, angle_diff, sector_delta, sector_of, sector_width
-from sonarnav.planners.vff import window_offsets
+from sonarnav.planning.vff import window_offsets
 
 
 def magnitude_constants(d_max: float) -> tuple[float, float]:

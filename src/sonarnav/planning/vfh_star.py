@@ -41,9 +41,9 @@ import numpy as np
 
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import Pose, angle_diff, sector_angle, sector_delta, sector_width
-from sonarnav.planners.histogram import ActiveWindow, free_distance, obstacle_offsets
-from sonarnav.planners.vfh import Plan, target_sector
-from sonarnav.planners.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
+from sonarnav.planning.histogram import ActiveWindow, free_distance, obstacle_offsets
+from sonarnav.planning.vfh import Plan, target_sector
+from sonarnav.planning.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
 
 
 def step_length(p: PlannerConfig, table: ActiveWindow) -> float:

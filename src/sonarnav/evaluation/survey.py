@@ -10,10 +10,10 @@ import time
 
 import numpy as np
 
-from sonarnav.certainty import MapQuality, map_quality
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
-from sonarnav.planners.base import Command, Decision, cruise_speed
+from sonarnav.mapping.certainty import MapQuality, map_quality
+from sonarnav.planning.base import Command, Decision, cruise_speed
 from sonarnav.sim import Episode, run_episode
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import Pose, sector_delta, sector_width
-from sonarnav.planners.histogram import (
+from sonarnav.planning.histogram import (
     ActiveWindow,
     binary_histogram,
     candidate_directions,
@@ -40,7 +40,7 @@ from sonarnav.planners.histogram import (
     thresholds,
     turn_limits,
 )
-from sonarnav.planners.vfh import HistogramPlanner, Plan, target_sector
+from sonarnav.planning.vfh import HistogramPlanner, Plan, target_sector
 
 
 def turning_radius(speed: float, max_yaw_rate: float) -> float:

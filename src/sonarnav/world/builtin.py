@@ -25,9 +25,9 @@ from pathlib import Path
 import yaml
 
 from sonarnav.geometry import Pose
-from sonarnav.mapio import read_ascii_map, read_ros_map
-from sonarnav.shapes import parse_shape_world, read_shape_world
-from sonarnav.world import DEFAULT_RESOLUTION_M, World, WorldError
+from sonarnav.world.mapio import read_ascii_map, read_ros_map
+from sonarnav.world.shapes import parse_shape_world, read_shape_world
+from sonarnav.world.truth import DEFAULT_RESOLUTION_M, World, WorldError
 
 BUILTIN = ("fig3-1", "unstructured", "room", "three-walls", "close-quarters",
            "perpendicular-wall", "long-wall", "course-a", "course-b", "course-c", "course-d")
@@ -50,7 +50,7 @@ def builtin_path(name: str) -> Path:
     """Path of the data file of the built-in world ``name``."""
     if name not in BUILTIN:
         raise ValueError(f"unknown built-in world {name!r} (accepted: {', '.join(BUILTIN)})")
-    return Path(str(resources.files(__name__).joinpath(f"{name}.yaml")))
+    return Path(str(resources.files(__package__).joinpath("data", f"{name}.yaml")))
 
 
 def list_worlds() -> list[WorldInfo]:

@@ -4,11 +4,11 @@
 maps accepted spellings (``vfh+``, ``vfh*``) to canonical names.
 """
 
-from sonarnav.planners.base import Command, Decision, Planner, make_planner, planner_names
-from sonarnav.planners.vff import VFFPlanner
-from sonarnav.planners.vfh import VFHPlanner
-from sonarnav.planners.vfh_plus import VFHPlusPlanner
-from sonarnav.planners.vfh_star import VFHStarPlanner
+from sonarnav.planning.base import Command, Decision, Planner, make_planner, planner_names
+from sonarnav.planning.vff import VFFPlanner
+from sonarnav.planning.vfh import VFHPlanner
+from sonarnav.planning.vfh_plus import VFHPlusPlanner
+from sonarnav.planning.vfh_star import VFHStarPlanner
 
 REGISTRY = {
     "vff": VFFPlanner,

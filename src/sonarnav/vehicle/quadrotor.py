@@ -10,28 +10,12 @@ gust; the altitude error is recorded in the trace.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from sonarnav.config import VehicleConfig
-from sonarnav.geometry import Pose, angle_diff, wrap_angle
-from sonarnav.planners.base import Command
-
-
-@dataclass(frozen=True)
-class VehicleState:
-    """Planar pose (m, rad), forward speed (m/s) and altitude (m)."""
-
-    x: float
-    y: float
-    yaw: float
-    speed: float = 0.0
-    altitude: float = 0.0
-
-    @property
-    def pose(self) -> Pose:
-        return Pose(self.x, self.y, self.yaw)
+from sonarnav.geometry import angle_diff, wrap_angle
+from sonarnav.types import Command, VehicleState
 
 
 def step_planar(state: VehicleState, command: Command, dt: float,

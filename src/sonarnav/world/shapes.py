@@ -36,8 +36,8 @@ import numpy as np
 import yaml
 
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.world import DEFAULT_RESOLUTION_M, KINDS, World, WorldError, point_xy
-from sonarnav.world import EDGE_TOLERANCE_M as EPS
+from sonarnav.world.truth import DEFAULT_RESOLUTION_M, KINDS, World, WorldError, point_xy
+from sonarnav.world.truth import EDGE_TOLERANCE_M as EPS
 
 _WORLD_KEYS = ("name", "kind", "description", "bounds", "resolution_m", "start", "goal",
                "route", "shapes")

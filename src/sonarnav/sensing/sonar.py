@@ -21,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
 from sonarnav.geometry import Pose, wrap_angle
+from sonarnav.types import Reading
 
 
 @dataclass(frozen=True)
@@ -147,25 +148,6 @@ def nearest_echo(tree_or_points, x: float, y: float, heading: float, beam: Beam)
     if not mask.any():
         return math.inf
     return float(rho[mask].min())
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One sonar measurement.
-
-    ``t_s`` time (s); ``sonar`` "forward" or "pan"; ``x``, ``y`` sensor position (m) and
-    ``heading`` beam axis (rad), ``map`` frame; ``range_m`` the reported range (m,
-    ``math.nan`` = no return); ``true_range_m`` the noise-free nearest echo (m, ``inf``
-    when nothing is in range).
-    """
-
-    t_s: float
-    sonar: str
-    x: float
-    y: float
-    heading: float
-    range_m: float
-    true_range_m: float
 
 
 def _quantise_clamp(r: float, config: SonarConfig) -> float:

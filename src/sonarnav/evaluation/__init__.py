@@ -1,0 +1,2 @@
+"""Evaluation: tasks, Monte Carlo experiments and executors, the results store, summaries,
+the mapping survey and the benchmarks."""

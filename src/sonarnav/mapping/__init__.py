@@ -1,0 +1,1 @@
+"""Mapping: the certainty grid of chapter 3 (voting and de-voting) and map quality."""

@@ -1,0 +1,1 @@
+"""The vehicle: quadrotor kinematics at constant altitude and the altitude hold."""
