@@ -36,8 +36,8 @@ def fingerprint(world_name: str, planner_name: str) -> dict:
     episode = run_episode(load_world(world_name), make_planner(planner_name, config),
                           config, np.random.default_rng(SEED))
     trace = episode.trace
-    headings = np.array([d.command.heading for _, _, d in trace.decisions])
-    speeds = np.array([d.command.speed for _, _, d in trace.decisions])
+    headings = np.array([d.decision.command.heading for d in trace.decisions])
+    speeds = np.array([d.decision.command.speed for d in trace.decisions])
     ranges = np.array([r.range_m for r in trace.readings])
     return {
         "world": world_name, "planner": planner_name, "outcome": episode.outcome,

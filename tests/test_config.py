@@ -3,6 +3,7 @@ import math
 import pytest
 
 from sonarnav.config import Config, ConfigError, preset
+from sonarnav.planning.histogram import d_max_cells
 
 
 def test_thesis_preset_derived_values():
@@ -13,7 +14,7 @@ def test_thesis_preset_derived_values():
     assert c.vehicle.turn_radius_m == pytest.approx(1.524 * 3 / math.pi)
     # 30° half-angle reaches 2 ft width at 1 ft / tan 30°
     assert c.sonar.cone_length_m == pytest.approx(0.3048 / math.tan(math.radians(30)))
-    assert c.planner.d_max_cells == 16
+    assert d_max_cells(c.planner.window_cells) == 16
 
 
 def test_unknown_keys_are_rejected_with_a_suggestion():
@@ -51,3 +52,15 @@ def test_config_file_errors_name_the_file(tmp_path):
     bad.write_text("planner: [1, 2\n")
     with pytest.raises(ConfigError, match="bad.yaml"):
         Config.load(bad)
+
+
+def test_periods_must_be_whole_physics_ticks():
+    # the EZ4's 49 ms is not a whole number of 10 ms ticks: refused, not rounded
+    with pytest.raises(ConfigError, match=r"sonar.period_s \(0.049 s\) must be a whole "
+                                          r"number of physics ticks.*e\.g\. 0\.05 s"):
+        Config().with_overrides(["sonar.period_s=0.049"])
+    with pytest.raises(ConfigError, match=r"sim.planner_period_s \(0.205 s\)"):
+        Config().with_overrides(["sim.planner_period_s=0.205"])
+    fine = Config().with_overrides(["sonar.period_s=0.049", "sim.physics_dt_s=0.007",
+                                    "sim.planner_period_s=0.203"])
+    assert fine.sonar.period_s == 0.049

@@ -22,7 +22,8 @@ from sonarnav.evaluation.store import TIMING_COLUMNS, ResultStore, StoreError
 from sonarnav.evaluation.summary import summarize
 from sonarnav.evaluation.tasks import Task, TaskError
 from sonarnav.geometry import Pose
-from sonarnav.planning.base import Command, Decision
+from sonarnav.planning.base import Decision
+from sonarnav.types import Command
 
 FAST = Config().with_overrides(["sim.time_limit_s=3", "sim.trapped_time_s=2"])
 
@@ -158,10 +159,10 @@ class _Boom:
     def __init__(self, config):
         self.calls = 0
 
-    def reset(self):
+    def reset(self, rng):
         self.calls = 0
 
-    def decide(self, grid, pose, goal):
+    def decide(self, observation):
         self.calls += 1
         if self.calls == 3:
             raise RuntimeError("histogram exploded")
@@ -173,12 +174,22 @@ class _Crash(_Boom):
 
     name = "crash"
 
-    def decide(self, grid, pose, goal):
+    def decide(self, observation):
         os._exit(3)
 
 
-def test_planner_exception_is_recorded_as_error_and_others_kept(tiny, tmp_path, monkeypatch):
-    monkeypatch.setitem(planners.REGISTRY, "boom", _Boom)
+@pytest.fixture
+def failing_planners():
+    """``boom`` and ``crash`` registered for one test."""
+    planners.register("boom")(_Boom)
+    planners.register("crash")(_Crash)
+    yield
+    planners.unregister("boom")
+    planners.unregister("crash")
+
+
+@pytest.mark.usefixtures("failing_planners")
+def test_planner_exception_is_recorded_as_error_and_others_kept(tiny, tmp_path):
     experiment = make_experiment(_tasks(tiny), ["vfh", "boom"], seed=5, config=FAST)
     rows, _ = _run(experiment, tmp_path / "r.db")
     errors = [r for r in rows if r["planner"] == "boom"]
@@ -188,8 +199,8 @@ def test_planner_exception_is_recorded_as_error_and_others_kept(tiny, tmp_path, 
     assert [r["outcome"] != "error" for r in rows if r["planner"] == "vfh"] == [True, True]
 
 
-def test_a_killed_worker_stops_the_run_keeping_finished_rows(tiny, tmp_path, monkeypatch):
-    monkeypatch.setitem(planners.REGISTRY, "crash", _Crash)
+@pytest.mark.usefixtures("failing_planners")
+def test_a_killed_worker_stops_the_run_keeping_finished_rows(tiny, tmp_path):
     experiment = make_experiment(_tasks(tiny)[:1], ["vfh"], seed=5, config=FAST)
     with ResultStore(tmp_path / "r.db") as store:
         run_experiment(experiment, store)

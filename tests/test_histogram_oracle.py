@@ -65,14 +65,14 @@ def test_thresholds_are_derived_from_the_stopping_distance():
     # d_b = 1.524²/(2·2.5) + 1.524·0.2 + 0.42 = 1.18931 m = 7.9288 cells of 0.15 m
     d_b = 1.524**2 / 5 + 1.524 * 0.2 + 0.42
     high = 10**2 * (257 - (d_b / 0.15) ** 2)
-    tau = thresholds(Config())
+    tau = thresholds(Config(), 0.2)
     assert tau.high == pytest.approx(high) and tau.high == pytest.approx(19413.46, abs=0.01)
     assert tau.low == pytest.approx(high / 2)
     assert tau.vfh == pytest.approx(high * 5 / 11)
     # a smaller window lowers a (a = 1 + d_max²), and the thresholds follow
-    small = thresholds(Config().with_overrides(["planner.window_cells=21"]))
+    small = thresholds(Config().with_overrides(["planner.window_cells=21"]), 0.2)
     assert small.high == pytest.approx(100 * (101 - (d_b / 0.15) ** 2))
     # explicit values win; an explicit τ_low above the derived τ_high is refused
-    assert thresholds(Config().with_overrides(["planner.tau_high=5000"])).low == 2500
+    assert thresholds(Config().with_overrides(["planner.tau_high=5000"]), 0.2).low == 2500
     with pytest.raises(ConfigError, match="tau_low"):
-        thresholds(Config().with_overrides(["planner.tau_low=30000"]))
+        thresholds(Config().with_overrides(["planner.tau_low=30000"]), 0.2)

@@ -5,12 +5,14 @@ from types import SimpleNamespace
 import matplotlib.pyplot as plt
 import pytest
 
+from helpers import observe
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import make_planner
 from sonarnav.planning.histogram import thresholds
 from sonarnav.plotting import inspect
+from sonarnav.sim.recorders import DecisionRecord, Snapshot
 
 RES, CENTRE = 0.15, 40
 XY = (CENTRE + 0.5) * RES
@@ -25,8 +27,8 @@ def decision_for(name: str, *, wall: bool = True, left_cell: bool = False,
         grid.counts[CENTRE + 6, CENTRE - 2] = 20                 # inside the left circle
     cfg = Config.from_dict({"planner": {"always_search": search}})
     planner = make_planner(name, cfg)
-    planner.decide(grid, Pose(XY - 0.3, XY, 0.0), (XY + 6.0, XY))
-    return planner.decide(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY)), grid
+    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), (XY + 6.0, XY)))
+    return planner.decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))), grid
 
 
 @pytest.mark.parametrize("name", ["vfh", "vfh-plus", "vfh-star"])
@@ -47,20 +49,20 @@ def test_inspection_figure_has_the_six_panels(name, tmp_path):
 
 def test_draw_functions_return_their_artists():
     decision, _ = decision_for("vfh-star", wall=False, left_cell=True)
-    assert decision.searched and decision.details["limits"][0] < 3.14
+    assert decision.searched and decision.record.histograms.limits[0] < 3.14
     fig = plt.figure()
     ax = fig.add_subplot(1, 2, 1)
     polar = fig.add_subplot(1, 2, 2, projection="polar")
-    n_candidates = len(decision.details["candidates"])
+    n_candidates = len(decision.record.candidates)
     rose = inspect.draw_sector_rose(polar, decision)
     assert len(rose) == 1 + n_candidates + 3           # bars, candidates, target, chosen, yaw
     density = inspect.draw_polar_density(ax, decision)
     assert len(density[0]) == 72                       # one bar per sector
-    tau = thresholds(Config())
+    tau = thresholds(Config(), 0.2)
     assert [a.get_label() for a in density[1:3]] == [f"τ_low = {tau.low:g}",
                                                      f"τ_high = {tau.high:g}"]
     tree = inspect.draw_search_tree(ax, decision)
-    assert len(tree) >= len(decision.details["tree"]) - 1
+    assert len(tree) >= len(decision.record.search.tree) - 1
     circles = inspect.draw_turning_circles(ax, decision)
     labels = [a.get_label() for a in circles]
     assert "φ_l (left limit)" in labels and "φ_r (right limit)" not in labels
@@ -77,8 +79,9 @@ def test_tree_panel_without_a_search_says_so():
 
 def test_inspect_episode_checks_its_arguments(tmp_path):
     decision, grid = decision_for("vfh-plus")
-    trace = SimpleNamespace(decisions=[(0.0, decision.details["pose"], decision)],
-                            snapshots=[(0.0, grid.counts.copy())])
+    trace = SimpleNamespace(decisions=[DecisionRecord(0.0, decision.record.pose, decision,
+                                                      1e-3)],
+                            snapshots=[Snapshot(0.0, grid.counts.copy())])
     episode = SimpleNamespace(trace=trace, grid=grid)
     with pytest.raises(ValueError, match=r"step must be in \[0, 0\]"):
         inspect.inspect_episode(episode, 3, tmp_path / "x.png")

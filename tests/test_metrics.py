@@ -2,14 +2,17 @@ import math
 from types import SimpleNamespace
 
 from sonarnav.geometry import Pose
-from sonarnav.planning import Command, Decision
+from sonarnav.planning import Decision
 from sonarnav.sim.metrics import heading_reversals
+from sonarnav.sim.recorders import DecisionRecord
+from sonarnav.types import Command
 
 
 def trace_of(headings_deg, speed=1.0):
     """A trace whose decisions sit at the origin with the goal due north."""
-    decisions = [(0.2 * i, Pose(0.0, 0.0, math.pi / 2),
-                  Decision(Command(math.radians(h), speed))) for i, h in enumerate(headings_deg)]
+    decisions = [DecisionRecord(0.2 * i, Pose(0.0, 0.0, math.pi / 2),
+                                Decision(Command(math.radians(h), speed)), 0.0)
+                 for i, h in enumerate(headings_deg)]
     return SimpleNamespace(goal=(0.0, 10.0), decisions=decisions)
 
 

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from sonarnav.config import VehicleConfig
-from sonarnav.planning.base import Command, cruise_speed
+from sonarnav.planning.base import cruise_speed
+from sonarnav.types import Command
 from sonarnav.vehicle.quadrotor import VehicleState, step_altitude, step_planar
 
 V = VehicleConfig()

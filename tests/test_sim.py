@@ -5,8 +5,9 @@ import pytest
 
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.planning import Command, Decision, make_planner
+from sonarnav.planning import Decision, make_planner
 from sonarnav.sim import EpisodeError, run_episode
+from sonarnav.types import Command
 from sonarnav.world import World
 
 
@@ -45,7 +46,7 @@ def test_a_thin_wall_is_not_jumped_by_a_fast_small_disc():
     # 0.15 m per 0.1 s tick would pass it if only the tick end points were checked
     world = box_world(walls=[(5.99, 0.0, 6.04, 6.0)])
     cfg = config().with_overrides(["planner.vff_repulsion=0", "sim.physics_dt_s=0.1",
-                                   "vehicle.radius_m=0.01"])
+                                   "sonar.period_s=0.1", "vehicle.radius_m=0.01"])
     ep = run_episode(world, make_planner("vff", cfg), cfg, np.random.default_rng(1),
                      start=Pose(1.0, 3.0, 0.0), goal=(11.0, 3.0))
     assert ep.outcome == "collision" and ep.collided
@@ -78,12 +79,12 @@ class Hover:
 
     name = "hover"
 
-    def reset(self):
+    def reset(self, rng):
         self.calls = 0
 
-    def decide(self, grid, pose, goal):
+    def decide(self, observation):
         self.calls += 1
-        return Decision(Command(heading=pose.yaw, speed=0.0), trapped=True)
+        return Decision(Command(heading=observation.pose.yaw, speed=0.0), trapped=True)
 
 
 def test_no_progress_ends_as_trapped_and_time_limit_as_timeout():

@@ -213,4 +213,4 @@ def test_read_altitude_quantised_and_noisy():
     noisy = SonarArray(SonarConfig(noise_frac=0.05))
     values = {noisy.read_altitude(1.0, rng) for _ in range(50)}
     assert len(values) > 3
-    assert SonarArray().period_s == 0.049
+    assert SonarArray().period_s == 0.05

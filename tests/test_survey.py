@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from helpers import observe
 from sonarnav.config import Config
 from sonarnav.evaluation.survey import RouteFollower, survey
 from sonarnav.geometry import Pose
@@ -12,12 +13,12 @@ from sonarnav.world import load_world
 def test_route_follower_heads_at_the_current_waypoint_and_moves_on():
     follower = RouteFollower([(1.0, 0.0), (1.0, 5.0)], Config())
     follower.reset()
-    first = follower.decide(None, Pose(0.0, 0.0, 0.0), None)
+    first = follower.decide(observe(None, Pose(0.0, 0.0, 0.0), None))
     assert first.command.heading == pytest.approx(0.0)
     assert first.command.speed == pytest.approx(Config().vehicle.max_speed_mps)
     # within reach of waypoint 0: head for waypoint 1, due north, a 90° turn → hover
-    second = follower.decide(None, Pose(0.8, 0.0, 0.0), None)
-    assert second.details["waypoint"] == 1
+    second = follower.decide(observe(None, Pose(0.8, 0.0, 0.0), None))
+    assert second.record == 1                  # the waypoint index
     assert second.command.heading == pytest.approx(math.atan2(5.0, 0.2))
     assert second.command.speed == pytest.approx(
         Config().vehicle.max_speed_mps * math.cos(math.atan2(5.0, 0.2)))

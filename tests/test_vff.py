@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from helpers import observe
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -31,10 +32,10 @@ def test_vff_heading_is_the_resultant_eq_4_3():
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, 0.15, 60, 60))
     config = Config()
     pose = Pose(4.575, 4.575, 0.0)                            # centre of cell (30, 30)
-    decision = VFFPlanner(config).decide(grid, pose, (4.575, 8.0))
+    decision = VFFPlanner(config).decide(observe(grid, pose, (4.575, 8.0)))
     assert decision.command.heading == pytest.approx(math.pi / 2)
     # one obstacle cell 2 cells east adds k_r·e^(−4/33)·20 pointing west
     grid.counts[30, 32] = 20
-    decision = VFFPlanner(config).decide(grid, pose, (4.575, 8.0))
+    decision = VFFPlanner(config).decide(observe(grid, pose, (4.575, 8.0)))
     push = config.planner.vff_repulsion * math.exp(-4 / 33) * 20
     assert decision.command.heading == pytest.approx(math.atan2(1.0, -push))

@@ -5,20 +5,21 @@ import math
 import numpy as np
 import pytest
 
+from helpers import observe
 from sonarnav.config import Config, ConfigError, PlannerConfig
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import (
-    REGISTRY,
-    Command,
     VFHPlanner,
     VFHPlusPlanner,
     VFHStarPlanner,
     make_planner,
+    planner_names,
 )
 from sonarnav.planning.histogram import free_distance
-from sonarnav.planning.vfh import goal_reach_speed, stopping_speed
+from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
 from sonarnav.planning.vfh_plus import initial_cost
+from sonarnav.types import Command
 
 RES = 0.15
 CENTRE = 40                           # the vehicle's cell (40, 40)
@@ -39,7 +40,7 @@ def goal_at(bearing_deg: float, distance: float = 5.0) -> tuple[float, float]:
 
 def test_registry_names_and_aliases():
     cfg = Config()
-    assert set(REGISTRY) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert set(planner_names()) == {"vff", "vfh", "vfh-plus", "vfh-star"}
     assert isinstance(make_planner("vfh", cfg), VFHPlanner)
     assert type(make_planner("vfh+", cfg)) is VFHPlusPlanner
     assert type(make_planner("VFH*", cfg)) is VFHStarPlanner
@@ -77,12 +78,12 @@ def test_vfh_chooses_the_candidate_least_deviating_from_the_target():
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 8] = 20
     planner = VFHPlanner(Config.from_dict({"planner": {"vfh_threshold": 4500}}))
-    d = planner.decide(grid, Pose(XY, XY, 0.0), goal_at(5.0))     # k_t = 1
-    blocked = np.flatnonzero(d.details["binary"])
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal_at(5.0)))     # k_t = 1
+    blocked = np.flatnonzero(d.record.histograms.binary)
     assert sorted(blocked % 72) == [0, 1, 2, 3, 4, 68, 69, 70, 71]
-    assert d.details["primary"][0] == pytest.approx(5 / 11 * 77200)
-    assert sorted(c for c, _ in d.details["candidates"]) == [13.5, 58.5]
-    assert d.details["chosen_sector"] == 13.5                     # Δ 12.5 < 14.5
+    assert d.record.histograms.primary[0] == pytest.approx(5 / 11 * 77200)
+    assert sorted(c for c, _ in d.record.candidates) == [13.5, 58.5]
+    assert d.record.chosen_sector == 13.5                     # Δ 12.5 < 14.5
     assert d.command.heading == pytest.approx(math.radians(67.5))
     assert d.command.speed == pytest.approx(1.524 * math.cos(math.radians(67.5)))
     assert not d.trapped and not d.searched
@@ -93,14 +94,14 @@ def test_vfh_plus_cost_by_hand_and_choice():
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 8] = 20
     planner = VFHPlusPlanner(Config())
-    d = planner.decide(grid, Pose(XY, XY, 0.0), goal_at(5.0))
-    assert sorted(np.flatnonzero(d.details["masked"]) % 72) == [0, 1, 2, 3, 4, 68, 69, 70,
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal_at(5.0)))
+    assert sorted(np.flatnonzero(d.record.histograms.masked) % 72) == [0, 1, 2, 3, 4, 68, 69, 70,
                                                                  71]
-    costs = dict(d.details["candidates"])
+    costs = dict(d.record.candidates)
     # g0 = 5·Δ(c, 1) + 2·Δ(c, 0) + 2·Δ(c, 0): yaw 0 and no previous direction (= yaw)
     assert costs[13.5] == pytest.approx(5 * 12.5 + 2 * 13.5 + 2 * 13.5)     # 116.5
     assert costs[58.5] == pytest.approx(5 * 14.5 + 2 * 13.5 + 2 * 13.5)     # 126.5
-    assert d.details["chosen_sector"] == 13.5
+    assert d.record.chosen_sector == 13.5
 
 
 def test_initial_cost_by_hand():
@@ -122,7 +123,7 @@ def test_vfh_plus_hysteresis_over_decisions_and_reset():
     def blocked_at(distance_cells):
         grid.counts[CENTRE, CENTRE + 1:] = 0
         grid.counts[CENTRE, CENTRE + distance_cells] = 10
-        return bool(planner.decide(grid, pose, goal).details["binary"][0])
+        return bool(planner.decide(observe(grid, pose, goal)).record.histograms.binary[0])
 
     assert [blocked_at(13), blocked_at(12), blocked_at(13), blocked_at(15),
             blocked_at(13)] == [False, True, True, False, False]
@@ -139,12 +140,12 @@ def test_vfh_plus_masks_behind_an_obstacle_in_the_turning_circle(side):
     grid.counts[CENTRE + 7 * side, CENTRE] = 20
     planner = VFHPlusPlanner(Config())
     goal = goal_at(0.0)
-    planner.decide(grid, Pose(XY - 0.3, XY, 0.0), goal)
-    d = planner.decide(grid, Pose(XY, XY, 0.0), goal)
-    assert d.details["speed_estimate"] == pytest.approx(1.5)
-    assert d.details["turn_radius"] == pytest.approx(1.5 / (math.pi / 3))
-    left, right = d.details["limits"]
-    masked, binary = d.details["masked"], d.details["binary"]
+    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), goal))
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal))
+    assert d.record.speed == pytest.approx(1.5)
+    assert d.record.histograms.turn_radius == pytest.approx(1.5 / (math.pi / 3))
+    left, right = d.record.histograms.limits
+    masked, binary = d.record.histograms.masked, d.record.histograms.binary
     behind_this_side = 30 if side > 0 else 42          # 150° / 210°: free in H^b
     behind_other_side = 42 if side > 0 else 30
     assert not binary[behind_this_side] and masked[behind_this_side]
@@ -167,18 +168,18 @@ def test_all_sectors_blocked_gives_stop_and_turn(name):
     boxed_in(grid)
     planner = make_planner(name, Config())
     yaw = 0.3
-    d = planner.decide(grid, Pose(XY, XY, yaw), goal_at(0.0))
+    d = planner.decide(observe(grid, Pose(XY, XY, yaw), goal_at(0.0)))
     assert d.trapped
-    assert d.details["masked"].all() and d.details["candidates"] == []
+    assert d.record.histograms.masked.all() and d.record.candidates == []
     assert d.command.speed == 0.0
     assert d.command.heading == pytest.approx(yaw + math.pi - 2 * math.pi)
     assert math.isfinite(d.command.heading)
     # the manoeuvre is held (not restarted) while the vehicle turns ...
-    d2 = planner.decide(grid, Pose(XY, XY, yaw + 1.0), goal_at(0.0))
-    assert not d2.trapped and d2.details["escaping"]
+    d2 = planner.decide(observe(grid, Pose(XY, XY, yaw + 1.0), goal_at(0.0)))
+    assert not d2.trapped and d2.record.escaping
     assert d2.command == d.command
     # ... and ends once the vehicle points the new way; then it carries on
-    d3 = planner.decide(grid, Pose(XY, XY, d.command.heading), goal_at(0.0))
+    d3 = planner.decide(observe(grid, Pose(XY, XY, d.command.heading), goal_at(0.0)))
     assert d3.trapped and d3.command.heading == pytest.approx(yaw)
 
 
@@ -186,15 +187,15 @@ def test_all_sectors_blocked_gives_stop_and_turn(name):
 def test_inside_an_obstacle_never_nan(name):
     grid = make_grid()
     grid.counts[:] = 20
-    d = make_planner(name, Config()).decide(grid, Pose(XY, XY, -2.0), goal_at(90.0))
+    d = make_planner(name, Config()).decide(observe(grid, Pose(XY, XY, -2.0), goal_at(90.0)))
     assert d.trapped and d.command.speed == 0.0 and math.isfinite(d.command.heading)
-    assert np.all(np.isfinite(d.details["primary"]))
+    assert np.all(np.isfinite(d.record.histograms.primary))
 
 
 def test_empty_grid_heads_straight_at_the_goal():
     grid = make_grid()
     for name in ("vfh", "vfh-plus", "vfh-star"):
-        d = make_planner(name, Config()).decide(grid, Pose(XY, XY, 0.5), goal_at(40.0))
+        d = make_planner(name, Config()).decide(observe(grid, Pose(XY, XY, 0.5), goal_at(40.0)))
         assert d.command.heading == pytest.approx(math.radians(40.0))
         assert d.command.speed == pytest.approx(1.524 * math.cos(math.radians(40) - 0.5))
         assert not d.trapped and not d.searched
@@ -222,7 +223,7 @@ def test_speed_near_a_goal_off_the_nose_keeps_it_reachable():
     # 1.524·cos 30° = 1.32 m/s (r_t = 1.26 m, the goal inside the left turning circle);
     # the limit is ω·d / (2·sin 30°) = (π/3)·1.2 = 1.257 m/s.
     grid = make_grid()
-    d = VFHPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), goal_at(30.0, 1.2))
+    d = VFHPlanner(Config()).decide(observe(grid, Pose(XY, XY, 0.0), goal_at(30.0, 1.2)))
     assert d.command.heading == pytest.approx(math.radians(30.0))
     assert d.command.speed == pytest.approx(math.pi / 3 * 1.2)
 
@@ -246,7 +247,7 @@ def test_speed_is_limited_to_stop_short_of_an_obstacle_ahead(limit):
     grid.counts[CENTRE, CENTRE + 13] = 10
     cfg = Config.from_dict({"vehicle": {"max_accel_mps2": 0.5},
                             "planner": {"brake_limit": limit, "vfh_threshold": 4500}})
-    d = VFHPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
+    d = VFHPlanner(cfg).decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0)))
     assert d.command.heading == 0.0
     reach = 0.27 + 0.15 / math.sqrt(2)
     expected = 0.5 * (math.sqrt(0.04 + 4 * (1.95 - reach)) - 0.2) if limit else 1.524
@@ -257,14 +258,14 @@ def test_trapped_at_speed_brakes_before_turning():
     grid = make_grid()
     planner = VFHPlusPlanner(Config())
     goal = goal_at(0.0)
-    planner.decide(grid, Pose(XY - 0.3, XY, 0.0), goal)         # free, flying east
+    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), goal))         # free, flying east
     boxed_in(grid)
-    d = planner.decide(grid, Pose(XY, XY, 0.0), goal)            # 1.5 m/s: trapped
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal))            # 1.5 m/s: trapped
     assert d.trapped and d.command == Command(heading=0.0, speed=0.0)   # brake, hold
-    d = planner.decide(grid, Pose(XY + 0.1, XY, 0.0), goal)      # still 0.5 m/s
-    assert d.details["escaping"] and d.command == Command(heading=0.0, speed=0.0)
-    d = planner.decide(grid, Pose(XY + 0.1, XY, 0.0), goal)      # stopped: now turn
-    assert d.details["escaping"] and d.command.heading == pytest.approx(math.pi)
+    d = planner.decide(observe(grid, Pose(XY + 0.1, XY, 0.0), goal))      # still 0.5 m/s
+    assert d.record.escaping and d.command == Command(heading=0.0, speed=0.0)
+    d = planner.decide(observe(grid, Pose(XY + 0.1, XY, 0.0), goal))      # stopped: now turn
+    assert d.record.escaping and d.command.heading == pytest.approx(math.pi)
     assert d.command.speed == 0.0
 
 
@@ -274,9 +275,9 @@ def test_the_brake_stops_short_of_unexplored_cells_too():
     # T = 0.2: 0.96 m/s
     grid = make_grid()
     grid.counts[CENTRE, CENTRE + 5] = 9
-    d = VFHPlusPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), goal_at(0.0))
+    d = VFHPlusPlanner(Config()).decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0)))
     reach = 0.27 + 0.15 / math.sqrt(2)
     expected = 2.5 * (math.sqrt(0.04 + 2 * (0.75 - reach) / 2.5) - 0.2)
     assert d.command.heading == 0.0 and d.command.speed == pytest.approx(expected)
     off = VFHPlusPlanner(Config.from_dict({"planner": {"brake_unknown": False}}))
-    assert off.decide(grid, Pose(XY, XY, 0.0), goal_at(0.0)).command.speed == 1.524
+    assert off.decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0))).command.speed == 1.524

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from helpers import observe
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import GridGeometry, Pose, angle_diff, sector_width
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -124,13 +125,13 @@ def test_heuristic_is_admissible_in_real_search_trees(cells, yaw, bearing):
             grid.counts[CENTRE + dy, CENTRE + dx] = 20
     cfg = Config.from_dict({"planner": {"always_search": True, "n_g": 3}})
     goal = (XY + 5 * math.cos(bearing), XY + 5 * math.sin(bearing))
-    d = VFHStarPlanner(cfg).decide(grid, Pose(XY, XY, yaw), goal)
-    tree = d.details["tree"]
+    d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, yaw), goal))
+    tree = d.record.search.tree
     for i, node in enumerate(tree):
-        children = [n for n in tree if n["parent"] == i]
-        if node["expanded"] and children:
-            assert node["h"] <= min(n["g"] for n in children) - node["g"] + 1e-9
-        assert node["g"] >= 0 and node["h"] >= 0
+        children = [n for n in tree if n.parent == i]
+        if node.expanded and children:
+            assert node.h <= min(n.g for n in children) - node.g + 1e-9
+        assert node.g >= 0 and node.h >= 0
 
 
 def test_path_blocked_corridor():
@@ -147,46 +148,46 @@ def test_path_blocked_corridor():
 
 def test_empty_grid_no_search_heads_at_goal():
     grid = make_grid()
-    d = VFHStarPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), (XY + 3.0, XY + 4.0))
-    assert not d.searched and d.details["tree"] == []
+    d = VFHStarPlanner(Config()).decide(observe(grid, Pose(XY, XY, 0.0), (XY + 3.0, XY + 4.0)))
+    assert not d.searched and d.record.search is None
     assert d.command.heading == pytest.approx(math.atan2(4.0, 3.0))
 
 
 def test_forced_search_in_an_empty_grid_goes_straight_to_depth_n_g():
     grid = make_grid()
     cfg = Config.from_dict({"planner": {"always_search": True}})
-    d = VFHStarPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))
-    assert d.searched and not d.details["truncated"]
-    tree, path = d.details["tree"], d.details["path"]
-    assert [tree[i]["depth"] for i in path] == [0, 1, 2, 3, 4, 5]
-    assert all(tree[i]["sector"] == 0.0 for i in path[1:])
-    assert tree[path[-1]]["g"] == 0.0 and tree[path[-1]]["goal"]
-    assert tree[path[-1]]["pose"][0] == pytest.approx(XY + 5 * 0.48)   # d_s = 2.4 m / 5
+    d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY)))
+    assert d.searched and not d.record.search.truncated
+    tree, path = d.record.search.tree, d.record.search.path
+    assert [tree[i].depth for i in path] == [0, 1, 2, 3, 4, 5]
+    assert all(tree[i].sector == 0.0 for i in path[1:])
+    assert tree[path[-1]].g == 0.0 and tree[path[-1]].goal
+    assert tree[path[-1]].pose.x == pytest.approx(XY + 5 * 0.48)   # d_s = 2.4 m / 5
     assert d.command.heading == 0.0
 
 
 def test_goal_within_one_step_ends_the_search_early():
     grid = make_grid()
     cfg = Config.from_dict({"planner": {"always_search": True}})
-    d = VFHStarPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), (XY + 0.7, XY))
-    path = d.details["path"]
-    assert len(path) == 2 and d.details["tree"][path[-1]]["goal"]
+    d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, 0.0), (XY + 0.7, XY)))
+    path = d.record.search.path
+    assert len(path) == 2 and d.record.search.tree[path[-1]].goal
 
 
 def test_wall_across_the_path_triggers_a_search_round_it():
     grid = make_grid()
     grid.counts[CENTRE - 8:CENTRE + 9, CENTRE + 10] = 20     # 2.5 m wall 1.5 m ahead
     planner = VFHStarPlanner(Config())
-    d = planner.decide(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY)))
     assert d.searched and not d.trapped
-    tree, path = d.details["tree"], d.details["path"]
-    assert tree[path[-1]]["depth"] == 5
-    assert d.details["chosen_sector"] == tree[path[1]]["sector"]
-    assert d.details["chosen_sector"] in [c for c, _ in d.details["candidates"]]
-    gs = [tree[i]["g"] for i in path]
+    tree, path = d.record.search.tree, d.record.search.path
+    assert tree[path[-1]].depth == 5
+    assert d.record.chosen_sector == tree[path[1]].sector
+    assert d.record.chosen_sector in [c for c, _ in d.record.candidates]
+    gs = [tree[i].g for i in path]
     assert gs == sorted(gs)
     for i in path[1:]:
-        assert tree[tree[i]["parent"]]["depth"] == tree[i]["depth"] - 1
+        assert tree[tree[i].parent].depth == tree[i].depth - 1
     heading = d.command.heading
     assert abs(heading) > math.radians(20)       # not into the wall
 
@@ -201,19 +202,19 @@ def test_search_without_a_goal_node_is_trapped(monkeypatch):
         return type(view)(**{**view.__dict__, "candidates": ()})
 
     monkeypatch.setattr(vfh_star, "polar_view", no_candidates_beyond_root)
-    d = VFHStarPlanner(Config()).decide(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))
+    d = VFHStarPlanner(Config()).decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY)))
     assert d.searched and d.trapped
     assert d.command.speed == 0.0 and d.command.heading == pytest.approx(math.pi)
-    assert all(n["depth"] <= 1 for n in d.details["tree"])
+    assert all(n.depth <= 1 for n in d.record.search.tree)
 
 
 def test_expansion_cap_still_commands_a_first_step():
     grid = make_grid()
     grid.counts[CENTRE - 8:CENTRE + 9, CENTRE + 10] = 20
     cfg = Config.from_dict({"planner": {"max_expansions": 2}})
-    d = VFHStarPlanner(cfg).decide(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))
-    assert d.details["truncated"] and not d.trapped
-    assert sum(n["expanded"] for n in d.details["tree"]) == 2
+    d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY)))
+    assert d.record.search.truncated and not d.trapped
+    assert sum(n.expanded for n in d.record.search.tree) == 2
     assert np.isfinite(d.command.heading)
-    assert d.details["chosen_sector"] * sector_width(72) == pytest.approx(
+    assert d.record.chosen_sector * sector_width(72) == pytest.approx(
         d.command.heading % (2 * math.pi))

@@ -29,6 +29,17 @@ def _check(condition: bool, message: str) -> None:
         raise ConfigError(message)
 
 
+def whole_ticks(period_s: float, dt_s: float, key: str) -> int:
+    """``period_s`` as a whole number of physics ticks of ``dt_s`` (s); ``key`` names the
+    parameter in the error raised when it is not one (to within 1e-6 of a tick)."""
+    ticks = round(period_s / dt_s)
+    if ticks < 1 or abs(period_s / dt_s - ticks) > 1e-6:
+        raise ConfigError(f"{key} ({period_s!r} s) must be a whole number of physics ticks "
+                          f"of sim.physics_dt_s ({dt_s!r} s), e.g. "
+                          f"{max(ticks, 1) * dt_s:g} s")
+    return ticks
+
+
 @dataclass(frozen=True)
 class VehicleConfig:
     """AscTec Hummingbird at constant altitude (thesis §2.1, §4.2)."""
@@ -71,7 +82,8 @@ class SonarConfig:
     quantum_m: float = 0.0254             # 1 in resolution
     half_angle_deg: float = 30.0          # beam expands 30° from the centre line ...
     max_width_m: float = 0.6096           # ... until it is 2 ft wide, then stays 2 ft wide
-    period_s: float = 0.049               # one reading per sonar every 49 ms
+    period_s: float = 0.05                # one reading per sonar every 50 ms: the EZ4's
+    #                                       49 ms, rounded up to whole 10 ms physics ticks
     noise_frac: float = 0.01              # Gaussian range noise σ = 1 % of range
     p_miss: float = 0.02                  # probability an echo is missed (thesis silent)
     p_spurious: float = 0.01              # probability of a spurious return (thesis silent)
@@ -213,11 +225,6 @@ class PlannerConfig:
         _check(self.max_expansions >= 1, f"planner.max_expansions must be >= 1, "
                                          f"got {self.max_expansions!r}")
 
-    @property
-    def d_max_cells(self) -> float:
-        """d_max = (w_s − 1) / 2, in cells (eq. 4.4)."""
-        return (self.window_cells - 1) / 2
-
 
 @dataclass(frozen=True)
 class SimConfig:
@@ -309,6 +316,17 @@ class Config:
     grid: GridConfig = field(default_factory=GridConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+
+    def __post_init__(self) -> None:
+        dt = self.sim.physics_dt_s
+        whole_ticks(self.sonar.period_s, dt, "sonar.period_s")
+        whole_ticks(self.sim.planner_period_s, dt, "sim.planner_period_s")
+
+    @property
+    def r_obs_m(self) -> float:
+        """r_obs = r_quadrotor + r_buffer (m), eq. 4.8: how far the planners keep the
+        vehicle's centre from an occupied cell."""
+        return self.vehicle.radius_m + self.planner.r_buffer_m
 
     @classmethod
     def from_dict(cls, data: dict[str, Any] | None) -> Config:

@@ -52,6 +52,12 @@ def sector_of(angle, n_sectors: int):
     return k
 
 
+def fractional_sector(angle: float, n_sectors: int) -> float:
+    """The direction ``angle`` (rad) as a fractional sector index in [0, K): θ / α mod K
+    (the thesis's θ/α of eq. 4.20; sector k is centred on k·α)."""
+    return float(np.mod(angle / sector_width(n_sectors), n_sectors))
+
+
 def sector_angle(k, n_sectors: int):
     """Direction (rad, in (-π, π]) of the centre of sector ``k``."""
     return wrap_angle(np.asarray(k, dtype=float) * sector_width(n_sectors))

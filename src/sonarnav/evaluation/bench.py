@@ -15,6 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav.config import Config
+from sonarnav.planning import Observation, make_planner, planner_names
+from sonarnav.sensing.sonar import Beam, nearest_echo
+from sonarnav.sim import Episode, run_episode
+from sonarnav.types import Reading, VehicleState
+from sonarnav.world import World, load_world
+
 THESIS_DECISION_S = 0.15      # one VFH* iteration in MATLAB, thesis §5.3
 ONBOARD_BUDGET_S = 0.2        # 5 Hz on-board target, thesis §5.3
 
@@ -47,36 +54,34 @@ def measure(name: str, fn: Callable[[], object], repeats: int, note: str = "") -
     return Measurement(name, statistics.median(times), p90, repeats, note)
 
 
-def _mapped_state(world_name: str, config, seconds: float, seed: int):
-    """Fly VFH* for ``seconds`` to build a realistic certainty map; return grid and poses."""
-    from sonarnav.planning import make_planner
-    from sonarnav.sim import run_episode
-    from sonarnav.world import load_world
-
+def _mapped_state(world_name: str, config: Config, seconds: float,
+                  seed: int) -> tuple[World, Episode, list[VehicleState]]:
+    """Fly VFH* for ``seconds`` to build a realistic certainty map; return the world, the
+    episode and the vehicle states at its decisions."""
     world = load_world(world_name)
     cfg = config.with_overrides([f"sim.time_limit_s={seconds}"])
     episode = run_episode(world, make_planner("vfh-star", cfg), cfg,
                           np.random.default_rng(seed), record=True)
-    poses = [pose for _, pose, _ in episode.trace.decisions]
-    return world, episode, poses
+    if episode.trace is None:  # run_episode records a trace when asked to (record=True)
+        raise RuntimeError("run_episode(record=True) returned no trace")
+    trace = episode.trace
+    ticks = np.searchsorted(trace.t, [d.t_s for d in trace.decisions])
+    states = [VehicleState(trace.x[i], trace.y[i], trace.yaw[i], trace.speed[i])
+              for i in ticks]
+    return world, episode, states
 
 
-def run_benchmarks(repeats: int = 20, config=None, progress=None) -> dict:
+def run_benchmarks(repeats: int = 20, config: Config | None = None,
+                   progress: Callable[[str], object] | None = None) -> dict:
     """Run every benchmark; returns a JSON-friendly dict of medians and ratios."""
-    from sonarnav.config import Config
-    from sonarnav.planning import make_planner, planner_names
-    from sonarnav.sensing.sonar import Beam, Reading, nearest_echo
-    from sonarnav.sim import run_episode
-    from sonarnav.world import load_world
-
     config = config or Config()
     step = progress or (lambda _name: None)
     results: list[Measurement] = []
 
-    world, episode, poses = _mapped_state("long-wall", config, 20.0, seed=0)
+    world, episode, states = _mapped_state("long-wall", config, 20.0, seed=0)
     grid = episode.grid
     beam = Beam.from_config(config.sonar)
-    pose = poses[len(poses) // 2]
+    pose = states[len(states) // 2].pose
     reading = Reading(t_s=0.0, sonar="forward", x=pose.x, y=pose.y, heading=pose.yaw,
                       range_m=5.5, true_range_m=5.5)
     step("sensing")
@@ -86,16 +91,19 @@ def run_benchmarks(repeats: int = 20, config=None, progress=None) -> dict:
                            lambda: nearest_echo(world.obstacle_tree, pose.x, pose.y,
                                                 pose.yaw, beam), repeats * 10))
     goal = world.goal
-    sample = poses[:: max(1, len(poses) // repeats)][:repeats]
+    sample = states[:: max(1, len(states) // repeats)][:repeats]
+    sim = config.sim
     for name in planner_names():
         step(f"decide {name}")
         planner = make_planner(name, config.with_overrides(["planner.always_search=true"])
                                if name == "vfh-star" else config)
-        planner.reset()
+        planner.reset(np.random.default_rng(0))
         index = iter(range(10**9))
 
         def decide(planner=planner, index=index):
-            planner.decide(grid, sample[next(index) % len(sample)], goal)
+            state = sample[next(index) % len(sample)]
+            planner.decide(Observation(grid, state, goal, 0.0, sim.planner_period_s,
+                                       sim.goal_tolerance_m))
 
         note = "A* forced on every decision" if name == "vfh-star" else ""
         results.append(measure(f"decide {name}", decide, max(repeats, len(sample)), note))

@@ -6,15 +6,13 @@ measured quality belongs to the sonar model and the voting / de-voting of chapte
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import MapQuality, map_quality
-from sonarnav.planning.base import Command, Decision, cruise_speed
+from sonarnav.planning.base import Decision, Observation, cruise_speed
 from sonarnav.sim import Episode, run_episode
+from sonarnav.types import Command
 
 
 class RouteFollower:
@@ -34,18 +32,18 @@ class RouteFollower:
         self.reach_m = reach_m
         self.index = 0
 
-    def reset(self) -> None:
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Back to the first waypoint (the route draws no random numbers)."""
         self.index = 0
 
-    def decide(self, grid, pose: Pose, goal) -> Decision:
-        started = time.perf_counter()
+    def decide(self, observation: Observation) -> Decision:
+        pose = observation.pose
         last = len(self.waypoints) - 1
         while self.index < last and pose.distance_to(self.waypoints[self.index]) < self.reach_m:
             self.index += 1
         heading = pose.bearing_to(self.waypoints[self.index])
         return Decision(Command(heading, cruise_speed(heading, pose.yaw, self.max_speed)),
-                        compute_s=time.perf_counter() - started,
-                        details={"waypoint": self.index})
+                        direction=heading, record=self.index)
 
 
 def survey(world, config: Config, rng: np.random.Generator, *,
@@ -60,5 +58,8 @@ def survey(world, config: Config, rng: np.random.Generator, *,
         raise ValueError(f"world {world.name!r} has no survey route (key 'route')")
     follower = RouteFollower(world.route, config)
     episode = run_episode(world, follower, config, rng, goal=world.route[-1], record=True)
-    path = np.column_stack([episode.trace.x, episode.trace.y])
+    trace = episode.trace
+    if trace is None:  # run_episode records a trace when asked to (record=True)
+        raise RuntimeError("run_episode(record=True) returned no trace")
+    path = np.column_stack([trace.x, trace.y])
     return episode, map_quality(episode.grid, world.obstacle_points, path, near_m=near_m)

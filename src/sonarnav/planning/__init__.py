@@ -1,23 +1,24 @@
 """Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20) and VFH* (§4.2).
 
-``REGISTRY`` maps each canonical name to a factory ``(Config) -> Planner``; ``ALIASES``
-maps accepted spellings (``vfh+``, ``vfh*``) to canonical names.
+Each registers itself by name (``planning.registry.register``); importing this package
+registers the built-in ones. ``make_planner(name, config)`` builds one,
+``planner_names()`` lists them and ``check_planner(name)`` checks one against the
+contract of ``planning.base``.
 """
 
-from sonarnav.planning.base import Command, Decision, Planner, make_planner, planner_names
+from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
+from sonarnav.planning.registry import (
+    canonical_name,
+    make_planner,
+    planner_names,
+    register,
+    unregister,
+)
 from sonarnav.planning.vff import VFFPlanner
 from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
 
-REGISTRY = {
-    "vff": VFFPlanner,
-    "vfh": VFHPlanner,
-    "vfh-plus": VFHPlusPlanner,
-    "vfh-star": VFHStarPlanner,
-}
-ALIASES: dict[str, str] = {"vfh+": "vfh-plus", "vfh*": "vfh-star"}
-
-__all__ = ["ALIASES", "REGISTRY", "Command", "Decision", "Planner", "VFFPlanner",
-           "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner", "make_planner",
-           "planner_names"]
+__all__ = ["Decision", "Observation", "Planner", "VFFPlanner", "VFHPlanner",
+           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "cruise_speed",
+           "make_planner", "planner_names", "register", "unregister"]

@@ -1,51 +1,85 @@
-"""The planner contract: ``Planner.decide(grid, pose, goal) -> Decision``.
+"""The planner contract: ``Planner.reset(rng)`` then ``Planner.decide(Observation) -> Decision``.
 
-A planner is a small object that turns the current certainty grid, the vehicle pose and
-the goal into a ``Command`` (a desired heading and speed). The ``Decision`` that carries the
-command also carries whatever a person wants to inspect afterwards (histograms, candidates,
-search tree) in ``details``; planners never draw or print.
+A planner turns what the vehicle knows — its certainty grid, its state (pose and speed),
+the goal and the time — into a ``Command`` (a desired heading and speed). It never sees
+the truth world. The ``Decision`` carrying the command has typed fields for what every
+planner shares and a typed, planner-specific ``record`` of what a person wants to inspect
+afterwards (histograms, candidates, search tree); planners never draw or print.
+
+The pose in the observation is the true pose: the simulation assumes perfect
+localisation, as the thesis does (§2.1).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
+import numpy as np
+
 from sonarnav.geometry import Pose, angle_diff
-from sonarnav.types import Command
+from sonarnav.types import Command, VehicleState
 
 if TYPE_CHECKING:
-    from sonarnav.config import Config
     from sonarnav.mapping.certainty import CertaintyGrid
 
 
-@dataclass
-class Decision:
-    """One planner decision: the command plus everything worth inspecting.
+@dataclass(frozen=True)
+class Observation:
+    """What a planner is given at each decision.
 
-    ``details`` is planner-specific (e.g. ``primary``, ``binary``, ``masked`` histograms,
-    ``candidates``, ``tree``); ``trapped`` is True when no direction was free and the
-    planner commanded its stop-and-turn manoeuvre; ``searched`` says whether a look-ahead
-    search ran; ``compute_s`` is the wall time of ``decide`` (s).
+    grid : the vehicle's certainty grid (read it, never change it).
+    state : the vehicle's pose (m, rad) and forward speed (m/s).
+    goal : the goal position (m, ``map`` frame).
+    t_s : simulated time of the decision (s).
+    period_s : time until the next decision (s): the command holds that long.
+    goal_tolerance_m : distance to the goal that counts as reached (m).
+    """
+
+    grid: CertaintyGrid
+    state: VehicleState
+    goal: tuple[float, float]
+    t_s: float
+    period_s: float
+    goal_tolerance_m: float
+
+    @property
+    def pose(self) -> Pose:
+        """The vehicle's pose."""
+        return self.state.pose
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One planner decision.
+
+    command : what the vehicle does until the next decision.
+    direction : the chosen direction of travel (rad, ``map`` frame); None while the
+        planner is trapped or in its stop-and-turn manoeuvre.
+    trapped : no direction was free and the planner began its stop-and-turn manoeuvre.
+    searched : a look-ahead search ran.
+    record : a planner-specific, typed record of the intermediates (e.g.
+        ``HistogramRecord``), or None.
     """
 
     command: Command
+    direction: float | None = None
     trapped: bool = False
     searched: bool = False
-    compute_s: float = 0.0
-    details: dict[str, Any] = field(default_factory=dict)
+    record: Any = None
 
 
 class Planner(Protocol):
-    """What the simulation needs of a planner."""
+    """What the simulation needs of a planner (register one with ``@register``)."""
 
     name: str
 
-    def reset(self) -> None:
-        """Forget state kept between decisions (start of an episode)."""
+    def reset(self, rng: np.random.Generator) -> None:
+        """Forget everything kept between decisions (start of an episode); ``rng`` is the
+        planner's own generator for the episode."""
 
-    def decide(self, grid: CertaintyGrid, pose: Pose, goal: tuple[float, float]) -> Decision:
+    def decide(self, observation: Observation) -> Decision:
         """Choose the next command."""
 
 
@@ -57,21 +91,3 @@ def cruise_speed(heading: float, yaw: float, max_speed: float) -> float:
     place, so it never flies sideways into unmapped space.
     """
     return max_speed * max(0.0, math.cos(angle_diff(heading, yaw)))
-
-
-def planner_names() -> list[str]:
-    """Canonical names of the registered planners."""
-    from sonarnav.planning import REGISTRY
-
-    return sorted(REGISTRY)
-
-
-def make_planner(name: str, config: Config) -> Planner:
-    """Build the planner called ``name`` (aliases ``vfh+`` and ``vfh*`` accepted)."""
-    from sonarnav.planning import ALIASES, REGISTRY
-
-    key = ALIASES.get(name.lower(), name.lower())
-    if key not in REGISTRY:
-        accepted = ", ".join(sorted(REGISTRY) + sorted(ALIASES))
-        raise ValueError(f"unknown planner {name!r} (accepted: {accepted})")
-    return REGISTRY[key](config)

@@ -33,13 +33,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
-from sonarnav.config import ConfigError
+from sonarnav.config import Config, ConfigError
 from sonarnav.geometry import Pose, angle_diff, sector_delta, sector_of, sector_width
-from sonarnav.planning.vff import window_offsets
+
+
+def window_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cell offsets ``(dx, dy)`` (in cells) of a ``size × size`` window from its centre."""
+    half = size // 2
+    r = np.arange(size) - half
+    dx, dy = np.meshgrid(r, r)  # dx[j, i] = i - half, dy[j, i] = j - half
+    return dx.astype(float), dy.astype(float)
+
+
+def d_max_cells(window_cells: int) -> float:
+    """d_max = (w_s − 1) / 2 (cells), eq. 4.4: the radius of the active window."""
+    return (window_cells - 1) / 2
 
 
 def magnitude_constants(d_max: float) -> tuple[float, float]:
@@ -64,9 +75,9 @@ class Thresholds:
     high: float
 
 
-@lru_cache(maxsize=64)
-def thresholds(config) -> Thresholds:
-    """The thresholds of ``config.planner``; those left at 0 are derived.
+def thresholds(config: Config, period_s: float) -> Thresholds:
+    """The thresholds of ``config.planner`` for decisions every ``period_s`` (s); those
+    left at 0 are derived.
 
     The thesis gives none. Derived rule: one just-confirmed cell (c = the grid's
     occupancy threshold) must block its sectors once it is nearer than
@@ -77,10 +88,9 @@ def thresholds(config) -> Thresholds:
     l/(2l+1) of its magnitude, so its threshold is τ_high·l/(2l+1).
     """
     p, v = config.planner, config.vehicle
-    r_obs = v.radius_m + p.r_buffer_m
     reach_m = (v.max_speed_mps**2 / (2 * v.max_accel_mps2)
-               + v.max_speed_mps * config.sim.planner_period_s + r_obs)
-    a, b = magnitude_constants(p.d_max_cells)
+               + v.max_speed_mps * period_s + config.r_obs_m)
+    a, b = magnitude_constants(d_max_cells(p.window_cells))
     d_cells = reach_m / config.grid.cell_m
     high = p.tau_high or config.grid.threshold**2 * max(a - b * d_cells**2, 1.0)
     low = p.tau_low or high / 2
@@ -166,7 +176,7 @@ class ActiveWindow:
         distance_cells = np.hypot(ox, oy)                              # eq. 4.7
         distance_m = distance_cells * resolution
         direction = np.arctan2(oy, ox)                                 # eq. 4.12
-        d_max = (size - 1) / 2
+        d_max = d_max_cells(size)
         a, b = magnitude_constants(d_max)
         inside = (distance_cells > 0) & (distance_cells <= d_max)
         factor = np.where(inside, a - b * distance_cells**2, 0.0)      # eq. 4.4
@@ -183,19 +193,9 @@ class ActiveWindow:
                    gamma, covered.astype(float))
 
     @property
-    def d_max_cells(self) -> float:
-        """d_max = (w_s − 1) / 2 (cells), eq. 4.4."""
-        return (self.size - 1) / 2
-
-    @property
     def radius_m(self) -> float:
         """Radius of the active region, d_max · resolution (m)."""
-        return self.d_max_cells * self.resolution
-
-    @property
-    def constants(self) -> tuple[float, float]:
-        """``(a, b)`` of eq. 4.4 for this window."""
-        return magnitude_constants(self.d_max_cells)
+        return d_max_cells(self.size) * self.resolution
 
     def matches(self, size: int, n_sectors: int, resolution: float, r_obs: float) -> bool:
         """True when the tables were built for these parameters."""

@@ -14,21 +14,15 @@ Algorithm at a glance
 from __future__ import annotations
 
 import math
-import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.geometry import Pose
-from sonarnav.planning.base import Command, Decision, cruise_speed
-
-
-def window_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Cell offsets ``(dx, dy)`` (in cells) of a ``size × size`` window from its centre."""
-    half = size // 2
-    r = np.arange(size) - half
-    dx, dy = np.meshgrid(r, r)  # dx[j, i] = i - half, dy[j, i] = j - half
-    return dx.astype(float), dy.astype(float)
+from sonarnav.planning.base import Decision, Observation, cruise_speed
+from sonarnav.planning.histogram import window_offsets
+from sonarnav.planning.registry import register
+from sonarnav.types import Command
 
 
 def repulsive_force(window: np.ndarray, threshold: int) -> np.ndarray:
@@ -49,6 +43,19 @@ def repulsive_force(window: np.ndarray, threshold: int) -> np.ndarray:
     return np.array([np.sum(magnitude * ux), np.sum(magnitude * uy)])  # eq. 4.2
 
 
+@dataclass(frozen=True, eq=False)
+class VFFRecord:
+    """``Decision.record`` of VFF: the active ``window`` of counts and the forces of eq.
+    4.1–4.3 as (x, y) arrays: ``attraction`` F_a, ``repulsion`` F_r (cell units) and
+    the resultant ``force`` F."""
+
+    window: np.ndarray
+    attraction: np.ndarray
+    repulsion: np.ndarray
+    force: np.ndarray
+
+
+@register("vff")
 class VFFPlanner:
     """Potential-field planner of eq. 4.1–4.3 (no histogram, no look-ahead)."""
 
@@ -57,21 +64,17 @@ class VFFPlanner:
     def __init__(self, config: Config) -> None:
         self.config = config
 
-    def reset(self) -> None:
-        """VFF keeps no state between decisions."""
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """VFF keeps no state between decisions and draws no random numbers."""
 
-    def decide(self, grid, pose: Pose, goal) -> Decision:
-        start = time.perf_counter()
-        p = self.config.planner
+    def decide(self, observation: Observation) -> Decision:
+        p, pose, grid = self.config.planner, observation.pose, observation.grid
         window = grid.window(pose.x, pose.y, p.window_cells)
         f_r = repulsive_force(window, grid.threshold)
-        bearing = pose.bearing_to(goal)
+        bearing = pose.bearing_to(observation.goal)
         f_a = p.vff_attraction * np.array([math.cos(bearing), math.sin(bearing)])
         f = f_a + p.vff_repulsion * f_r                                # eq. 4.3
         heading = math.atan2(f[1], f[0])
         speed = cruise_speed(heading, pose.yaw, self.config.vehicle.max_speed_mps)
-        return Decision(
-            command=Command(heading=heading, speed=speed),
-            compute_s=time.perf_counter() - start,
-            details={"window": window, "attraction": f_a, "repulsion": f_r, "force": f},
-        )
+        return Decision(command=Command(heading=heading, speed=speed), direction=heading,
+                        record=VFFRecord(window, f_a, f_r, f))

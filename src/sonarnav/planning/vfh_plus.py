@@ -13,17 +13,15 @@ Algorithm at a glance
 6. Choose the candidate c of least cost (4.20):
    g0(c) = μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}).
 
-Speed for r_t: the planner is given poses, not speeds, so it estimates the current
-speed from the distance flown since the previous decision over ``sim.planner_period_s``
-(``HistogramPlanner.speed_estimate``), clipped to [0, v_max]; 0 after a reset (episodes
-start hovering). At hover r_t = 0 and nothing is masked beyond the enlarged cells
-themselves — the quadrotor can yaw in place.
+Speed for r_t: the speed estimated from the distance flown since the previous
+decision over the decision period (``HistogramPlanner.speed_estimate``), clipped to
+[0, v_max]; 0 after a reset (episodes start hovering). At hover r_t = 0 and nothing
+is masked beyond the enlarged cells themselves — the quadrotor can yaw in place.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -31,16 +29,23 @@ from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import Pose, sector_delta, sector_width
 from sonarnav.planning.histogram import (
     ActiveWindow,
+    Thresholds,
     binary_histogram,
     candidate_directions,
     cell_magnitudes,
     masked_histogram,
     obstacle_offsets,
     primary_histogram,
-    thresholds,
     turn_limits,
 )
-from sonarnav.planning.vfh import HistogramPlanner, Plan, target_sector
+from sonarnav.planning.histogram_planner import (
+    Context,
+    HistogramPlanner,
+    Histograms,
+    Plan,
+    target_sector,
+)
+from sonarnav.planning.registry import register
 
 
 def turning_radius(speed: float, max_yaw_rate: float) -> float:
@@ -67,17 +72,19 @@ class PolarView:
     target_sector: float
     candidates: tuple[float, ...]
 
-    def details(self) -> dict[str, Any]:
-        """The entries a ``Decision.details`` carries for this view."""
-        return {"primary": self.primary, "binary": self.binary, "masked": self.masked,
-                "limits": (self.left_span, self.right_span),
-                "turn_radius": self.turn_radius, "target_sector": self.target_sector,
-                "magnitudes": self.magnitudes.astype(np.float32)}
+    def histograms(self, tau: Thresholds) -> Histograms:
+        """The view's histograms as a decision records them."""
+        return Histograms(magnitudes=self.magnitudes.astype(np.float32),
+                          primary=self.primary, binary=self.binary, masked=self.masked,
+                          thresholds=(tau.low, tau.high), target_sector=self.target_sector,
+                          limits=(self.left_span, self.right_span),
+                          turn_radius=self.turn_radius)
 
 
 def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config: Config,
-               previous_binary: np.ndarray | None) -> PolarView:
-    """Steps 1–5 of VFH+ at ``pose`` flying at ``speed`` (m/s) on the current map.
+               tau: Thresholds, previous_binary: np.ndarray | None) -> PolarView:
+    """Steps 1–5 of VFH+ at ``pose`` flying at ``speed`` (m/s) on the current map, with
+    the thresholds ``tau``.
 
     ``previous_binary`` is the hysteresis state H^b_{n−1} of eq. 4.13 (None = all free).
     """
@@ -85,7 +92,6 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     window = grid.window(pose.x, pose.y, p.window_cells)
     m = cell_magnitudes(window, grid.threshold, table)                   # eq. 4.4
     primary = primary_histogram(m, table)                                # eq. 4.10–4.12
-    tau = thresholds(config)
     binary = binary_histogram(primary, tau.low, tau.high, previous_binary)     # 4.13
     r_t = turning_radius(speed, config.vehicle.max_yaw_rate)
     dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
@@ -110,15 +116,14 @@ def initial_cost(candidates, target: float, yaw: float, previous: float,
             + p.mu3 * sector_delta(c, previous, k))
 
 
+@register("vfh-plus", aliases=("vfh+",))
 class VFHPlusPlanner(HistogramPlanner):
     """VFH+: the least-cost (4.20) candidate of the masked histogram (4.18).
 
     State between decisions: the binary histogram (hysteresis, 4.13), the previous
     direction k_{d,n−1} and the previous pose (speed estimate); ``reset`` clears it.
-    ``Decision.details``: ``primary``, ``binary``, ``masked``, ``limits`` (left and
-    right turn spans, rad), ``turn_radius``, ``speed_estimate``, ``thresholds``,
-    ``magnitudes``, ``candidates`` as (sector, g0), ``chosen_sector``,
-    ``target_sector``, ``tree``.
+    ``Decision.record`` is a ``HistogramRecord`` with the view's histograms (primary,
+    binary, masked, turn limits and r_t) and the candidates as (sector, g0).
     """
 
     name = "vfh-plus"
@@ -127,26 +132,25 @@ class VFHPlusPlanner(HistogramPlanner):
         super().__init__(config)
         self._binary: np.ndarray | None = None
 
-    def reset(self) -> None:
+    def reset(self, rng: np.random.Generator | None = None) -> None:
         """Clear the hysteresis state, the previous direction and the speed estimate."""
-        super().reset()
+        super().reset(rng)
         self._binary = None
 
-    def _plan(self, grid, table: ActiveWindow, pose: Pose, goal, speed: float) -> Plan:
-        p = self.config.planner
-        view = polar_view(grid, table, pose, goal, speed, self.config, self._binary)
+    def _plan(self, context: Context) -> Plan:
+        p, pose = self.config.planner, context.pose
+        view = polar_view(context.observation.grid, context.table, pose, context.goal,
+                          context.speed, self.config, context.thresholds, self._binary)
         self._binary = view.binary
-        previous = self.previous_sector(pose)
-        costs = initial_cost(view.candidates, view.target_sector, pose.yaw, previous, p)
+        costs = initial_cost(view.candidates, view.target_sector, pose.yaw,
+                             context.previous, p)
         candidates = [(c, float(g)) for c, g in zip(view.candidates, costs, strict=True)]
-        tau = thresholds(self.config)
-        details = {**view.details(), "thresholds": (tau.low, tau.high)}
-        return self._choose(grid, table, pose, goal, view, candidates, previous, speed,
-                            details)
+        chosen, search = self._choose(context, view, candidates)
+        return Plan(chosen, candidates, view.histograms(context.thresholds), search)
 
-    def _choose(self, grid, table: ActiveWindow, pose: Pose, goal, view: PolarView,
-                candidates: list[tuple[float, float]], previous: float, speed: float,
-                details: dict[str, Any]) -> Plan:
-        """VFH+ takes the least-cost candidate (None when there is none: trapped)."""
+    def _choose(self, context: Context, view: PolarView,
+                candidates: list[tuple[float, float]]) -> tuple[float | None, object | None]:
+        """VFH+ takes the least-cost candidate (None when there is none: trapped); no
+        search record."""
         chosen = min(candidates, key=lambda item: item[1])[0] if candidates else None
-        return Plan(chosen, candidates, details)
+        return chosen, None

@@ -35,14 +35,21 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from sonarnav.config import Config, PlannerConfig
-from sonarnav.geometry import Pose, angle_diff, sector_angle, sector_delta, sector_width
+from sonarnav.geometry import (
+    Pose,
+    angle_diff,
+    fractional_sector,
+    sector_angle,
+    sector_delta,
+    sector_width,
+)
 from sonarnav.planning.histogram import ActiveWindow, free_distance, obstacle_offsets
-from sonarnav.planning.vfh import Plan, target_sector
+from sonarnav.planning.histogram_planner import Context, target_sector
+from sonarnav.planning.registry import register
 from sonarnav.planning.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
 
 
@@ -156,11 +163,42 @@ class Node:
     expanded: bool = False
     braked: bool = False         # nothing reachable at speed: the node is left from hover
 
-    def as_dict(self) -> dict[str, Any]:
-        return {"pose": (self.pose.x, self.pose.y, self.pose.yaw), "depth": self.depth,
-                "g": self.g, "h": self.h, "parent": self.parent, "sector": self.sector,
-                "effective_sector": self.effective, "goal": self.goal,
-                "expanded": self.expanded, "braked": self.braked}
+    def record(self) -> TreeNode:
+        """The node as the search record keeps it (no histograms)."""
+        return TreeNode(self.pose, self.depth, self.g, self.h, self.parent, self.sector,
+                        self.effective, self.goal, self.expanded, self.braked)
+
+
+@dataclass(frozen=True)
+class TreeNode:
+    """One node of a recorded search tree: projected ``pose``, ``depth``, costs ``g``
+    and ``h`` (sector units), ``parent`` index (−1 at the root), the candidate
+    ``sector`` taken at the parent and the step's effective direction (4.23, sector),
+    whether it is a ``goal`` node, was ``expanded``, or was left from hover
+    (``braked``)."""
+
+    pose: Pose
+    depth: int
+    g: float
+    h: float
+    parent: int
+    sector: float | None
+    effective_sector: float | None
+    goal: bool
+    expanded: bool
+    braked: bool
+
+
+@dataclass(frozen=True, eq=False)
+class SearchRecord:
+    """``HistogramRecord.search`` of VFH*: the ``tree``, the chosen branch ``path``
+    (node indices root → chosen node), whether the expansion cap was hit
+    (``truncated``) and the step length ``step_m`` d_s (m)."""
+
+    tree: tuple[TreeNode, ...]
+    path: tuple[int, ...]
+    truncated: bool
+    step_m: float
 
 
 @dataclass
@@ -174,20 +212,20 @@ class SearchResult:
     truncated: bool
 
 
-def lookahead(grid, table: ActiveWindow, pose: Pose, goal, root: PolarView,
-              previous: float, speed: float, config: Config) -> SearchResult:
+def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult:
     """Steps 3–4: A* to depth n_g from the root view (candidates already known).
 
-    ``previous`` is k_{d,n−1} (sector), ``speed`` the vehicle's current speed (m/s). At
-    most ``planner.max_expansions`` nodes are expanded; when the cap is hit, the open
-    node of least f stands in for the goal.
+    The context gives the pose, goal and goal tolerance, k_{d,n−1} (``previous``,
+    sector) and the speed (m/s). At most ``planner.max_expansions`` nodes are expanded;
+    when the cap is hit, the open node of least f stands in for the goal.
     """
     p, v = config.planner, config.vehicle
+    pose, goal, previous = context.pose, context.goal, context.previous
     k = p.n_sectors
-    d_s = step_length(p, table)
-    goal_radius = max(config.sim.goal_tolerance_m, d_s)
+    d_s = step_length(p, context.table)
+    goal_radius = max(context.observation.goal_tolerance_m, d_s)
     tree = [Node(pose, 0, 0.0, heuristic(root.target_sector, pose.yaw, previous, 0, p),
-                 -1, None, None, speed, None, False)]
+                 -1, None, None, context.speed, None, False)]
     heap = [(tree[0].h, 0)]
     expansions = 0
     while heap:
@@ -200,14 +238,13 @@ def lookahead(grid, table: ActiveWindow, pose: Pose, goal, root: PolarView,
             break
         expansions += 1
         node.expanded = True
-        view = root if index == 0 else _node_view(grid, table, node, goal, config)
+        view = root if index == 0 else _node_view(context, node, config)
         kt = view.target_sector
         for c in view.candidates:
             child_pose, child_speed = project_step(node.pose, sector_angle(c, k), d_s,
                                                    v.max_speed_mps, v.max_yaw_rate,
                                                    node.speed, v.max_accel_mps2)
-            ke = float(np.mod(effective_direction(node.pose, child_pose)
-                              / sector_width(k), k))
+            ke = fractional_sector(effective_direction(node.pose, child_pose), k)
             if node.depth == 0:
                 cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
             else:
@@ -226,14 +263,17 @@ def lookahead(grid, table: ActiveWindow, pose: Pose, goal, root: PolarView,
     return SearchResult(_first_step(tree, index), tree, _branch(tree, index), True)
 
 
-def _node_view(grid, table: ActiveWindow, node: Node, goal, config: Config) -> PolarView:
+def _node_view(context: Context, node: Node, config: Config) -> PolarView:
     """The VFH+ view at a projected node; if nothing is reachable at the node's speed,
     the vehicle brakes there (it can hover), so the view at speed 0 is used instead."""
-    view = polar_view(grid, table, node.pose, goal, node.speed, config, node.hysteresis)
+    grid, table, goal = context.observation.grid, context.table, context.goal
+    view = polar_view(grid, table, node.pose, goal, node.speed, config, context.thresholds,
+                      node.hysteresis)
     if not view.candidates and node.speed > 0:
         node.speed = 0.0
         node.braked = True
-        view = polar_view(grid, table, node.pose, goal, 0.0, config, node.hysteresis)
+        view = polar_view(grid, table, node.pose, goal, 0.0, config, context.thresholds,
+                          node.hysteresis)
     return view
 
 
@@ -249,28 +289,25 @@ def _first_step(tree: list[Node], index: int) -> float | None:
     return tree[branch[1]].sector if len(branch) > 1 else None
 
 
+@register("vfh-star", aliases=("vfh*",))
 class VFHStarPlanner(VFHPlusPlanner):
     """VFH*: the VFH+ planner whose choice comes from an A* look-ahead when the straight
     line to the target is blocked.
 
-    ``Decision.details`` adds to VFH+'s: ``tree`` (list of node dicts: pose, depth, g,
-    h, parent, sector, effective_sector, goal, expanded), ``path`` (indices of the
-    chosen branch), ``truncated`` (expansion cap hit) and ``step_m`` (d_s);
-    ``Decision.searched`` says whether the search ran.
+    ``HistogramRecord.search`` is a ``SearchRecord`` (tree, chosen branch, expansion cap
+    hit, d_s) when the search ran, else None; ``Decision.searched`` says the same.
     """
 
     name = "vfh-star"
 
-    def _choose(self, grid, table: ActiveWindow, pose: Pose, goal, view: PolarView,
-                candidates: list[tuple[float, float]], previous: float, speed: float,
-                details: dict[str, Any]) -> Plan:
+    def _choose(self, context: Context, view: PolarView,
+                candidates: list[tuple[float, float]]) -> tuple[float | None, object | None]:
         p = self.config.planner
         if not candidates or not (p.always_search
-                                  or path_blocked(grid, table, pose, goal, self.r_obs)):
-            return super()._choose(grid, table, pose, goal, view, candidates, previous,
-                                   speed, details)
-        result = lookahead(grid, table, pose, goal, view, previous, speed, self.config)
-        details = {**details, "tree": [n.as_dict() for n in result.tree],
-                   "path": result.path, "truncated": result.truncated,
-                   "step_m": step_length(p, table)}
-        return Plan(result.chosen, candidates, details, searched=True)
+                                  or path_blocked(context.observation.grid, context.table,
+                                                  context.pose, context.goal, self.r_obs)):
+            return super()._choose(context, view, candidates)
+        result = lookahead(context, view, self.config)
+        search = SearchRecord(tuple(n.record() for n in result.tree), tuple(result.path),
+                              result.truncated, step_length(p, context.table))
+        return result.chosen, search

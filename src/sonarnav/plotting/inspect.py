@@ -28,6 +28,7 @@ from matplotlib.patches import Circle, Patch, Wedge
 
 from sonarnav.geometry import sector_width
 from sonarnav.planning.histogram import turning_centres
+from sonarnav.planning.histogram_planner import HistogramRecord
 
 FREE, BLOCKED, MASKED = "tab:green", "tab:red", "tab:orange"
 TARGET, CHOSEN, CANDIDATE = "tab:blue", "black", "tab:purple"
@@ -39,8 +40,9 @@ def _sector_degrees(n_sectors: int) -> np.ndarray:
 
 def _window_extent(decision) -> tuple[float, float, float, float]:
     """(x0, x1, y0, y1) of the active window in metres relative to the vehicle's cell."""
-    d = decision.details
-    half = d["magnitudes"].shape[0] / 2 * d["resolution"]
+    r = decision.record
+    h = r.histograms
+    half = h.magnitudes.shape[0] / 2 * r.resolution
     return (-half, half, -half, half)
 
 
@@ -56,18 +58,19 @@ def _ray(ax, angle: float, length: float, **style):
 
 def draw_window_magnitudes(ax, decision):
     """Fig. 4.2: cell magnitudes m = c*²(a − b d²) of the active window, vehicle at 0."""
-    d = decision.details
-    m = np.ma.masked_equal(d["magnitudes"].astype(float), 0.0)
+    r = decision.record
+    h = r.histograms
+    m = np.ma.masked_equal(h.magnitudes.astype(float), 0.0)
     image = ax.imshow(m, origin="lower", extent=_window_extent(decision), cmap="viridis",
                       interpolation="nearest")
     colorbar = ax.figure.colorbar(image, ax=ax, shrink=0.8)
     colorbar.set_label("cell magnitude m (eq. 4.4)")
-    radius = (d["magnitudes"].shape[0] // 2) * d["resolution"]
+    radius = (h.magnitudes.shape[0] // 2) * r.resolution
     rim = Circle((0, 0), radius, fill=False, ls=":", color="0.4", label="d = d_max")
     ax.add_patch(rim)
     (vehicle,) = ax.plot([0], [0], "k^", ms=7, label="vehicle")
-    nose = _ray(ax, d["pose"].yaw, 0.5, color="black", lw=1.5)
-    goal = _ray(ax, d["target_sector"] * sector_width(len(d["primary"])), radius,
+    nose = _ray(ax, r.pose.yaw, 0.5, color="black", lw=1.5)
+    goal = _ray(ax, h.target_sector * sector_width(len(h.primary)), radius,
                 color=TARGET, ls="--", lw=1.2, label="target direction")
     ax.set_xlim(-radius * 1.05, radius * 1.05)
     ax.set_ylim(-radius * 1.05, radius * 1.05)
@@ -81,24 +84,25 @@ def draw_window_magnitudes(ax, decision):
 
 def draw_polar_density(ax, decision):
     """Fig. 4.3: the histogram per sector, blocked bars red, free green, thresholds."""
-    d = decision.details
-    h = np.asarray(d["primary"], float)
-    blocked = np.asarray(d["masked"], bool)
-    binary = np.asarray(d["binary"], bool)
-    degrees = _sector_degrees(h.size)
+    r = decision.record
+    h = r.histograms
+    values = np.asarray(h.primary, float)
+    blocked = np.asarray(h.masked, bool)
+    binary = np.asarray(h.binary, bool)
+    degrees = _sector_degrees(values.size)
     colours = np.where(binary, BLOCKED, np.where(blocked, MASKED, FREE))
-    bars = ax.bar(degrees, h, width=360 / h.size * 0.9, color=colours)
+    bars = ax.bar(degrees, values, width=360 / values.size * 0.9, color=colours)
     artists = [bars]
-    thresholds = d.get("thresholds", ())
+    thresholds = h.thresholds
     names = ["threshold"] if len(thresholds) == 1 else ["τ_low", "τ_high"]
     for value, name, style in zip(thresholds, names, ["-", "--"], strict=False):
         artists.append(ax.axhline(value, color="red", ls=style, lw=1.2,
                                   label=f"{name} = {value:g}"))
-    k = h.size
-    artists.append(ax.axvline(d["target_sector"] * 360 / k, color=TARGET, lw=1.2,
+    k = values.size
+    artists.append(ax.axvline(h.target_sector * 360 / k, color=TARGET, lw=1.2,
                               label="target"))
-    if d.get("chosen_sector") is not None:
-        artists.append(ax.axvline(d["chosen_sector"] * 360 / k, color=CHOSEN, lw=1.2,
+    if r.chosen_sector is not None:
+        artists.append(ax.axvline(r.chosen_sector * 360 / k, color=CHOSEN, lw=1.2,
                                   ls=":", label="chosen"))
     handles = [Patch(color=BLOCKED, label="blocked"), Patch(color=FREE, label="free")]
     if np.any(blocked & ~binary):
@@ -111,7 +115,7 @@ def draw_polar_density(ax, decision):
         "primary density H^p_k (eq. 4.10)"
     ax.set_ylabel(label)
     title = "Polar obstacle density (fig. 4.3)"
-    if thresholds and h.max() > 4 * max(thresholds):
+    if thresholds and values.max() > 4 * max(thresholds):
         # near obstacles dwarf the thresholds: clip so the threshold lines stay readable
         ax.set_ylim(0, 4 * max(thresholds))
         title += "\n(bars clipped at 4 × the highest threshold)"
@@ -121,9 +125,10 @@ def draw_polar_density(ax, decision):
 
 def draw_sector_rose(ax, decision):
     """Fig. 4.4 on a polar axes: blocked / free sectors, candidates, target and choice."""
-    d = decision.details
-    blocked = np.asarray(d["masked"], bool)
-    binary = np.asarray(d["binary"], bool)
+    r = decision.record
+    h = r.histograms
+    blocked = np.asarray(h.masked, bool)
+    binary = np.asarray(h.binary, bool)
     k = blocked.size
     width = sector_width(k)
     centres = np.arange(k) * width
@@ -131,20 +136,20 @@ def draw_sector_rose(ax, decision):
     bars = ax.bar(centres, np.ones(k), width=width, bottom=0.0, color=colours,
                   edgecolor="white", lw=0.3, alpha=0.8)
     artists = [bars]
-    for i, (c, cost) in enumerate(d["candidates"]):
+    for i, (c, cost) in enumerate(r.candidates):
         (line,) = ax.plot([c * width] * 2, [0, 1.25], color=CANDIDATE, lw=1.5,
                           label="candidates" if i == 0 else None)
         ax.annotate(f"{cost:.0f}", (c * width, 1.32), fontsize=7, ha="center",
                     color=CANDIDATE)
         artists.append(line)
-    (target,) = ax.plot([d["target_sector"] * width] * 2, [0, 1.45], color=TARGET, lw=2,
+    (target,) = ax.plot([h.target_sector * width] * 2, [0, 1.45], color=TARGET, lw=2,
                         ls="--", label="target")
     artists.append(target)
-    if d.get("chosen_sector") is not None:
-        (chosen,) = ax.plot([d["chosen_sector"] * width] * 2, [0, 1.45], color=CHOSEN,
+    if r.chosen_sector is not None:
+        (chosen,) = ax.plot([r.chosen_sector * width] * 2, [0, 1.45], color=CHOSEN,
                             lw=2.5, label="chosen")
         artists.append(chosen)
-    (heading,) = ax.plot([d["pose"].yaw], [0.5], marker="^", color="black", ls="none",
+    (heading,) = ax.plot([r.pose.yaw], [0.5], marker="^", color="black", ls="none",
                          label="vehicle yaw")
     artists.append(heading)
     ax.set_ylim(0, 1.5)
@@ -160,17 +165,18 @@ def draw_sector_rose(ax, decision):
 
 def draw_turning_circles(ax, decision):
     """Fig. 4.7: occupied cells, turning circles, their reach and the masked sectors."""
-    d = decision.details
-    res = d["resolution"]
-    occupied = d["magnitudes"] > 0
+    r = decision.record
+    h = r.histograms
+    res = r.resolution
+    occupied = h.magnitudes > 0
     x0, x1, y0, y1 = _window_extent(decision)
     image = ax.imshow(np.where(occupied, 0.0, 1.0), origin="lower", extent=(x0, x1, y0, y1),
                       cmap="gray", vmin=0, vmax=1, interpolation="nearest")
     artists = [image]
-    yaw = d["pose"].yaw
-    radius = (d["magnitudes"].shape[0] // 2) * res
-    blocked = np.asarray(d["masked"], bool)
-    binary = np.asarray(d["binary"], bool)
+    yaw = r.pose.yaw
+    radius = (h.magnitudes.shape[0] // 2) * res
+    blocked = np.asarray(h.masked, bool)
+    binary = np.asarray(h.binary, bool)
     k = blocked.size
     step = 360 / k
     for i in np.flatnonzero(blocked & ~binary):
@@ -178,19 +184,19 @@ def draw_turning_circles(ax, decision):
                       color=MASKED, alpha=0.35, lw=0)
         ax.add_patch(wedge)
         artists.append(wedge)
-    r_t = d.get("turn_radius")
+    r_t = h.turn_radius
     if r_t is not None:
         (rx, ry), (lx, ly) = turning_centres(yaw, r_t)
         for (cx, cy), colour, side in (((lx, ly), "tab:cyan", "left"),
                                        ((rx, ry), "tab:pink", "right")):
             circle = Circle((cx, cy), max(r_t, 1e-3), fill=False, color=colour, lw=1.5,
                             label=f"{side} turning circle")
-            reach = Circle((cx, cy), r_t + d["r_obs"], fill=False, color=colour, lw=1,
+            reach = Circle((cx, cy), r_t + r.r_obs, fill=False, color=colour, lw=1,
                            ls="--", label=f"{side} reach r_t + r_obs")
             ax.add_patch(circle)
             ax.add_patch(reach)
             artists += [circle, reach]
-        left, right = d["limits"]
+        left, right = h.limits
         artists.append(_ray(ax, yaw + math.pi, radius, color="0.5", lw=1, ls="--",
                             label="φ_b (behind)"))
         if left < math.pi:
@@ -202,7 +208,7 @@ def draw_turning_circles(ax, decision):
         title = f"Turning circles, r_t = {r_t:.2f} m (fig. 4.7)"
     else:
         title = "No turning mask (VFH)"
-    vehicle = Circle((0, 0), d["r_obs"], fill=False, color="black", ls=":",
+    vehicle = Circle((0, 0), r.r_obs, fill=False, color="black", ls=":",
                      label="r_obs around vehicle")
     ax.add_patch(vehicle)
     artists += [vehicle, _ray(ax, yaw, 0.6, color="black", lw=2, label="heading")]
@@ -220,28 +226,28 @@ def draw_turning_circles(ax, decision):
 def draw_search_tree(ax, decision):
     """The VFH* look-ahead tree on the map: edges grey, goal nodes dots, the chosen
     branch red; nothing but a note when no search ran."""
-    d = decision.details
-    tree = d.get("tree", [])
+    search = decision.record.search
     artists = []
-    if not tree:
+    if search is None or not search.tree:
         text = ax.text(0.5, 0.92, "no look-ahead search in this decision\n(VFH and VFH+ "
                        "never search; VFH* only when the line to the target is blocked)",
                        transform=ax.transAxes, ha="center", va="top", fontsize=8,
                        bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.6"})
         return [text]
-    xy = np.array([n["pose"][:2] for n in tree])
+    tree = search.tree
+    xy = np.array([(n.pose.x, n.pose.y) for n in tree])
     for n in tree[1:]:
-        p = tree[n["parent"]]["pose"]
-        (edge,) = ax.plot([p[0], n["pose"][0]], [p[1], n["pose"][1]], color="0.45", lw=0.8)
+        p = tree[n.parent].pose
+        (edge,) = ax.plot([p.x, n.pose.x], [p.y, n.pose.y], color="0.45", lw=0.8)
         artists.append(edge)
-    goals = np.array([n["goal"] for n in tree])
+    goals = np.array([n.goal for n in tree])
     artists.append(ax.scatter(xy[goals, 0], xy[goals, 1], s=10, color="tab:blue",
                               zorder=5, label="goal-depth nodes"))
-    braked = np.array([n.get("braked", False) for n in tree])
+    braked = np.array([n.braked for n in tree])
     if braked.any():
         artists.append(ax.scatter(xy[braked, 0], xy[braked, 1], s=18, marker="s",
                                   color="tab:orange", zorder=5, label="braked nodes"))
-    path = d.get("path", [])
+    path = list(search.path)
     if path:
         (branch,) = ax.plot(xy[path, 0], xy[path, 1], color="red", lw=2, zorder=6,
                             label="chosen branch")
@@ -251,32 +257,35 @@ def draw_search_tree(ax, decision):
     return artists
 
 
-def _summary(ax, decision, planner_name: str):
-    d = decision.details
+def _summary(ax, decision, planner_name: str, compute_s: float | None):
+    r = decision.record
+    h = r.histograms
     c = decision.command
-    k = len(d["primary"])
+    k = len(h.primary)
     lines = [f"planner: {planner_name or '?'}",
-             f"pose: x={d['pose'].x:.2f} m, y={d['pose'].y:.2f} m, "
-             f"yaw={math.degrees(d['pose'].yaw):.0f}°",
+             f"pose: x={r.pose.x:.2f} m, y={r.pose.y:.2f} m, "
+             f"yaw={math.degrees(r.pose.yaw):.0f}°",
              f"command: heading {math.degrees(c.heading):.1f}°, speed {c.speed:.2f} m/s",
-             f"target sector {d['target_sector']:.1f} ({d['target_sector'] * 360 / k:.0f}°)",
+             f"target sector {h.target_sector:.1f} ({h.target_sector * 360 / k:.0f}°)",
              f"trapped: {decision.trapped}   searched: {decision.searched}",
-             f"compute time: {decision.compute_s * 1e3:.2f} ms",
+             "compute time: " + ("?" if compute_s is None else f"{compute_s * 1e3:.2f} ms"),
              "candidates (sector, cost):"]
-    lines += [f"   {s:5.1f} ({s * 360 / k:5.1f}°)  {g:7.1f}" for s, g in d["candidates"][:8]]
-    if d.get("tree"):
-        lines.append(f"search tree: {len(d['tree'])} nodes, "
-                     f"{sum(n['expanded'] for n in d['tree'])} expanded")
+    lines += [f"   {s:5.1f} ({s * 360 / k:5.1f}°)  {g:7.1f}" for s, g in r.candidates[:8]]
+    if r.search is not None:
+        lines.append(f"search tree: {len(r.search.tree)} nodes, "
+                     f"{sum(n.expanded for n in r.search.tree)} expanded")
     ax.axis("off")
     return [ax.text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=8,
                     transform=ax.transAxes)]
 
 
 def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
-                      planner_name: str = "", title: str | None = None):
-    """2 × 3 figure of one decision: figs. 4.2, 4.3, 4.4, 4.7, the search tree and a
-    summary. ``counts``/``geometry``/``grid_config`` (optional) draw the certainty map
-    under the search tree."""
+                      planner_name: str = "", title: str | None = None,
+                      compute_s: float | None = None):
+    """2 × 3 figure of one VFH-family decision (its ``record`` a ``HistogramRecord``):
+    figs. 4.2, 4.3, 4.4, 4.7, the search tree and a summary. ``counts``/``geometry``/
+    ``grid_config`` (optional) draw the certainty map under the search tree;
+    ``compute_s`` is the decision's wall time (s), shown in the summary."""
     fig = Figure(figsize=(16, 10), layout="constrained")
     axes = [fig.add_subplot(2, 3, 1), fig.add_subplot(2, 3, 2),
             fig.add_subplot(2, 3, 3, projection="polar"), fig.add_subplot(2, 3, 4),
@@ -286,17 +295,18 @@ def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
     draw_sector_rose(axes[2], decision)
     draw_turning_circles(axes[3], decision)
     tree_ax = axes[4]
-    d = decision.details
+    r = decision.record
+    h = r.histograms
     if counts is not None and geometry is not None and grid_config is not None:
         from sonarnav.plotting.flight import draw_certainty
 
         draw_certainty(tree_ax, counts, geometry, grid_config)
-    span = 2.0 * (d["magnitudes"].shape[0] // 2) * d["resolution"]
-    pose = d["pose"]
+    span = 2.0 * (h.magnitudes.shape[0] // 2) * r.resolution
+    pose = r.pose
     draw_search_tree(tree_ax, decision)
-    if not d.get("tree"):
+    if r.search is None:
         tree_ax.plot([pose.x], [pose.y], "k^", ms=7, label="vehicle")
-    tree_ax.plot([d["goal"][0]], [d["goal"][1]], "rs", ms=7, label="goal")
+    tree_ax.plot([r.goal[0]], [r.goal[1]], "rs", ms=7, label="goal")
     tree_ax.set_xlim(pose.x - span / 1.6, pose.x + span / 1.6)
     tree_ax.set_ylim(pose.y - span / 1.6, pose.y + span / 1.6)
     tree_ax.set_aspect("equal")
@@ -306,7 +316,7 @@ def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
     handles, _ = tree_ax.get_legend_handles_labels()
     if handles:
         tree_ax.legend(fontsize=7, loc="lower left")
-    _summary(axes[5], decision, planner_name)
+    _summary(axes[5], decision, planner_name, compute_s)
     if title:
         fig.suptitle(title)
     return fig
@@ -328,13 +338,15 @@ def inspect_episode(episode, step: int, path: str | Path, *, planner_name: str =
         raise ValueError("inspect_episode needs an episode recorded with record=True")
     if not 0 <= step < len(trace.decisions):
         raise ValueError(f"step must be in [0, {len(trace.decisions) - 1}], got {step!r}")
-    t, _, decision = trace.decisions[step]
-    if "primary" not in decision.details:
+    entry = trace.decisions[step]
+    t, decision = entry.t_s, entry.decision
+    if not isinstance(decision.record, HistogramRecord):
         raise ValueError(f"decision {step} carries no polar histogram (planner "
                          f"{planner_name or 'unknown'}); use vfh, vfh-plus or vfh-star")
-    earlier = [s for s in trace.snapshots if s[0] <= t + 1e-9]
-    counts = earlier[-1][1] if earlier else episode.grid.counts
+    earlier = [s for s in trace.snapshots if s.t_s <= t + 1e-9]
+    counts = earlier[-1].counts if earlier else episode.grid.counts
     title = f"{planner_name or 'planner'} — decision {step} at t = {t:.1f} s"
     return save_inspection(decision, path, dpi=dpi, counts=counts,
                            geometry=episode.grid.geometry, grid_config=episode.grid.config,
-                           planner_name=planner_name, title=title)
+                           planner_name=planner_name, title=title,
+                           compute_s=entry.compute_s)

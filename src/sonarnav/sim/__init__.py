@@ -1,6 +1,12 @@
-"""The simulation: the steppable ``Simulator``, its end conditions, recorders and the
-behaviour measures computed from a recorded trace."""
+"""The simulation: the steppable ``Simulator``, its end conditions, recorders, the
+``Episode`` it produces and behaviour measures computed from a recorded trace."""
 
-from sonarnav.sim.simulator import OUTCOMES, Episode, EpisodeError, Trace, check_task, run_episode
+from sonarnav.sim.conditions import Collision, EndCondition, GoalReached, Progress, TimeLimit
+from sonarnav.sim.episode import OUTCOMES, Episode, EpisodeStats
+from sonarnav.sim.recorders import DecisionRecord, Recorder, Snapshot, Trace, TraceRecorder
+from sonarnav.sim.simulator import EpisodeError, Simulator, check_task, run_episode
 
-__all__ = ["OUTCOMES", "Episode", "EpisodeError", "Trace", "check_task", "run_episode"]
+__all__ = ["OUTCOMES", "Collision", "DecisionRecord", "EndCondition", "Episode",
+           "EpisodeError", "EpisodeStats", "GoalReached", "Progress", "Recorder",
+           "Simulator", "Snapshot", "TimeLimit", "Trace", "TraceRecorder", "check_task",
+           "run_episode"]

@@ -20,8 +20,9 @@ def heading_reversals(trace, *, min_deg: float = 10.0) -> int:
     """
     threshold = math.radians(min_deg)
     sides = []
-    for _, pose, decision in trace.decisions:
-        deviation = angle_diff(decision.command.heading, pose.bearing_to(trace.goal))
-        if abs(deviation) > threshold and decision.command.speed > 0:
+    for record in trace.decisions:
+        command = record.decision.command
+        deviation = angle_diff(command.heading, record.pose.bearing_to(trace.goal))
+        if abs(deviation) > threshold and command.speed > 0:
             sides.append(np.sign(deviation))
     return int(np.count_nonzero(np.diff(sides))) if len(sides) > 1 else 0

@@ -1,97 +1,40 @@
-"""The multi-rate simulation loop, its end conditions and the recorded ``Trace``.
+"""The steppable multi-rate simulation: ``Simulator.reset`` then ``Simulator.step``.
 
-One tick of ``sim.physics_dt_s`` moves the vehicle and checks the swept disc against the
-truth; every ``sonar.period_s`` the forward and panning sonars read and the certainty grid
-votes, and the downward sonar feeds the altitude loop; every ``sim.planner_period_s``
-(5 Hz) the planner decides. An episode ends when the vehicle reaches the goal, touches an
-obstacle, makes no progress for ``sim.trapped_time_s`` (trapped) or runs out of time.
+One ``step`` is one physics tick of ``sim.physics_dt_s``: every ``sonar.period_s`` the
+forward and panning sonars read and the certainty grid votes, and the downward sonar
+feeds the altitude loop; every ``sim.planner_period_s`` (5 Hz) the planner decides; the
+vehicle then moves and the end conditions (``sim.conditions``) are checked — collision,
+goal reached, no progress (trapped), time limit. Both periods must be whole numbers of
+physics ticks (``Config`` refuses others). Recorders (``sim.recorders``) are told of every
+tick, reading and decision.
 
-Randomness (sonar noise, gusts) comes only from the ``rng`` passed in, so the same seed
-gives the same episode, bit for bit.
+Randomness (sonar noise, gusts) comes only from the ``rng`` given to ``reset``; the planner
+gets its own generator spawned from it, so the same seed gives the same episode, bit for
+bit. The planner is given the true pose (perfect localisation, as in the thesis).
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from sonarnav.config import Config
+from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning.base import Command, Decision, Planner
-from sonarnav.sensing.sonar import Reading, SonarArray
-from sonarnav.vehicle.quadrotor import VehicleState, step_altitude, step_planar
-
-OUTCOMES = ("reached", "collision", "timeout", "trapped", "error")
+from sonarnav.planning.base import Observation, Planner
+from sonarnav.sensing.sonar import SonarArray
+from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
+from sonarnav.sim.episode import Episode, EpisodeStats
+from sonarnav.sim.recorders import DecisionRecord, Recorder, TraceRecorder
+from sonarnav.types import Command, VehicleState
+from sonarnav.vehicle.quadrotor import step_altitude, step_planar
 
 
 class EpisodeError(ValueError):
     """A start or goal that cannot be flown (outside the map or inside an obstacle)."""
-
-
-@dataclass
-class Trace:
-    """Everything needed to draw a flight afterwards.
-
-    Arrays are sampled every physics tick: ``t`` (s), ``x``, ``y`` (m), ``yaw`` (rad),
-    ``speed`` (m/s), ``altitude`` and ``altitude_error`` (m, true minus held altitude).
-    ``readings`` are every sonar reading, ``decisions`` are ``(t_s, pose, Decision)``,
-    ``snapshots`` are ``(t_s, counts)`` copies of the certainty grid.
-    """
-
-    world: object
-    start: Pose
-    goal: tuple[float, float]
-    t: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    yaw: np.ndarray
-    speed: np.ndarray
-    altitude: np.ndarray
-    altitude_error: np.ndarray
-    readings: list[Reading] = field(default_factory=list)
-    decisions: list[tuple[float, Pose, Decision]] = field(default_factory=list)
-    snapshots: list[tuple[float, np.ndarray]] = field(default_factory=list)
-
-
-@dataclass
-class Episode:
-    """Outcome and statistics of one flight (``trace`` is None unless recorded)."""
-
-    outcome: str
-    time_s: float
-    path_length_m: float
-    steps: int
-    min_clearance_m: float
-    decision_time_mean_s: float
-    decision_time_p95_s: float
-    searches: int
-    trapped_count: int
-    grid: CertaintyGrid
-    trace: Trace | None = None
-
-    @property
-    def reached(self) -> bool:
-        return self.outcome == "reached"
-
-    @property
-    def collided(self) -> bool:
-        return self.outcome == "collision"
-
-    def summary(self) -> dict:
-        """JSON-friendly statistics (no arrays)."""
-        return {
-            "outcome": self.outcome, "reached": self.reached, "collided": self.collided,
-            "time_s": round(self.time_s, 3), "path_length_m": round(self.path_length_m, 3),
-            "steps": self.steps, "min_clearance_m": round(self.min_clearance_m, 3),
-            "decision_time_mean_s": self.decision_time_mean_s,
-            "decision_time_p95_s": self.decision_time_p95_s,
-            "searches": self.searches, "trapped_count": self.trapped_count,
-        }
 
 
 def check_task(world, start: Pose, goal, radius_m: float) -> None:
@@ -109,8 +52,132 @@ def check_task(world, start: Pose, goal, radius_m: float) -> None:
             f"{world.name!r}: clearance {clearance:.2f} m, the vehicle needs > {radius_m:.2f} m")
 
 
-def _ticks(period_s: float, dt_s: float) -> int:
-    return max(1, round(period_s / dt_s))
+class Simulator:
+    """One vehicle, one planner, one world; an episode at a time.
+
+    ``reset(rng, start, goal)`` starts an episode (hovering at ``start``); each ``step()``
+    advances one physics tick and returns the outcome once the episode has ended (None
+    before). ``episode()`` gives the result. ``conditions`` replace the standard end
+    conditions; ``recorders`` are told of everything that happens.
+    """
+
+    def __init__(self, world, planner: Planner, config: Config, *,
+                 recorders: Sequence[Recorder] = (),
+                 conditions: Sequence[EndCondition] | None = None) -> None:
+        self.world, self.planner, self.config = world, planner, config
+        self.recorders = list(recorders)
+        self.conditions = (list(conditions) if conditions is not None
+                           else standard_conditions(world, config))
+        dt = config.sim.physics_dt_s
+        self.sonar_every = whole_ticks(config.sonar.period_s, dt, "sonar.period_s")
+        self.plan_every = whole_ticks(config.sim.planner_period_s, dt, "sim.planner_period_s")
+        self.sonars = SonarArray(config.sonar)
+        self.outcome: str | None = None
+
+    def reset(self, rng: np.random.Generator, start: Pose | None = None,
+              goal=None) -> None:
+        """Start an episode; ``start``/``goal`` default to the world's own."""
+        start = start if start is not None else self.world.start
+        goal = goal if goal is not None else self.world.goal
+        if start is None or goal is None:
+            raise EpisodeError(f"world {self.world.name!r} has no built-in start/goal; "
+                               "give both")
+        self.goal = (float(goal[0]), float(goal[1]))
+        vehicle = self.config.vehicle
+        check_task(self.world, start, self.goal, vehicle.radius_m)
+        self.rng = rng
+        self.start = start
+        self.grid = CertaintyGrid.for_world(self.world, self.config)
+        self.planner.reset(rng.spawn(1)[0])
+        self.state = VehicleState(start.x, start.y, start.yaw, 0.0, vehicle.altitude_m)
+        self.measured_altitude = vehicle.altitude_m
+        self.command = Command(heading=start.yaw, speed=0.0)
+        self.tick = 0
+        self.outcome = None
+        self.path_length_m = 0.0
+        self.min_clearance_m = float(self.world.clearance(start.x, start.y)) - vehicle.radius_m
+        self.decision_times: list[float] = []
+        self.searches = self.trapped_count = 0
+        for condition in self.conditions:
+            condition.reset(self.state, self.goal)
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time (s)."""
+        return self.tick * self.config.sim.physics_dt_s
+
+    def step(self) -> str | None:
+        """One physics tick; the outcome if the episode ended with it, else None."""
+        if self.outcome is not None:
+            raise RuntimeError("the episode has ended; call reset() first")
+        t, dt = self.t_s, self.config.sim.physics_dt_s
+        for recorder in self.recorders:
+            recorder.on_tick(self.tick, t, self.state, self.grid)
+        if self.tick % self.sonar_every == 0:
+            self._sense(t)
+        if self.tick % self.plan_every == 0:
+            self._decide(t)
+        before = self.state
+        moved = step_planar(before, self.command, dt, self.config.vehicle)
+        altitude = step_altitude(before.altitude, self.measured_altitude, dt,
+                                 self.config.vehicle, self.rng)
+        self.state = VehicleState(moved.x, moved.y, moved.yaw, moved.speed, altitude)
+        self.tick += 1
+        step_m = math.hypot(self.state.x - before.x, self.state.y - before.y)
+        self.path_length_m += step_m
+        clearance = (float(self.world.clearance(self.state.x, self.state.y))
+                     - self.config.vehicle.radius_m)
+        tick = Tick(self.tick, self.t_s, before, self.state, step_m, clearance, self.goal)
+        for condition in self.conditions:
+            if condition.check(tick):
+                self.outcome = condition.outcome
+                break
+        if self.outcome != "collision":
+            self.min_clearance_m = min(self.min_clearance_m, clearance)
+        if self.outcome is not None:
+            self._finish()
+        return self.outcome
+
+    def _sense(self, t: float) -> None:
+        for reading in self.sonars.read(self.world, self.state.pose, t, self.rng):
+            self.grid.update(reading)
+            for recorder in self.recorders:
+                recorder.on_reading(reading)
+        self.measured_altitude = self.sonars.read_altitude(self.state.altitude, self.rng)
+
+    def _decide(self, t: float) -> None:
+        sim = self.config.sim
+        observation = Observation(self.grid, self.state, self.goal, t, sim.planner_period_s,
+                                  sim.goal_tolerance_m)
+        started = time.perf_counter()
+        decision = self.planner.decide(observation)
+        elapsed = time.perf_counter() - started
+        self.decision_times.append(elapsed)
+        self.searches += bool(decision.searched)
+        self.trapped_count += bool(decision.trapped)
+        self.command = decision.command
+        record = DecisionRecord(t, self.state.pose, decision, elapsed)
+        for recorder in self.recorders:
+            recorder.on_decision(record)
+
+    def _finish(self) -> None:
+        for recorder in self.recorders:
+            recorder.on_tick(self.tick, self.t_s, self.state, self.grid)
+        for recorder in self.recorders:
+            recorder.close(self.outcome or "error")
+
+    def episode(self) -> Episode:
+        """The episode's statistics and final map (no trace: see ``TraceRecorder``)."""
+        if self.outcome is None:
+            raise RuntimeError("the episode has not ended yet")
+        times = np.array(self.decision_times) if self.decision_times else np.zeros(1)
+        stats = EpisodeStats(
+            outcome=self.outcome, time_s=self.t_s, path_length_m=self.path_length_m,
+            steps=len(self.decision_times), min_clearance_m=max(self.min_clearance_m, 0.0),
+            decision_time_mean_s=float(times.mean()),
+            decision_time_p95_s=float(np.percentile(times, 95)),
+            searches=self.searches, trapped_count=self.trapped_count)
+        return Episode(stats, self.grid)
 
 
 def run_episode(world, planner: Planner, config: Config, rng: np.random.Generator, *,
@@ -118,124 +185,25 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
                 progress: Callable[[float], None] | None = None) -> Episode:
     """Fly one episode of ``planner`` in ``world`` from ``start`` to ``goal``.
 
-    Parameters
-    ----------
-    world : World
-        Ground truth; its own ``start`` and ``goal`` are used unless given.
-    planner : Planner
-        Reset at the start; asked for a decision every ``sim.planner_period_s``.
-    config : Config
-        Vehicle, sonar, grid and loop parameters.
-    rng : numpy.random.Generator
-        The only source of randomness (sonar noise, spurious returns, gusts).
-    record : bool
-        Keep a full ``Trace`` (poses every tick, readings, decisions, map snapshots).
-    progress : callable, optional
-        Called with the simulated time (s) after each planner decision.
+    ``start``/``goal`` default to the world's own; ``rng`` is the only source of
+    randomness; ``record`` keeps a full ``Trace`` (poses every tick, readings, decisions,
+    map snapshots every ``sim.snapshot_interval_s``); ``progress`` is called with the
+    simulated time (s) about once per simulated second.
     """
-    start = start if start is not None else world.start
-    goal = goal if goal is not None else world.goal
-    if start is None or goal is None:
-        raise EpisodeError(f"world {world.name!r} has no built-in start/goal; give both")
-    goal = (float(goal[0]), float(goal[1]))
-    vehicle, sim = config.vehicle, config.sim
-    check_task(world, start, goal, vehicle.radius_m)
-
-    grid = CertaintyGrid.for_world(world, config)
-    sonars = SonarArray(config.sonar)
-    planner.reset()
-    dt = sim.physics_dt_s
-    sonar_every = _ticks(config.sonar.period_s, dt)
-    plan_every = _ticks(sim.planner_period_s, dt)
-    snap_every = _ticks(sim.snapshot_interval_s, dt)
-    max_ticks = math.ceil(sim.time_limit_s / dt)
-    trapped_ticks = math.ceil(sim.trapped_time_s / dt)
-
-    state = VehicleState(start.x, start.y, start.yaw, 0.0, vehicle.altitude_m)
-    measured_altitude = vehicle.altitude_m
-    command = Command(heading=start.yaw, speed=0.0)
-    samples: list[tuple[float, ...]] = []
-    readings: list[Reading] = []
-    decisions: list[tuple[float, Pose, Decision]] = []
-    snapshots: list[tuple[float, np.ndarray]] = []
-    decision_times: list[float] = []
-    searches = trapped_count = 0
-    path_length = 0.0
-    min_clearance = float(world.clearance(state.x, state.y)) - vehicle.radius_m
-    best_distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
-    last_progress_tick = 0
-    outcome = "timeout"
-
-    tick = 0
-    while tick < max_ticks:
-        t = tick * dt
-        pose = state.pose
-        if tick % sonar_every == 0:
-            new = sonars.read(world, pose, t, rng)
-            for reading in new:
-                grid.update(reading)
-            measured_altitude = sonars.read_altitude(state.altitude, rng)
-            if record:
-                readings.extend(new)
-        if tick % plan_every == 0:
-            started = time.perf_counter()
-            decision = planner.decide(grid, pose, goal)
-            elapsed = time.perf_counter() - started
-            decision.compute_s = elapsed
-            decision_times.append(elapsed)
-            searches += bool(decision.searched)
-            trapped_count += bool(decision.trapped)
-            command = decision.command
-            if record:
-                decisions.append((t, pose, decision))
-            if progress is not None:
-                progress(t)
-        if record:
-            if tick % snap_every == 0:
-                snapshots.append((t, grid.counts.copy()))
-            samples.append((t, state.x, state.y, state.yaw, state.speed, state.altitude,
-                            state.altitude - vehicle.altitude_m))
-
-        new_state = step_planar(state, command, dt, vehicle)
-        altitude = step_altitude(state.altitude, measured_altitude, dt, vehicle, rng)
-        new_state = VehicleState(new_state.x, new_state.y, new_state.yaw, new_state.speed,
-                                 altitude)
-        tick += 1
-        p0, p1 = (state.x, state.y), (new_state.x, new_state.y)
-        step = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
-        path_length += step
-        state = new_state
-        clearance = float(world.clearance(*p1)) - vehicle.radius_m
-        # clearance is 1-Lipschitz: every point of the step lies within `step` of p1, so
-        # the swept disc can only touch an obstacle when clearance(p1) - radius <= step
-        if clearance <= step and world.collides(p0, p1, vehicle.radius_m):
-            outcome = "collision"
-            break
-        min_clearance = min(min_clearance, clearance)
-        distance = math.hypot(goal[0] - state.x, goal[1] - state.y)
-        if distance <= sim.goal_tolerance_m:
-            outcome = "reached"
-            break
-        if distance < best_distance - sim.progress_m:
-            best_distance = distance
-            last_progress_tick = tick
-        elif tick - last_progress_tick >= trapped_ticks:
-            outcome = "trapped"
-            break
-
-    trace = None
+    simulator = Simulator(world, planner, config)
+    simulator.reset(rng, start, goal)
+    recorder = None
     if record:
-        samples.append((tick * dt, state.x, state.y, state.yaw, state.speed, state.altitude,
-                        state.altitude - vehicle.altitude_m))
-        snapshots.append((tick * dt, grid.counts.copy()))
-        columns = np.array(samples, dtype=float).T
-        trace = Trace(world, start, goal, *columns, readings=readings, decisions=decisions,
-                      snapshots=snapshots)
-    times = np.array(decision_times) if decision_times else np.zeros(1)
-    return Episode(
-        outcome=outcome, time_s=tick * dt, path_length_m=path_length,
-        steps=len(decision_times), min_clearance_m=max(min_clearance, 0.0),
-        decision_time_mean_s=float(times.mean()),
-        decision_time_p95_s=float(np.percentile(times, 95)),
-        searches=searches, trapped_count=trapped_count, grid=grid, trace=trace,
-    )
+        dt = config.sim.physics_dt_s
+        recorder = TraceRecorder(world, simulator.start, simulator.goal,
+                                 config.vehicle.altitude_m,
+                                 max(1, round(config.sim.snapshot_interval_s / dt)))
+        simulator.recorders.append(recorder)
+    report_every = max(1, round(1.0 / config.sim.physics_dt_s))
+    while simulator.step() is None:
+        if progress is not None and simulator.tick % report_every == 0:
+            progress(simulator.t_s)
+    episode = simulator.episode()
+    if recorder is None:
+        return episode
+    return Episode(episode.stats, episode.grid, recorder.trace)

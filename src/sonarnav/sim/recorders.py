@@ -1,0 +1,128 @@
+"""Recorders: what the ``Simulator`` tells about an episode while it flies.
+
+A recorder has four methods, called in this order: ``on_tick`` before each physics tick
+and once more with the final state, ``on_reading`` for every sonar reading,
+``on_decision`` for every planner decision, and ``close`` when the episode has ended.
+``TraceRecorder`` keeps everything in memory as a ``Trace``; other recorders (files,
+animations) follow the same interface. Plotting reads a ``Trace`` after the fact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from sonarnav.geometry import Pose
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning.base import Decision
+from sonarnav.types import Reading, VehicleState
+
+
+@dataclass(frozen=True)
+class DecisionRecord:
+    """A decision as recorded: time ``t_s`` (s), the ``pose`` it was taken at, the
+    ``decision`` and the wall time ``compute_s`` (s) the planner took."""
+
+    t_s: float
+    pose: Pose
+    decision: Decision
+    compute_s: float
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """A copy of the certainty grid's ``counts`` at time ``t_s`` (s)."""
+
+    t_s: float
+    counts: np.ndarray
+
+
+class Recorder(Protocol):
+    """What the simulator calls while an episode flies."""
+
+    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+                grid: CertaintyGrid) -> None:
+        """The state at the start of tick number ``tick`` (time ``t_s``, s)."""
+
+    def on_reading(self, reading: Reading) -> None:
+        """A sonar reading (it carries its own time)."""
+
+    def on_decision(self, record: DecisionRecord) -> None:
+        """A planner decision."""
+
+    def close(self, outcome: str) -> None:
+        """The episode has ended with ``outcome``."""
+
+
+@dataclass
+class Trace:
+    """Everything needed to draw a flight afterwards.
+
+    Arrays are sampled every physics tick: ``t`` (s), ``x``, ``y`` (m), ``yaw`` (rad),
+    ``speed`` (m/s), ``altitude`` and ``altitude_error`` (m, true minus held altitude).
+    ``readings`` are every sonar reading, ``decisions`` every ``DecisionRecord``,
+    ``snapshots`` copies of the certainty grid (``Snapshot``).
+    """
+
+    world: object
+    start: Pose
+    goal: tuple[float, float]
+    t: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    speed: np.ndarray
+    altitude: np.ndarray
+    altitude_error: np.ndarray
+    readings: list[Reading] = field(default_factory=list)
+    decisions: list[DecisionRecord] = field(default_factory=list)
+    snapshots: list[Snapshot] = field(default_factory=list)
+
+
+class TraceRecorder:
+    """Keeps the whole episode in memory; ``trace`` is the ``Trace`` once closed.
+
+    The certainty grid is copied every ``snapshot_every`` ticks and at the end.
+    """
+
+    COLUMNS = ("t", "x", "y", "yaw", "speed", "altitude", "altitude_error")
+
+    def __init__(self, world, start: Pose, goal: tuple[float, float], held_altitude_m: float,
+                 snapshot_every: int) -> None:
+        self.world, self.start, self.goal = world, start, goal
+        self.held_altitude_m = held_altitude_m
+        self.snapshot_every = snapshot_every
+        self.samples: list[tuple[float, ...]] = []
+        self.readings: list[Reading] = []
+        self.decisions: list[DecisionRecord] = []
+        self.snapshots: list[Snapshot] = []
+        self.trace: Trace | None = None
+        self._last: tuple[int, float, CertaintyGrid] | None = None
+
+    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+                grid: CertaintyGrid) -> None:
+        if tick % self.snapshot_every == 0:
+            self.snapshots.append(Snapshot(t_s, grid.counts.copy()))
+        self.samples.append((t_s, state.x, state.y, state.yaw, state.speed, state.altitude,
+                             state.altitude - self.held_altitude_m))
+        self._last = (tick, t_s, grid)
+
+    def on_reading(self, reading: Reading) -> None:
+        self.readings.append(reading)
+
+    def on_decision(self, record: DecisionRecord) -> None:
+        self.decisions.append(record)
+
+    def close(self, outcome: str) -> None:
+        """Build the ``Trace``; the final map is snapshotted unless it just was."""
+        if self._last is not None:
+            tick, t_s, grid = self._last
+            if tick % self.snapshot_every != 0:
+                self.snapshots.append(Snapshot(t_s, grid.counts.copy()))
+        columns = dict(zip(self.COLUMNS, np.array(self.samples, dtype=float).reshape(
+            -1, len(self.COLUMNS)).T, strict=True))
+        self.trace = Trace(world=self.world, start=self.start, goal=self.goal, **columns,
+                           readings=self.readings, decisions=self.decisions,
+                           snapshots=self.snapshots)
