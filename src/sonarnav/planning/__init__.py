@@ -6,6 +6,7 @@ registers the built-in ones. ``make_planner(name, config)`` builds one,
 contract of ``planning.base``.
 """
 
+from sonarnav.planning.checker import PlannerCheckError, check_planner
 from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
 from sonarnav.planning.registry import (
     canonical_name,
@@ -19,6 +20,6 @@ from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
 
-__all__ = ["Decision", "Observation", "Planner", "VFFPlanner", "VFHPlanner",
-           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "cruise_speed",
+__all__ = ["Decision", "Observation", "Planner", "PlannerCheckError", "VFFPlanner", "VFHPlanner",
+           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "check_planner", "cruise_speed",
            "make_planner", "planner_names", "register", "unregister"]
