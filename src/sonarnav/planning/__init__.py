@@ -6,8 +6,8 @@ registers the built-in ones. ``make_planner(name, config)`` builds one,
 contract of ``planning.base``.
 """
 
-from sonarnav.planning.checker import PlannerCheckError, check_planner
 from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
+from sonarnav.planning.checker import PlannerCheckError, check_planner
 from sonarnav.planning.registry import (
     canonical_name,
     make_planner,

@@ -24,7 +24,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.registry import canonical_name, make_planner
