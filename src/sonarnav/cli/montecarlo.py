@@ -7,57 +7,36 @@ unreachable Dask scheduler) raises a ``ValueError`` before anything is written t
 
 from __future__ import annotations
 
+import argparse
 import json
-import os
-import platform
 import sys
 from pathlib import Path
+
+from sonarnav.cli.common import (
+    CliError,
+    add_config_options,
+    add_executor_options,
+    config_from_args,
+)
+from sonarnav.evaluation.experiment import (
+    Experiment,
+    ExperimentError,
+    make_experiment,
+    open_executor,
+    random_experiment,
+    run_experiment,
+)
+from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
+from sonarnav.evaluation.tasks import read_tasks_csv
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")
 
 
-def _add_executor_options(parser) -> None:
-    group = parser.add_argument_group("executor")
-    group.add_argument("--workers", type=int, metavar="N",
-                       help="local worker processes, or LocalCluster workers with --dask "
-                            "local (default: every core); 1 = serial in this process")
-    group.add_argument("--dask", metavar="ADDRESS",
-                       help="run on a Dask cluster: tcp://HOST:PORT of a scheduler, or "
-                            "'local' for a LocalCluster (needs sonarnav[dask])")
-
-
-def add_commands(sub, add_config_options) -> None:
-    """Register the evaluation sub-commands on the ``sonarnav`` sub-parser ``sub``."""
-    mc = sub.add_parser(
-        "montecarlo", help="run a Monte Carlo experiment into a results DB",
-        description="Fly every planner on the same tasks with the same sensor-noise seeds "
-                    "(paired) and store one row per episode in an SQLite DB, committed as "
-                    "each episode finishes.")
-    source = mc.add_mutually_exclusive_group(required=True)
-    source.add_argument("--worlds", nargs="+", metavar="WORLD",
-                        help="worlds (built-in names or map files) to draw random start/goal "
-                             "pairs in; --runs pairs per world")
-    source.add_argument("--tasks", metavar="FILE",
-                        help="tasks CSV: world,start_x,start_y,start_yaw,goal_x,goal_y "
-                             "(m, yaw in rad; world relative to the CSV); extra columns are "
-                             "kept")
-    mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
-                    metavar="NAME", help="planners to compare (default: vfh vfh-star)")
-    mc.add_argument("--runs", type=int, metavar="N",
-                    help="with --worlds: random tasks per world (default 25); with --tasks: "
-                         "runs of each task with fresh sensor noise (default 1)")
-    mc.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
-    mc.add_argument("--db", default="montecarlo.db", metavar="FILE",
-                    help="SQLite results DB (default ./montecarlo.db)")
-    _add_executor_options(mc)
-    mc.add_argument("--resume", action="store_true",
-                    help="continue an experiment already in the DB, skipping finished "
-                         "episodes")
-    mc.add_argument("--json", action="store_true", help="print the JSON summary")
-    add_config_options(mc)
-    mc.set_defaults(func=cmd_montecarlo)
-
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register ``montecarlo``, ``report`` and ``reproduce`` on the ``sonarnav``
+    sub-parsers ``sub``."""
+    _add_montecarlo(sub)
     rep = sub.add_parser(
         "report", help="tables and figures from a results DB",
         description="Success table per course and overall (95 %% Wilson intervals), "
@@ -81,37 +60,63 @@ def add_commands(sub, add_config_options) -> None:
     rp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
     rp.add_argument("--runs", type=int, default=25, metavar="N",
                     help="random tasks per course (default 25, as the thesis)")
-    _add_executor_options(rp)
+    add_executor_options(rp)
     rp.add_argument("--json", action="store_true", help="print the JSON summary")
     add_config_options(rp)
     rp.set_defaults(func=cmd_reproduce)
 
 
+def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
+    mc = sub.add_parser(
+        "montecarlo", help="run a Monte Carlo experiment into a results DB",
+        description="Fly every planner on the same tasks with the same sensor-noise seeds "
+                    "(paired) and store one row per episode in an SQLite DB, committed as "
+                    "each episode finishes.")
+    source = mc.add_mutually_exclusive_group(required=True)
+    source.add_argument("--worlds", nargs="+", metavar="WORLD",
+                        help="worlds (built-in names or map files) to draw random start/goal "
+                             "pairs in; --runs pairs per world")
+    source.add_argument("--tasks", metavar="FILE",
+                        help="tasks CSV: world,start_x,start_y,start_yaw,goal_x,goal_y "
+                             "(m, yaw in rad; world relative to the CSV); extra columns are "
+                             "kept")
+    mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
+                    metavar="NAME", help="planners to compare (default: vfh vfh-star)")
+    mc.add_argument("--runs", type=int, metavar="N",
+                    help="with --worlds: random tasks per world (default 25); with --tasks: "
+                         "runs of each task with fresh sensor noise (default 1)")
+    mc.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    mc.add_argument("--db", default="montecarlo.db", metavar="FILE",
+                    help="SQLite results DB (default ./montecarlo.db)")
+    add_executor_options(mc)
+    mc.add_argument("--resume", action="store_true",
+                    help="continue an experiment already in the DB, skipping finished "
+                         "episodes")
+    mc.add_argument("--json", action="store_true", help="print the JSON summary")
+    add_config_options(mc)
+    mc.set_defaults(func=cmd_montecarlo)
+
+
 # --------------------------------------------------------------------------- running
 
-def _positive(value, option: str) -> None:
-    from sonarnav.cli import CliError
-
+def _positive(value: int | None, option: str) -> None:
     if value is not None and value < 1:
         raise CliError(f"{option} must be >= 1, got {value}")
 
 
-def _check_executor(args) -> None:
-    from sonarnav.cli import CliError
-
+def _check_executor(args: argparse.Namespace) -> None:
     _positive(args.workers, "--workers")
     if args.workers is not None and args.dask not in (None, "local"):
         raise CliError("--workers sets the number of local processes (or of --dask local "
                        "workers); a remote Dask cluster has its own workers, drop --workers")
 
 
-def _run(experiment, db: Path, *, workers, dask, resume: bool, quiet: bool) -> None:
+def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | None,
+         resume: bool, quiet: bool) -> None:
     """Check the DB, start the executor, run with a progress bar (on a terminal, not with
     ``quiet``); the DB is untouched on bad input."""
+    # lazy: tqdm is needed only once an experiment starts, not for `sonarnav --help`
     from tqdm import tqdm
-
-    from sonarnav.evaluation.experiment import ExperimentError, open_executor, run_experiment
-    from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 
     eid = experiment.experiment_id
     if check_compatible(db):
@@ -151,15 +156,15 @@ def _run(experiment, db: Path, *, workers, dask, resume: bool, quiet: bool) -> N
 
 
 def _summary_json(summary: dict, eid: str, db: Path) -> str:
+    """The ``--json`` output: the summary headed by the experiment id and DB path (the
+    same document as the report's summary.json)."""
     return json.dumps({"experiment_id": eid, "db": str(db)} | summary, indent=1)
 
 
-def cmd_montecarlo(args) -> int:
-    from sonarnav.cli import config_from_args
-    from sonarnav.evaluation.experiment import make_experiment, random_experiment
-    from sonarnav.evaluation.store import ResultStore
+def cmd_montecarlo(args: argparse.Namespace) -> int:
+    # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s), which
+    # `sonarnav --help` need not load
     from sonarnav.evaluation.summary import success_table, summarize
-    from sonarnav.evaluation.tasks import read_tasks_csv
 
     _positive(args.runs, "--runs")
     _check_executor(args)
@@ -187,58 +192,8 @@ def cmd_montecarlo(args) -> int:
 
 # --------------------------------------------------------------------------- reporting
 
-def _machine() -> str:
-    return (f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, "
-            f"Python {platform.python_version()}")
-
-
-def write_report(store, eid: str, out: Path) -> list[Path]:
-    """Write report.md, summary.json, episodes.csv, params.yaml and the figures of
-    experiment ``eid`` into ``out``; returns the paths written."""
-    import yaml
-
-    from sonarnav.evaluation.summary import markdown_report, summarize, thesis_reference
-    from sonarnav.plotting import save_figure
-    from sonarnav.plotting.report import paths_figure, success_figure
-    from sonarnav.world import load_world
-
-    out.mkdir(parents=True, exist_ok=True)
-    rows = store.episodes(eid)
-    summary = summarize(rows)
-    meta = next(e for e in store.experiments() if e["experiment_id"] == eid)
-    params = out / "params.yaml"
-    params.write_text(yaml.safe_dump(json.loads(meta["params"]), sort_keys=False))
-    worlds = {}
-    for row in rows:
-        if row["world"] not in worlds:
-            try:
-                worlds[row["world"]] = load_world(row["world_source"])
-            except (ValueError, OSError):
-                worlds[row["world"]] = None  # map moved: draw the paths alone
-    figures = [save_figure(paths_figure(worlds, rows, store.paths(eid)), out / "paths.png"),
-               save_figure(success_figure(summary, reference=thesis_reference(summary)),
-                           out / "success.png")]
-    wall = sum(r["wall_s"] or 0.0 for r in rows)
-    intro = (f"Experiment `{eid}` ({meta['description']}; sonarnav {meta['version']}): "
-             f"seed {meta['seed']}, "
-             f"{meta['n_tasks']} tasks × {1 + max(r['run'] for r in rows)} run(s) × "
-             f"planners {', '.join(sorted({r['planner'] for r in rows}))}; "
-             f"{len(rows)} episodes, "
-             f"{wall / 60:.1f} min of episode compute time on {_machine()}. Parameters: "
-             f"`{params.name}`.")
-    report = out / "report.md"
-    report.write_text(markdown_report(summary, rows, intro=intro,
-                                      figures=[f.name for f in figures]), encoding="utf-8")
-    summary_path = out / "summary.json"
-    summary_path.write_text(_summary_json(summary, eid, store.path) + "\n")
-    csv_path = store.export_csv(out / "episodes.csv", eid)
-    return [report, summary_path, csv_path, params, *figures]
-
-
-def _pick_experiment(store, wanted: str | None) -> str:
-    from sonarnav.evaluation.store import StoreError
-
-    ids = [e["experiment_id"] for e in store.experiments()]
+def _pick_experiment(store: ResultStore, wanted: str | None) -> str:
+    ids: list[str] = [e["experiment_id"] for e in store.experiments()]
     if not ids:
         raise StoreError(f"results DB {store.path} holds no experiment yet")
     if wanted is None:
@@ -249,13 +204,19 @@ def _pick_experiment(store, wanted: str | None) -> str:
     return wanted
 
 
-def cmd_report(args) -> int:
-    from sonarnav.evaluation.store import ResultStore
+def cmd_report(args: argparse.Namespace) -> int:
+    # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s), which
+    # `sonarnav --help` need not load
     from sonarnav.evaluation.summary import markdown_report, summarize
 
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
-        written = write_report(store, eid, Path(args.out)) if args.out else []
+        written = []
+        if args.out:
+            # lazy: sonarnav.plotting imports matplotlib, needed only for the figures
+            from sonarnav.plotting.report import write_report
+
+            written = write_report(store, eid, Path(args.out))
         rows = store.episodes(eid)
         summary = summarize(rows)
         if args.json:
@@ -268,11 +229,11 @@ def cmd_report(args) -> int:
     return 0
 
 
-def cmd_reproduce(args) -> int:
-    from sonarnav.cli import config_from_args
-    from sonarnav.evaluation.experiment import random_experiment
-    from sonarnav.evaluation.store import ResultStore
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s) and
+    # sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
     from sonarnav.evaluation.summary import success_table, summarize
+    from sonarnav.plotting.report import write_report
 
     _positive(args.runs, "--runs")
     _check_executor(args)

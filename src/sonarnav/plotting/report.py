@@ -1,20 +1,33 @@
 """Monte Carlo report figures: the flown paths of each planner over each course (thesis
-fig. 5.13 with paths) and success rates with 95 % Wilson interval bars."""
+fig. 5.13 with paths) and success rates with 95 % Wilson interval bars; ``write_report``
+writes them with the markdown report, JSON summary, episode CSV and parameters."""
 
 from __future__ import annotations
 
+import json
+import os
+import platform
+from pathlib import Path
+
 import numpy as np
+import yaml
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from sonarnav.evaluation.summary import display_name, world_order
-from sonarnav.plotting.flight import OUTCOME_COLOURS
+from sonarnav.evaluation.store import ResultStore
+from sonarnav.evaluation.summary import (
+    display_name,
+    markdown_report,
+    summarize,
+    thesis_reference,
+    world_order,
+)
+from sonarnav.plotting.flight import OUTCOME_COLOURS, save_figure
+from sonarnav.world import World, load_world
 
 OUTCOME_LABELS = {"reached": "reached the goal", "collision": "collision",
                   "timeout": "time limit", "trapped": "trapped (no progress)",
                   "error": "error"}
-
-
 
 
 def draw_course_paths(ax, world, rows: list[dict], paths: dict):
@@ -108,7 +121,7 @@ def success_figure(summary: dict, *, max_worlds: int = 12, reference: dict | Non
     ax = fig.subplots()
     width = 0.8 / len(planners)
     colours = ["tab:orange", "tab:blue", "tab:green", "tab:purple", "tab:red"]
-    ref_label = "thesis Table 5.1"
+    ref_label: str | None = "thesis Table 5.1"
     for i, planner in enumerate(planners):
         stats = summary["planners"][planner]
         cells = [stats if g == "all" else stats["per_world"].get(g) for g in groups]
@@ -137,3 +150,63 @@ def success_figure(summary: dict, *, max_worlds: int = 12, reference: dict | Non
     ax.grid(axis="y", alpha=0.3)
     fig.legend(loc="outside right upper", fontsize=9, frameon=False)
     return fig
+
+
+# --------------------------------------------------------------------------- the report
+
+def write_report(store: ResultStore, eid: str, out: Path) -> list[Path]:
+    """Write the full report of experiment ``eid`` of ``store`` into the folder ``out``
+    (created if needed); returns the paths written, in this order:
+
+    - ``report.md``: the markdown report (success table, failure reasons, path ratios,
+      paired comparison), headed by what was run, on which machine, and the figures;
+    - ``summary.json``: the summary, headed by the experiment id and the DB path (the
+      document ``sonarnav montecarlo --json`` prints);
+    - ``episodes.csv``: one row per episode;
+    - ``params.yaml``: the experiment's parameters;
+    - ``paths.png`` (``paths_figure``) and ``success.png`` (``success_figure``, with the
+      thesis's Table 5.1 where the courses match).
+
+    Worlds whose map file cannot be loaded any more are drawn as paths alone.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    rows = store.episodes(eid)
+    summary = summarize(rows)
+    meta = next(e for e in store.experiments() if e["experiment_id"] == eid)
+    params = out / "params.yaml"
+    params.write_text(yaml.safe_dump(json.loads(meta["params"]), sort_keys=False))
+    worlds: dict[str, World | None] = {}
+    for row in rows:
+        if row["world"] not in worlds:
+            try:
+                worlds[row["world"]] = load_world(row["world_source"])
+            except (ValueError, OSError):
+                worlds[row["world"]] = None  # map moved: draw the paths alone
+    figures = [save_figure(paths_figure(worlds, rows, store.paths(eid)), out / "paths.png"),
+               save_figure(success_figure(summary, reference=thesis_reference(summary)),
+                           out / "success.png")]
+    report = out / "report.md"
+    report.write_text(markdown_report(summary, rows, intro=_intro(meta, rows, params),
+                                      figures=[f.name for f in figures]), encoding="utf-8")
+    summary_path = out / "summary.json"
+    summary_path.write_text(json.dumps({"experiment_id": eid, "db": str(store.path)} | summary,
+                                       indent=1) + "\n")
+    csv_path = store.export_csv(out / "episodes.csv", eid)
+    return [report, summary_path, csv_path, params, *figures]
+
+
+def _intro(meta: dict, rows: list[dict], params: Path) -> str:
+    """The report's first paragraph: what was run, how long it took and where."""
+    wall = sum(r["wall_s"] or 0.0 for r in rows)
+    return (f"Experiment `{meta['experiment_id']}` ({meta['description']}; "
+            f"sonarnav {meta['version']}): seed {meta['seed']}, "
+            f"{meta['n_tasks']} tasks × {1 + max(r['run'] for r in rows)} run(s) × "
+            f"planners {', '.join(sorted({r['planner'] for r in rows}))}; "
+            f"{len(rows)} episodes, "
+            f"{wall / 60:.1f} min of episode compute time on {_machine()}. Parameters: "
+            f"`{params.name}`.")
+
+
+def _machine() -> str:
+    return (f"{platform.system()} {platform.machine()}, {os.cpu_count()} cores, "
+            f"Python {platform.python_version()}")
