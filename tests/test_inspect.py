@@ -27,8 +27,7 @@ def decision_for(name: str, *, wall: bool = True, left_cell: bool = False,
         grid.counts[CENTRE + 6, CENTRE - 2] = 20                 # inside the left circle
     cfg = Config.from_dict({"planner": {"always_search": search}})
     planner = make_planner(name, cfg)
-    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), (XY + 6.0, XY)))
-    return planner.decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY))), grid
+    return planner.decide(observe(grid, Pose(XY, XY, 0.0), (XY + 6.0, XY), speed=1.5)), grid
 
 
 @pytest.mark.parametrize("name", ["vfh", "vfh-plus", "vfh-star"])

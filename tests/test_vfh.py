@@ -16,7 +16,7 @@ from sonarnav.planning import (
     make_planner,
     planner_names,
 )
-from sonarnav.planning.histogram import free_distance
+from sonarnav.planning.clearance import free_distance
 from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
 from sonarnav.planning.vfh_plus import initial_cost
 from sonarnav.types import Command
@@ -134,14 +134,13 @@ def test_vfh_plus_hysteresis_over_decisions_and_reset():
 
 @pytest.mark.parametrize("side", [1, -1])
 def test_vfh_plus_masks_behind_an_obstacle_in_the_turning_circle(side):
-    # flying east at 0.3 m per 0.2 s = 1.5 m/s: r_t = 1.5 / (π/3) = 1.43 m. A c = 20 cell
-    # 7 cells (1.05 m) to one side is 0.38 m from that side's centre (< r_t + r_obs)
+    # flying east at 1.5 m/s: r_t = 1.5 / (π/3) = 1.43 m. A c = 20 cell 7 cells (1.05 m)
+    # to one side is 0.38 m from that side's centre (< r_t + r_obs)
     grid = make_grid()
     grid.counts[CENTRE + 7 * side, CENTRE] = 20
     planner = VFHPlusPlanner(Config())
     goal = goal_at(0.0)
-    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), goal))
-    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal))
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal, speed=1.5))
     assert d.record.speed == pytest.approx(1.5)
     assert d.record.histograms.turn_radius == pytest.approx(1.5 / (math.pi / 3))
     left, right = d.record.histograms.limits
@@ -258,11 +257,10 @@ def test_trapped_at_speed_brakes_before_turning():
     grid = make_grid()
     planner = VFHPlusPlanner(Config())
     goal = goal_at(0.0)
-    planner.decide(observe(grid, Pose(XY - 0.3, XY, 0.0), goal))         # free, flying east
     boxed_in(grid)
-    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal))            # 1.5 m/s: trapped
+    d = planner.decide(observe(grid, Pose(XY, XY, 0.0), goal, speed=1.5))     # trapped
     assert d.trapped and d.command == Command(heading=0.0, speed=0.0)   # brake, hold
-    d = planner.decide(observe(grid, Pose(XY + 0.1, XY, 0.0), goal))      # still 0.5 m/s
+    d = planner.decide(observe(grid, Pose(XY + 0.1, XY, 0.0), goal, speed=0.5))
     assert d.record.escaping and d.command == Command(heading=0.0, speed=0.0)
     d = planner.decide(observe(grid, Pose(XY + 0.1, XY, 0.0), goal))      # stopped: now turn
     assert d.record.escaping and d.command.heading == pytest.approx(math.pi)

@@ -62,7 +62,7 @@ def check_observations(config: Config) -> list[Observation]:
     """A fixed sequence of observations: each grid at hover and at full speed, with the
     goal ahead, to the side and behind."""
     sim, v = config.sim, config.vehicle
-    out = []
+    out: list[Observation] = []
     for grid in check_grids(config).values():
         centre = (SIZE_CELLS // 2 + 0.5) * config.grid.cell_m
         for speed in (0.0, v.max_speed_mps):

@@ -19,10 +19,6 @@ Algorithm at a glance
    narrow opening; for a wide one (≥ s_max sectors) one direction s_max/2 sectors in
    from each border plus the target direction if it lies inside the opening.
 
-Also here: the occupied cells' offsets from the vehicle (``obstacle_offsets``) and the
-free distance along a direction (``free_distance``), used by the turning mask, the
-speed limit and the VFH* search trigger.
-
 Sector ``k`` is centred on the map-frame direction k·α (α = 2π / K, CCW from +x), as in
 ``sonarnav.geometry``. Histograms are arrays of shape ``(K,)``; in a binary or masked
 histogram ``True`` means *blocked* (the thesis's H = 1). Candidate directions are
@@ -37,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav.config import Config, ConfigError
-from sonarnav.geometry import Pose, angle_diff, sector_delta, sector_of, sector_width
+from sonarnav.geometry import angle_diff, sector_delta, sector_of, sector_width
 
 
 def window_offsets(size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -211,7 +207,7 @@ def cell_magnitudes(window: np.ndarray, threshold: int, table: ActiveWindow) -> 
     """
     c = window.astype(float)
     c_star = np.where(c >= threshold, c, 0.0)
-    return c_star**2 * table.factor
+    return np.asarray(c_star**2 * table.factor)
 
 
 def polar_density(magnitudes: np.ndarray, table: ActiveWindow) -> np.ndarray:
@@ -245,7 +241,7 @@ def primary_histogram(magnitudes: np.ndarray, table: ActiveWindow) -> np.ndarray
     """
     m = magnitudes.ravel()
     nz = np.flatnonzero(m)
-    return m[nz] @ table.incidence[nz]
+    return np.asarray(m[nz] @ table.incidence[nz])
 
 
 def binary_histogram(primary: np.ndarray, tau_low: float, tau_high: float,
@@ -317,7 +313,7 @@ def masked_histogram(binary: np.ndarray, heading: float, left_span: float,
     eps = 1e-9
     reachable = (((ccw >= 0) & (ccw <= left_span + eps))
                  | ((cw >= 0) & (cw <= right_span + eps)))
-    return b | ~reachable
+    return np.asarray(b | ~reachable)
 
 
 def openings(free: np.ndarray) -> list[tuple[int, int]]:
@@ -377,37 +373,3 @@ def candidate_directions(free: np.ndarray, target_sector: float, s_max: int) -> 
         if all(sector_delta(c, u, n) > 1e-9 for u in unique):
             unique.append(c)
     return unique
-
-
-def obstacle_offsets(window: np.ndarray, threshold: int, table: ActiveWindow,
-                     pose: Pose, geometry) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (m) of the window's occupied cells relative to the vehicle, map frame.
-
-    Every cell of the ``w_s × w_s`` window at or above ``threshold`` except the vehicle's
-    own cell, measured from the vehicle's true position (not its cell centre), as the
-    turning-circle test (4.15) and the path-blocked test of VFH* need.
-    """
-    occupied = window >= threshold
-    half = table.size // 2
-    occupied[half, half] = False
-    ix, iy = geometry.world_to_cell(pose.x, pose.y)
-    cx, cy = geometry.cell_to_world(ix, iy)
-    return table.dx[occupied] + (cx - pose.x), table.dy[occupied] + (cy - pose.y)
-
-
-def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float) -> float:
-    """Distance (m) the vehicle can fly along ``heading`` before its centre comes within
-    ``radius`` of an occupied cell; ``math.inf`` when no cell's disc crosses the line.
-
-    For a cell ``along`` the line and ``across`` from it (|across| < radius) the centre
-    enters the cell's disc after ``along − √(radius² − across²)`` (negative: already
-    inside, and the cell is ahead). ``dx``, ``dy`` are the cells' offsets from the vehicle
-    (m), e.g. ``obstacle_offsets``.
-    """
-    ux, uy = math.cos(heading), math.sin(heading)
-    along = np.asarray(dx) * ux + np.asarray(dy) * uy
-    across = np.abs(np.asarray(dy) * ux - np.asarray(dx) * uy)
-    crossing = (along > 0) & (across < radius)
-    if not crossing.any():
-        return math.inf
-    return float(np.min(along[crossing] - np.sqrt(radius**2 - across[crossing] ** 2)))

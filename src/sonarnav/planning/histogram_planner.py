@@ -25,11 +25,10 @@ from sonarnav.geometry import (
     wrap_angle,
 )
 from sonarnav.planning.base import Decision, Observation, cruise_speed
+from sonarnav.planning.clearance import free_distance, obstacle_offsets
 from sonarnav.planning.histogram import (
     ActiveWindow,
     Thresholds,
-    free_distance,
-    obstacle_offsets,
     thresholds,
 )
 from sonarnav.types import Command
@@ -201,8 +200,11 @@ class HistogramPlanner:
     circles (at full speed a goal within 2·r_t = 2.9 m, off to one side, could only be
     orbited, never reached).
 
-    State between decisions: the manoeuvre, the previous commanded direction and the
-    previous pose (speed estimate); ``reset`` clears it.
+    The speed it plans with (for r_t, the brake and the trapped manoeuvre) is the
+    vehicle's measured forward speed from the observation.
+
+    State between decisions: the manoeuvre and the previous commanded direction;
+    ``reset`` clears it.
     """
 
     name = "histogram"
@@ -214,14 +216,12 @@ class HistogramPlanner:
         self._table: ActiveWindow | None = None
         self._thresholds: tuple[float, Thresholds] | None = None
         self._previous_heading: float | None = None
-        self._last_pose: Pose | None = None
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        """Forget the manoeuvre, the previous direction and the previous pose (the VFH
-        family draws no random numbers, so ``rng`` is unused)."""
+        """Forget the manoeuvre and the previous direction (the VFH family draws no
+        random numbers, so ``rng`` is unused)."""
         self._escape.reset()
         self._previous_heading = None
-        self._last_pose = None
 
     def active_window(self, resolution: float) -> ActiveWindow:
         """The ``ActiveWindow`` tables for this parameter set and cell size (cached)."""
@@ -237,14 +237,6 @@ class HistogramPlanner:
         if self._thresholds is None or self._thresholds[0] != period_s:
             self._thresholds = (period_s, thresholds(self.config, period_s))
         return self._thresholds[1]
-
-    def speed_estimate(self, pose: Pose, period_s: float) -> float:
-        """Current speed (m/s): distance flown since the last decision / ``period_s``, at
-        most v_max; 0 at the first decision after a reset (episodes start hovering)."""
-        if self._last_pose is None:
-            return 0.0
-        flown = math.hypot(pose.x - self._last_pose.x, pose.y - self._last_pose.y)
-        return min(flown / period_s, self.config.vehicle.max_speed_mps)
 
     def previous_sector(self, pose: Pose) -> float:
         """k_{d,n−1}: the last commanded direction as a sector (the yaw before any)."""
@@ -285,8 +277,7 @@ class HistogramPlanner:
         """Build the histograms, choose a direction and command it (or stop and turn)."""
         pose, period = observation.pose, observation.period_s
         table = self.active_window(observation.grid.geometry.resolution)
-        speed = self.speed_estimate(pose, period)
-        self._last_pose = pose
+        speed = observation.state.speed
         context = Context(observation, table, speed, self.previous_sector(pose),
                           self.thresholds(period))
         plan = self._plan(context)

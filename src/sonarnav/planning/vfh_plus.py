@@ -13,9 +13,7 @@ Algorithm at a glance
 6. Choose the candidate c of least cost (4.20):
    g0(c) = μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}).
 
-Speed for r_t: the speed estimated from the distance flown since the previous
-decision over the decision period (``HistogramPlanner.speed_estimate``), clipped to
-[0, v_max]; 0 after a reset (episodes start hovering). At hover r_t = 0 and nothing
+Speed for r_t: the vehicle's forward speed, from the observation. At hover r_t = 0 and nothing
 is masked beyond the enlarged cells themselves — the quadrotor can yaw in place.
 """
 
@@ -27,6 +25,7 @@ import numpy as np
 
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import Pose, sector_delta, sector_width
+from sonarnav.planning.clearance import obstacle_offsets
 from sonarnav.planning.histogram import (
     ActiveWindow,
     Thresholds,
@@ -34,7 +33,6 @@ from sonarnav.planning.histogram import (
     candidate_directions,
     cell_magnitudes,
     masked_histogram,
-    obstacle_offsets,
     primary_histogram,
     turn_limits,
 )
@@ -112,16 +110,16 @@ def initial_cost(candidates, target: float, yaw: float, previous: float,
     k = p.n_sectors
     c = np.asarray(candidates, dtype=float)
     heading = yaw / sector_width(k)
-    return (p.mu1 * sector_delta(c, target, k) + p.mu2 * sector_delta(c, heading, k)
-            + p.mu3 * sector_delta(c, previous, k))
+    return np.asarray(p.mu1 * sector_delta(c, target, k) + p.mu2 * sector_delta(c, heading, k)
+                      + p.mu3 * sector_delta(c, previous, k))
 
 
 @register("vfh-plus", aliases=("vfh+",))
 class VFHPlusPlanner(HistogramPlanner):
     """VFH+: the least-cost (4.20) candidate of the masked histogram (4.18).
 
-    State between decisions: the binary histogram (hysteresis, 4.13), the previous
-    direction k_{d,n−1} and the previous pose (speed estimate); ``reset`` clears it.
+    State between decisions: the binary histogram (hysteresis, 4.13) and the previous
+    direction k_{d,n−1}; ``reset`` clears it.
     ``Decision.record`` is a ``HistogramRecord`` with the view's histograms (primary,
     binary, masked, turn limits and r_t) and the candidates as (sector, g0).
     """
@@ -133,7 +131,7 @@ class VFHPlusPlanner(HistogramPlanner):
         self._binary: np.ndarray | None = None
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        """Clear the hysteresis state, the previous direction and the speed estimate."""
+        """Clear the hysteresis state and the previous direction."""
         super().reset(rng)
         self._binary = None
 

@@ -47,7 +47,8 @@ from sonarnav.geometry import (
     sector_delta,
     sector_width,
 )
-from sonarnav.planning.histogram import ActiveWindow, free_distance, obstacle_offsets
+from sonarnav.planning.clearance import free_distance, obstacle_offsets
+from sonarnav.planning.histogram import ActiveWindow
 from sonarnav.planning.histogram_planner import Context, target_sector
 from sonarnav.planning.registry import register
 from sonarnav.planning.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
@@ -245,7 +246,7 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
                                                    v.max_speed_mps, v.max_yaw_rate,
                                                    node.speed, v.max_accel_mps2)
             ke = fractional_sector(effective_direction(node.pose, child_pose), k)
-            if node.depth == 0:
+            if node.sector is None:                                            # the root
                 cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
             else:
                 cost = float(projected_cost(c, kt, ke, node.pose.yaw, node.sector,

@@ -1,0 +1,47 @@
+"""Where the mapped obstacles are, seen from the vehicle: the occupied cells' offsets
+(``obstacle_offsets``) and the free distance along a direction (``free_distance``). The
+turning mask (4.15), the brake and the VFH* search trigger use them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sonarnav.geometry import Pose
+from sonarnav.planning.histogram import ActiveWindow
+
+
+def obstacle_offsets(window: np.ndarray, threshold: int, table: ActiveWindow,
+                     pose: Pose, geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (m) of the window's occupied cells relative to the vehicle, map frame.
+
+    Every cell of the ``w_s × w_s`` window at or above ``threshold`` except the vehicle's
+    own cell, measured from the vehicle's true position (not its cell centre), as the
+    turning-circle test (4.15) and the path-blocked test of VFH* need.
+    """
+    occupied = window >= threshold
+    half = table.size // 2
+    occupied[half, half] = False
+    ix, iy = geometry.world_to_cell(pose.x, pose.y)
+    cx, cy = geometry.cell_to_world(ix, iy)
+    return table.dx[occupied] + (cx - pose.x), table.dy[occupied] + (cy - pose.y)
+
+
+def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float) -> float:
+    """Distance (m) the vehicle can fly along ``heading`` before its centre comes within
+    ``radius`` of an occupied cell; ``math.inf`` when no cell's disc crosses the line.
+
+    For a cell ``along`` the line and ``across`` from it (|across| < radius) the centre
+    enters the cell's disc after ``along − √(radius² − across²)`` (negative: already
+    inside, and the cell is ahead). ``dx``, ``dy`` are the cells' offsets from the vehicle
+    (m), e.g. ``obstacle_offsets``.
+    """
+    ux, uy = math.cos(heading), math.sin(heading)
+    along = np.asarray(dx) * ux + np.asarray(dy) * uy
+    across = np.abs(np.asarray(dy) * ux - np.asarray(dx) * uy)
+    crossing = (along > 0) & (across < radius)
+    if not crossing.any():
+        return math.inf
+    return float(np.min(along[crossing] - np.sqrt(radius**2 - across[crossing] ** 2)))
