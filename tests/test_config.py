@@ -10,10 +10,7 @@ def test_thesis_preset_derived_values():
     c = preset("thesis")
     assert c.vehicle.max_speed_mps == pytest.approx(1.524)
     assert c.vehicle.max_yaw_rate == pytest.approx(math.pi / 3)
-    # r_t = v / ω = 1.524 / (π/3) m
-    assert c.vehicle.turn_radius_m == pytest.approx(1.524 * 3 / math.pi)
-    # 30° half-angle reaches 2 ft width at 1 ft / tan 30°
-    assert c.sonar.cone_length_m == pytest.approx(0.3048 / math.tan(math.radians(30)))
+    assert c.sonar.half_angle == pytest.approx(math.pi / 6)
     assert d_max_cells(c.planner.window_cells) == 16
 
 

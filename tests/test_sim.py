@@ -18,7 +18,7 @@ def box_world(width=14.0, height=6.0, res=0.05, walls=()):
     occ = np.zeros(g.shape, dtype=bool)
     for x0, y0, x1, y1 in walls:
         occ |= (xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)
-    return World.from_occupancy(occ, g, name="box")
+    return World(occ, g, name="box")
 
 
 def config(**sim):

@@ -27,7 +27,7 @@ def _world(occupied_boxes=(), size=6.0, res=0.05, name="box"):
     occupied = np.zeros(geometry.shape, bool)
     for x0, y0, x1, y1 in occupied_boxes:
         occupied |= (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
-    return World.from_occupancy(occupied, geometry, name=name)
+    return World(occupied, geometry, name=name)
 
 
 def test_world_label_of_names_and_paths():

@@ -17,7 +17,7 @@ def wall_world() -> World:
     geometry = GridGeometry(0.0, 0.0, RES, 100, 60)
     occupied = np.zeros(geometry.shape, dtype=bool)
     occupied[:, 50] = True
-    return World.from_occupancy(occupied, geometry, name="wall")
+    return World(occupied, geometry, name="wall")
 
 
 def test_clearance_at_known_distances_from_the_wall_and_borders():

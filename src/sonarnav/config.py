@@ -67,11 +67,6 @@ class VehicleConfig:
         """Maximum yaw rate ω_max (rad/s)."""
         return math.radians(self.max_yaw_rate_deg_s)
 
-    @property
-    def turn_radius_m(self) -> float:
-        """Turn radius at full speed, r_t = v_max / ω_max (m) (thesis §4.2)."""
-        return self.max_speed_mps / self.max_yaw_rate
-
 
 @dataclass(frozen=True)
 class SonarConfig:
@@ -112,11 +107,6 @@ class SonarConfig:
     def half_angle(self) -> float:
         """Beam half-angle (rad)."""
         return math.radians(self.half_angle_deg)
-
-    @property
-    def cone_length_m(self) -> float:
-        """Range (m) at which the expanding cone reaches ``max_width_m``."""
-        return 0.5 * self.max_width_m / math.tan(self.half_angle)
 
 
 @dataclass(frozen=True)
@@ -162,7 +152,7 @@ class PlannerConfig:
     smoothing_l: int = 5              # l of eq. 4.6 (VFH paper)
     s_max: int = 18                   # wide opening: >= s_max sectors (90°)
     # Thresholds (thesis silent): 0 means derived from the vehicle, the grid and the
-    # window (``planners.histogram.thresholds``): one just-confirmed cell must block its
+    # window (``planning.histogram.thresholds``): one just-confirmed cell must block its
     # sectors from the stopping distance at v_max plus one planner period of flight plus
     # r_obs (1.19 m with the defaults: τ_high = 19,414, τ_low = τ_high / 2, VFH 8,825).
     vfh_threshold: float = 0.0        # on h'_k (4.6); 0 = derived

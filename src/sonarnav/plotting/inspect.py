@@ -35,7 +35,7 @@ TARGET, CHOSEN, CANDIDATE = "tab:blue", "black", "tab:purple"
 
 
 def _sector_degrees(n_sectors: int) -> np.ndarray:
-    return np.degrees(np.arange(n_sectors) * sector_width(n_sectors))
+    return np.asarray(np.degrees(np.arange(n_sectors) * sector_width(n_sectors)))
 
 
 def _window_extent(decision) -> tuple[float, float, float, float]:

@@ -88,7 +88,7 @@ def load_world(name_or_path: str | Path) -> World:
     if suffix == ".txt":
         occupied, geometry = read_ascii_map(path.read_text(), ASCII_RESOLUTION_M,
                                             source=str(path))
-        return World.from_occupancy(occupied, geometry, name=path.stem)
+        return World(occupied, geometry, name=path.stem)
     if suffix not in (".yaml", ".yml"):
         raise WorldError(f"{path}: unsupported world file type {path.suffix!r} "
                          f"(accepted: .yaml, .yml, .txt)")
@@ -98,5 +98,5 @@ def load_world(name_or_path: str | Path) -> World:
         raise WorldError(f"{path}: invalid YAML ({exc})") from exc
     if isinstance(doc, dict) and "image" in doc:
         ros_map = read_ros_map(path)
-        return World.from_occupancy(ros_map.obstacles(), ros_map.geometry, name=path.stem)
+        return World(ros_map.obstacles(), ros_map.geometry, name=path.stem)
     return read_shape_world(path)

@@ -100,15 +100,6 @@ class World:
                 raise WorldError(f"world {name!r}: {label} ({x:g}, {y:g}) is inside an "
                                  f"obstacle")
 
-    @classmethod
-    def from_occupancy(cls, occupied, geometry: GridGeometry, *, name: str = "map",
-                       kind: str = "map", start: Pose | None = None,
-                       goal: tuple[float, float] | None = None,
-                       description: str = "", route=()) -> World:
-        """A world from a boolean grid ``occupied[iy, ix]`` (see the class)."""
-        return cls(occupied, geometry, name=name, kind=kind, start=start, goal=goal,
-                   description=description, route=route)
-
     def __repr__(self) -> str:
         width, height = self.size_m
         return f"World({self.name!r}, kind={self.kind!r}, {width:g} m x {height:g} m)"
