@@ -91,6 +91,8 @@ def run_benchmarks(repeats: int = 20, config: Config | None = None,
                            lambda: nearest_echo(world.obstacle_tree, pose.x, pose.y,
                                                 pose.yaw, beam), repeats * 10))
     goal = world.goal
+    if goal is None:
+        raise ValueError(f"benchmark world {world.name!r} has no default goal")
     sample = states[:: max(1, len(states) // repeats)][:repeats]
     sim = config.sim
     for name in planner_names():

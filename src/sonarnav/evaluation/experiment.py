@@ -42,7 +42,11 @@ from functools import lru_cache
 import numpy as np
 
 from sonarnav.config import Config
+from sonarnav.evaluation.store import StoreError
 from sonarnav.evaluation.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
+from sonarnav.planning import make_planner
+from sonarnav.sim import check_task, run_episode
+from sonarnav.world import load_world
 
 TASK_STREAM, EPISODE_STREAM = 0, 1
 PATH_SAMPLE_S = 0.2  # recorded paths keep one pose every 0.2 s
@@ -73,8 +77,6 @@ def task_rng(seed: int, world: str) -> np.random.Generator:
 @lru_cache(maxsize=8)
 def _world(source: str):
     """Load a world once per process (worlds are read-only during episodes)."""
-    from sonarnav.world import load_world
-
     return load_world(source)
 
 
@@ -134,8 +136,6 @@ class Experiment:
 
 def canonical_planners(names: Sequence[str], config: Config) -> list[str]:
     """Canonical planner names (aliases resolved); unknown names raise ``ValueError``."""
-    from sonarnav.planning import make_planner
-
     out: list[str] = []
     for name in names:
         canonical = make_planner(name, config).name
@@ -154,8 +154,6 @@ def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int
     Loads every world once, rejects starts and goals the vehicle cannot fly
     (``TaskError`` naming the task's origin) and measures each task's shortest path.
     """
-    from sonarnav.sim import check_task
-
     config = config or Config()
     if runs < 1:
         raise TaskError(f"runs must be >= 1, got {runs!r}")
@@ -208,9 +206,6 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
     Any exception of the world, planner or simulation is caught and recorded as outcome
     ``"error"`` with its message, so one failing episode never loses the others.
     """
-    from sonarnav.planning import make_planner
-    from sonarnav.sim import run_episode
-
     task = spec.task
     row = {
         "experiment_id": spec.experiment_id, "planner": spec.planner, "world": task.label,
@@ -266,8 +261,6 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         Called with each stored row (e.g. to advance a progress bar). An exception it
         raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
     """
-    from sonarnav.evaluation.store import StoreError
-
     eid = experiment.experiment_id
     done = store.finished(eid)
     if done and not resume:
@@ -368,7 +361,7 @@ def open_executor(workers: int | None = None, dask: str | None = None):
 
 @contextmanager
 def _dask_executor(address: str, workers: int | None):
-    try:
+    try:  # optional extra, and slow to import: only when --dask is asked for
         from distributed import Client, LocalCluster
     except ImportError:
         raise ExecutorError("--dask needs the optional Dask extra: pip install "

@@ -25,6 +25,8 @@ import sqlite3
 from datetime import UTC, datetime
 from pathlib import Path
 
+from sonarnav import __version__
+
 SCHEMA_VERSION = 1
 
 EPISODE_COLUMNS = (
@@ -141,8 +143,6 @@ class ResultStore:
                  params: dict, description: str) -> None:
         """Record an experiment definition (kept as first written if already present)
         with the sonarnav version that ran it."""
-        from sonarnav import __version__
-
         with self.conn:
             self.conn.execute(
                 "INSERT OR IGNORE INTO experiments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",

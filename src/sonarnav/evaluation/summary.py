@@ -20,10 +20,13 @@ import math
 import re
 import shlex
 from collections import defaultdict
+from collections.abc import Sequence
 from itertools import combinations
 
 import numpy as np
 from scipy.stats import binomtest
+
+from sonarnav.config import Config
 
 Z95 = 1.959963984540054  # two-sided 95 % standard normal quantile
 
@@ -177,7 +180,7 @@ def success_table(summary: dict) -> list[str]:
 
 
 def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carlo results",
-                    intro: str = "", figures: list[str] = (), max_failures: int = 15,
+                    intro: str = "", figures: Sequence[str] = (), max_failures: int = 15,
                     max_world_rows: int = 12) -> str:
     """The report as markdown: success table (per course and overall, Wilson 95 %
     intervals; the thesis's Table 5.1 beside it when the courses match), failure reasons
@@ -219,7 +222,7 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
 
 
 def _stats_of(summary: dict, planner: str, world: str | None) -> dict | None:
-    stats = summary["planners"][planner]
+    stats: dict = summary["planners"][planner]
     return stats if world is None else stats["per_world"].get(world)
 
 
@@ -241,8 +244,6 @@ def _reasons(summary: dict, planner: str, world: str | None) -> str:
 
 def _overrides(params_json: str | None) -> str:
     """`` --set group.key=value …`` for every parameter that differs from the defaults."""
-    from sonarnav.config import Config
-
     if not params_json:
         return ""
     defaults, params = Config().to_dict(), json.loads(params_json)

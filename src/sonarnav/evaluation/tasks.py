@@ -31,7 +31,9 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 
+from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.world import World
 
 TASK_COLUMNS = ("world", "start_x", "start_y", "start_yaw", "goal_x", "goal_y")
 MAP_SUFFIXES = (".yaml", ".yml", ".txt", ".pgm", ".png")
@@ -123,7 +125,7 @@ class FreeSpace:
         Connected-component label of each cell.
     """
 
-    def __init__(self, world, radius_m: float, resolution_m: float | None = None):
+    def __init__(self, world: World, radius_m: float, resolution_m: float | None = None):
         res = resolution_m or max(world.geometry.resolution, 0.1)
         self.radius_m = float(radius_m)
         self.geometry = GridGeometry.covering(*world.bounds, res)
@@ -157,7 +159,7 @@ class FreeSpace:
         ix, iy = self.geometry.world_to_cell(x, y)
         if not self.geometry.contains_cell(ix, iy):
             return None
-        return iy * self.geometry.width + ix
+        return int(iy) * self.geometry.width + int(ix)
 
     def connected(self, a, b) -> bool:
         """True if free cells containing points ``a`` and ``b`` (m) are joined by a path."""
@@ -178,15 +180,16 @@ class FreeSpace:
             inside[i_goal] = True
         if not inside.any():
             return math.inf
-        best = float(np.min(dijkstra(self.graph, indices=i0)[inside]))
+        best = float(np.min(dijkstra(self.graph, indices=[i0])[0][inside]))
         return best + math.hypot(start[0] - self.xc[i0], start[1] - self.yc[i0])
 
 
 # --------------------------------------------------------------------------- sampling
 
-def sample_tasks(world, n: int, rng: np.random.Generator, config, *, source: str | None = None,
-                 margin_m: float = 0.5, min_separation_m: float | None = None,
-                 free: FreeSpace | None = None, max_attempts: int = 200) -> list[Task]:
+def sample_tasks(world: World, n: int, rng: np.random.Generator, config: Config, *,
+                 source: str | None = None, margin_m: float = 0.5,
+                 min_separation_m: float | None = None, free: FreeSpace | None = None,
+                 max_attempts: int = 200) -> list[Task]:
     """Draw ``n`` random start/goal tasks in ``world`` (thesis §5 Monte Carlo).
 
     Parameters
@@ -275,7 +278,8 @@ def read_tasks_csv(path: str | Path) -> list[Task]:
                         f"header must contain {','.join(TASK_COLUMNS)}")
     reader.fieldnames = header
     extra_columns = [c for c in header if c not in TASK_COLUMNS and c != "task_id"]
-    tasks, seen = [], {}
+    tasks: list[Task] = []
+    seen: dict[str, int] = {}
     for row_no, row in enumerate(reader, start=1):
         where = f"tasks file {path}, row {row_no} (line {reader.line_num})"
         if None in row or any(row[c] is None for c in header):

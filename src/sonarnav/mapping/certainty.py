@@ -23,12 +23,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.sensing.sonar import Beam
+from sonarnav.world.mapio import read_ros_map, write_ros_map
 
 # Pixel values of ``CertaintyGrid.to_image`` (thesis figure 3.2).
 OCCUPIED_PIXEL = 0
@@ -201,8 +203,6 @@ class CertaintyGrid:
 
     def save_png(self, path: str | Path) -> Path:
         """Write :meth:`to_image` as an 8-bit grey PNG, north up (top row = largest y)."""
-        from PIL import Image
-
         path = Path(path)
         Image.fromarray(np.ascontiguousarray(self.to_image()[::-1])).save(path)
         return path
@@ -220,8 +220,6 @@ class CertaintyGrid:
         :meth:`counts_path` (``numpy.save``), so :meth:`load_ros_map` restores them exactly.
         Returns the YAML path.
         """
-        from sonarnav.world.mapio import write_ros_map
-
         pixels = np.rint(self.counts * (100.0 / self.config.c_max)).astype(np.uint8)
         path = write_ros_map(yaml_path, pixels, self.geometry, mode="raw")
         np.save(self.counts_path(yaml_path), self.counts)
@@ -235,8 +233,6 @@ class CertaintyGrid:
         The counts come from :meth:`counts_path` when that file exists; otherwise they
         are ``round(occupancy·c_max / 100)``, unknown (−1) cells reading ``initial``.
         """
-        from sonarnav.world.mapio import read_ros_map
-
         ros = read_ros_map(yaml_path)
         grid = cls(ros.geometry, config, beam)
         counts_file = cls.counts_path(yaml_path)
@@ -312,7 +308,7 @@ def map_quality(grid: CertaintyGrid, truth_points, sensor_xy, *,
         cx, cy = g.cell_to_world(bx, by)
         dist, _ = cKDTree(sensor_xy).query(np.column_stack([cx, cy]),
                                            distance_upper_bound=near_m)
-        near = dist <= near_m
+        near = np.asarray(dist) <= near_m
     else:
         near = np.zeros(len(by), dtype=bool)
     marked_near = ndimage.binary_dilation(marked, square)

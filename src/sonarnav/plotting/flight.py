@@ -13,6 +13,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
 
 from sonarnav.geometry import Pose
+from sonarnav.sensing.sonar import Beam
 
 BEAM_COLOURS = {"forward": "tab:blue", "pan": "tab:orange"}
 OUTCOME_COLOURS = {"reached": "tab:green", "collision": "tab:red", "timeout": "tab:purple",
@@ -123,8 +124,6 @@ def _latest_readings(trace):
 
 def flight_figure(episode, config, *, planner_name: str = "", title: str | None = None):
     """Truth with path, latest beams and goal (left) beside the certainty map (right)."""
-    from sonarnav.sensing.sonar import Beam
-
     trace = episode.trace
     if trace is None:
         raise ValueError("flight_figure needs an episode run with record=True")

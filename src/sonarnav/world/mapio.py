@@ -168,8 +168,9 @@ def _read_pixels(image_path: Path, yaml_path: Path, mode: str):
     if not image_path.is_file():
         raise _fail(yaml_path, f"key 'image': image file {image_path} not found")
     try:
-        with Image.open(image_path) as im:
-            im.load()
+        with Image.open(image_path) as opened:
+            opened.load()
+            im: Image.Image = opened
             if im.mode == "P":
                 im = im.convert("RGBA" if "transparency" in im.info else "RGB")
             elif im.mode == "1":
@@ -300,8 +301,9 @@ def write_ros_map(yaml_path: str | Path, pixels: np.ndarray, geometry: GridGeome
     if image_format not in IMAGE_FORMATS:
         raise ValueError(f"write_ros_map: image_format must be one of "
                          f"{', '.join(IMAGE_FORMATS)}, got {image_format!r}")
+    image_name = f"{path.stem}.{image_format}"
     doc = {
-        "image": f"{path.stem}.{image_format}",
+        "image": image_name,
         "mode": mode,
         "resolution": float(geometry.resolution),
         "origin": [float(geometry.origin_x), float(geometry.origin_y), 0.0],
@@ -312,7 +314,7 @@ def write_ros_map(yaml_path: str | Path, pixels: np.ndarray, geometry: GridGeome
     check_map_meta(doc, "write_ros_map")
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(np.ascontiguousarray(pixels[::-1])).save(
-        path.with_name(doc["image"]), format="PPM" if image_format == "pgm" else "PNG")
+        path.with_name(image_name), format="PPM" if image_format == "pgm" else "PNG")
     path.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None))
     return path
 

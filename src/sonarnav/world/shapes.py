@@ -133,6 +133,7 @@ def _parse_shape(where: str, item: Any) -> Shape:
     if not isinstance(solid, bool):
         raise WorldError(f"{where} ({kind}): key 'solid' must be true or false, got {solid!r}")
     w = f"{where} ({kind})"
+    params: dict[str, Any]
     if kind == "rect":
         lo, hi = _numbers(w, "min", values["min"], 2), _numbers(w, "max", values["max"], 2)
         if not (lo[0] < hi[0] and lo[1] < hi[1]):
@@ -178,10 +179,11 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
     _unknown_keys(where, doc, _WORLD_KEYS)
     if "bounds" not in doc:
         raise WorldError(f"{path}: missing key 'bounds' ([x_min, y_min, x_max, y_max], m)")
-    bounds = _numbers(where, "bounds", doc["bounds"], 4)
+    x_min, y_min, x_max, y_max = _numbers(where, "bounds", doc["bounds"], 4)
+    bounds = (x_min, y_min, x_max, y_max)
     if not (bounds[0] < bounds[2] and bounds[1] < bounds[3]):
         raise WorldError(f"{path}: key 'bounds' must be [x_min, y_min, x_max, y_max] with "
-                         f"min < max, got {bounds}")
+                         f"min < max, got {list(bounds)}")
     resolution = _positive(where, "resolution_m", doc.get("resolution_m",
                                                           DEFAULT_RESOLUTION_M))
     kind = doc.get("kind", "map")
@@ -199,7 +201,7 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
             x, y = point_xy(point)
             if not (bounds[0] <= x < bounds[2] and bounds[1] <= y < bounds[3]):
                 raise WorldError(f"{path}: key {label!r} ({x:g}, {y:g}) lies outside "
-                                 f"'bounds' {bounds}")
+                                 f"'bounds' {list(bounds)}")
     route = doc.get("route") or []
     if not isinstance(route, list):
         raise WorldError(f"{path}: key 'route' must be a list of [x, y] waypoints (m)")
@@ -210,7 +212,7 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
     parsed = tuple(_parse_shape(f"{path}: shapes[{i}]", item) for i, item in enumerate(shapes))
     return ShapeWorld(name=str(doc.get("name", path.stem)), kind=kind,
                       description=str(doc.get("description", "")).strip(),
-                      bounds=tuple(bounds), resolution_m=resolution, start=start,
+                      bounds=bounds, resolution_m=resolution, start=start,
                       goal=goal, shapes=parsed, route=route)
 
 
