@@ -7,7 +7,7 @@ from sonarnav.planning.histogram import d_max_cells
 
 
 def test_thesis_preset_derived_values():
-    c = preset("thesis")
+    c = preset("default")
     assert c.vehicle.max_speed_mps == pytest.approx(1.524)
     assert c.vehicle.max_yaw_rate == pytest.approx(math.pi / 3)
     assert c.sonar.half_angle == pytest.approx(math.pi / 6)

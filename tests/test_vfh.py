@@ -30,6 +30,7 @@ def make_grid() -> CertaintyGrid:
     """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
     grid.counts[:] = 0
+    grid.explored[:] = True
     return grid
 
 
@@ -59,7 +60,7 @@ def test_registry_names_and_aliases():
     ({"n_g": 0}, "n_g"),
     ({"window_cells": 32}, "odd"),
     ({"n_sectors": 7}, "divide 360"),
-    ({"max_expansions": 0}, "max_expansions"),
+    ({"max_expansions": -1}, "max_expansions"),
 ])
 def test_planner_config_validation(values, message):
     with pytest.raises(ConfigError, match=message):
@@ -268,11 +269,11 @@ def test_trapped_at_speed_brakes_before_turning():
 
 
 def test_the_brake_stops_short_of_unexplored_cells_too():
-    # an unexplored cell (c = initial = 9, not an obstacle for the histograms) 5 cells
-    # (0.75 m) ahead: D = 0.75 − 0.27 − 0.15/√2 m; v = a·(√(T² + 2D/a) − T), a = 2.5,
-    # T = 0.2: 0.96 m/s
+    # a cell no beam has covered (not an obstacle for the histograms) 5 cells (0.75 m)
+    # ahead: D = 0.75 − 0.27 − 0.15/√2 m; v = a·(√(T² + 2D/a) − T), a = 2.5, T = 0.2:
+    # 0.96 m/s
     grid = make_grid()
-    grid.counts[CENTRE, CENTRE + 5] = 9
+    grid.explored[CENTRE, CENTRE + 5] = False
     d = VFHPlusPlanner(Config()).decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0)))
     reach = 0.27 + 0.15 / math.sqrt(2)
     expected = 2.5 * (math.sqrt(0.04 + 2 * (0.75 - reach) / 2.5) - 0.2)

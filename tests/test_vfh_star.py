@@ -18,6 +18,7 @@ from sonarnav.planning.vfh_star import (
     effective_direction,
     heuristic,
     path_blocked,
+    project_arc,
     project_step,
     projected_cost,
 )
@@ -32,6 +33,7 @@ def make_grid() -> CertaintyGrid:
     """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
     grid.counts[:] = 0
+    grid.explored[:] = True
     return grid
 
 
@@ -218,3 +220,26 @@ def test_expansion_cap_still_commands_a_first_step():
     assert np.isfinite(d.command.heading)
     assert d.record.chosen_sector * sector_width(72) == pytest.approx(
         d.command.heading % (2 * math.pi))
+
+
+@pytest.mark.parametrize("yaw", [0.3, -0.3, 2.5, -2.5])
+def test_constant_speed_step_follows_the_turning_circle(yaw):
+    # at V = 1.524 m/s and 60°/s the vehicle turns on a circle of R = 1.455 m: every
+    # point of the turn lies on it, and the yaw is the tangent there
+    v, w = 1.524, math.pi / 3
+    r = v / w
+    start = Pose(0.0, 0.0, yaw)
+    side = 1.0 if yaw < 0 else -1.0               # heading 0: turn towards it
+    centre = (-side * r * math.sin(yaw), side * r * math.cos(yaw))
+    for d_s in (0.1, 0.3, r * abs(yaw) - 1e-6):
+        end, speed = project_arc(start, 0.0, d_s, v, w)
+        assert math.hypot(end.x - centre[0], end.y - centre[1]) == pytest.approx(r)
+        assert abs(end.yaw - yaw) == pytest.approx(d_s / r)
+        assert speed == v
+    # past alignment: straight along the heading for the rest of the step
+    end, _ = project_arc(start, 0.0, r * abs(yaw) + 0.5, v, w)
+    aligned, _ = project_arc(start, 0.0, r * abs(yaw), v, w)
+    assert end.yaw == pytest.approx(0.0, abs=1e-12)
+    assert (end.x - aligned.x, end.y - aligned.y) == pytest.approx((0.5, 0.0))
+    assert project_step(start, 0.0, 0.3, v, w, slow_off_nose=False) == project_arc(
+        start, 0.0, 0.3, v, w)

@@ -46,15 +46,18 @@ class VehicleConfig:
 
     max_speed_mps: float = 1.524          # 5 ft/s, thesis §4.2
     max_yaw_rate_deg_s: float = 60.0      # thesis §4.2
-    max_accel_mps2: float = 2.5           # thesis silent; ≈ 15° of tilt, well within a Hummingbird
+    max_accel_mps2: float = 2.5           # thesis silent; ≈ 15° of tilt, well within a
+    #                                       Hummingbird: bounds the whole horizontal
+    #                                       acceleration, along-track and v·ω across
+    max_yaw_accel_deg_s2: float = 360.0   # thesis silent; 60 °/s reached in 1/6 s
     radius_m: float = 0.27                # r_quadrotor, Hummingbird span ≈ 0.54 m
     altitude_m: float = 1.0               # held altitude after take-off (thesis silent)
     altitude_gain_per_s: float = 2.0      # P gain of the altitude-hold loop
     altitude_disturbance_mps: float = 0.05  # std of vertical gust velocity, m/s
 
     def __post_init__(self) -> None:
-        for name in ("max_speed_mps", "max_yaw_rate_deg_s", "max_accel_mps2", "radius_m",
-                     "altitude_m", "altitude_gain_per_s"):
+        for name in ("max_speed_mps", "max_yaw_rate_deg_s", "max_accel_mps2",
+                     "max_yaw_accel_deg_s2", "radius_m", "altitude_m", "altitude_gain_per_s"):
             value = getattr(self, name)
             _check(math.isfinite(value) and value > 0,
                    f"vehicle.{name} must be a positive number, got {value!r}")
@@ -66,6 +69,17 @@ class VehicleConfig:
     def max_yaw_rate(self) -> float:
         """Maximum yaw rate ω_max (rad/s)."""
         return math.radians(self.max_yaw_rate_deg_s)
+
+    @property
+    def max_yaw_accel(self) -> float:
+        """Maximum yaw acceleration (rad/s²)."""
+        return math.radians(self.max_yaw_accel_deg_s2)
+
+    def turn_radius_m(self, speed_mps: float) -> float:
+        """r_t (m), the tightest turn at forward speed v (m/s): v / ω_max (thesis §4.2),
+        or v² / a_max where the acceleration limit binds first (not at the defaults)."""
+        v = max(speed_mps, 0.0)
+        return max(v / self.max_yaw_rate, v * v / self.max_accel_mps2)
 
 
 @dataclass(frozen=True)
@@ -119,7 +133,11 @@ class GridConfig:
     c_max: int = 20               # maximum certainty (thesis §3.1)
     threshold: int = 10           # occupied at >= threshold (thesis §3.1)
     initial: int = 9              # just below the threshold: unknown (thesis §3.2)
-    devote_on_miss: bool = True   # with no return, de-vote the beam out to max range
+    devote_on_miss: bool = True   # with no return, de-vote the beam out to max range (an
+    #                               addition: the thesis de-votes only in front of a return;
+    #                               off in thesis-literal). The brake's "unexplored" test
+    #                               (planner.brake_unknown) does not depend on it: a beam
+    #                               marks the cells it covers as explored either way
     margin_m: float = 1.0         # the grid extends this far beyond the world bounds
 
     def __post_init__(self) -> None:
@@ -171,12 +189,20 @@ class PlannerConfig:
     n_g: int = 5                      # look-ahead depth (thesis §5.2)
     step_m: float = 0.0               # d_s; 0 means derived: window radius / n_g
     always_search: bool = False       # run A* even when nothing blocks the target line
-    max_expansions: int = 200         # A* expands at most this many nodes per decision
+    # --- additions to the thesis (all off in the thesis-literal preset; docs/additions.md)
+    max_expansions: int = 200         # A* expands at most this many nodes per decision;
+    #                                   0 = no cap (the thesis sets none)
+    hover_nodes: bool = True          # a projected node with nothing free at its speed is
+    #                                   re-evaluated from hover (the vehicle can stop there)
     brake_limit: bool = True          # fly no faster than lets the vehicle stop short of
-    #                                   the first enlarged obstacle ahead (not in the
-    #                                   thesis, whose vehicle had no acceleration limit)
-    brake_unknown: bool = True        # the brake also stops short of unexplored cells
-    #                                   (c >= grid.initial), not only occupied ones
+    #                                   the first obstacle ahead (the thesis's vehicle had
+    #                                   no acceleration limit)
+    brake_unknown: bool = True        # the brake also stops short of cells no beam has
+    #                                   covered yet (grid.explored), not only occupied ones
+    slow_off_nose: bool = True        # speed v_max·cos(heading error), hover beyond 90°;
+    #                                   the thesis flies at v_max unless trapped (§4.2)
+    goal_approach_limit: bool = True  # slow so the goal never lies inside a turning
+    #                                   circle (else it can only be orbited)
     # --- VFF (eq. 4.1–4.3)
     vff_attraction: float = 1.0       # |F_a|
     vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)
@@ -212,8 +238,8 @@ class PlannerConfig:
         _check(self.n_g >= 1, f"planner.n_g must be >= 1, got {self.n_g!r}")
         _check(self.step_m >= 0, f"planner.step_m must be >= 0 (0 = derived), "
                                  f"got {self.step_m!r}")
-        _check(self.max_expansions >= 1, f"planner.max_expansions must be >= 1, "
-                                         f"got {self.max_expansions!r}")
+        _check(self.max_expansions >= 0, f"planner.max_expansions must be >= 0 (0 = no "
+                                         f"cap), got {self.max_expansions!r}")
 
 
 @dataclass(frozen=True)
@@ -330,9 +356,25 @@ class Config:
                 raise _unknown("config group", group, GROUPS)
         return cls(**{g: _build(g, GROUPS[g], v) for g, v in data.items()})
 
+    def merged(self, data: dict[str, Any] | None) -> Config:
+        """A copy with the groups and keys of ``data`` (as ``from_dict`` takes) replaced."""
+        data = {} if data is None else data
+        if not isinstance(data, dict):
+            raise ConfigError("a config must be a mapping of groups "
+                              f"({', '.join(GROUPS)}) to mappings")
+        for group, values in data.items():
+            if group not in GROUPS:
+                raise _unknown("config group", group, GROUPS)
+            if not isinstance(values, dict):
+                raise ConfigError(f"config group {group!r} must be a mapping of keys to "
+                                  "values")
+        base = self.to_dict()
+        return Config.from_dict({g: base[g] | data.get(g, {}) for g in GROUPS})
+
     @classmethod
-    def load(cls, path: str | Path) -> Config:
-        """Read a YAML config file (groups of keys, any subset of the defaults)."""
+    def load(cls, path: str | Path, base: Config | None = None) -> Config:
+        """Read a YAML config file (groups of keys, any subset) over ``base`` (default: the
+        default parameters)."""
         path = Path(path)
         try:
             text = path.read_text(encoding="utf-8")
@@ -343,7 +385,7 @@ class Config:
         except yaml.YAMLError as exc:
             raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
         try:
-            return cls.from_dict(data)
+            return (base or cls()).merged(data)
         except ConfigError as exc:
             raise ConfigError(f"config file {path}: {exc}") from None
 
@@ -376,11 +418,27 @@ class Config:
         return Config.from_dict(data)
 
 
-PRESETS: dict[str, Config] = {"thesis": Config()}
+# This project's additions to the thesis, each as the value that turns it off: the
+# thesis-literal preset (docs/additions.md says what each is, why, and what it does).
+THESIS_LITERAL = {
+    "planner.brake_limit": False, "planner.brake_unknown": False,
+    "planner.slow_off_nose": False, "planner.goal_approach_limit": False,
+    "planner.hover_nodes": False, "planner.max_expansions": 0,
+    "grid.devote_on_miss": False,
+}
+
+PRESETS: dict[str, Config] = {
+    # the thesis's parameters plus this project's additions
+    "default": Config(),
+    # the thesis as printed: every addition off
+    "thesis-literal": Config().with_overrides(
+        [f"{key}={str(value).lower()}" for key, value in THESIS_LITERAL.items()]),
+}
 
 
 def preset(name: str) -> Config:
-    """A named parameter set; ``thesis`` is the default."""
+    """A named parameter set: ``default`` (the thesis's parameters with this project's
+    additions) or ``thesis-literal`` (every addition off)."""
     try:
         return PRESETS[name]
     except KeyError:

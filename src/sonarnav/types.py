@@ -32,13 +32,14 @@ class Reading:
 
 @dataclass(frozen=True)
 class VehicleState:
-    """Planar pose (m, rad), forward speed (m/s) and altitude (m)."""
+    """Planar pose (m, rad), forward speed (m/s), altitude (m) and yaw rate (rad/s)."""
 
     x: float
     y: float
     yaw: float
     speed: float = 0.0
     altitude: float = 0.0
+    yaw_rate: float = 0.0
 
     @property
     def pose(self) -> Pose:

@@ -11,7 +11,7 @@ import argparse
 import dataclasses
 import math
 
-from sonarnav.config import Config, SimConfig
+from sonarnav.config import PRESETS, Config, SimConfig, preset
 from sonarnav.geometry import Pose
 from sonarnav.world import World
 
@@ -22,9 +22,11 @@ class CliError(ValueError):
     """A command-line argument that is not accepted."""
 
 
-def config_from_args(args: argparse.Namespace) -> Config:
-    """The ``Config`` of ``--config``, ``--set``, ``--goal-tolerance`` and ``--time-limit``."""
-    config = Config.load(args.config) if args.config else Config()
+def config_from_args(args: argparse.Namespace, preset_name: str | None = None) -> Config:
+    """The ``Config`` of ``--preset`` (or ``preset_name``), then ``--config``, ``--set``,
+    ``--goal-tolerance`` and ``--time-limit`` over it."""
+    base = preset(preset_name or args.preset or "default")
+    config = Config.load(args.config, base) if args.config else base
     if args.set:
         config = config.with_overrides(args.set)
     changes = {}
@@ -41,8 +43,12 @@ def config_from_args(args: argparse.Namespace) -> Config:
 def add_config_options(parser: argparse.ArgumentParser) -> None:
     """The "parameters" group read by ``config_from_args``."""
     group = parser.add_argument_group("parameters")
+    group.add_argument("--preset", metavar="NAME",
+                       help=f"parameter set to start from: {', '.join(PRESETS)} (default: "
+                            "default, the thesis's parameters with this project's additions; "
+                            "thesis-literal turns every addition off)")
     group.add_argument("--config", metavar="FILE", help="YAML file of parameter groups "
-                       "(vehicle, sonar, grid, planner, sim); defaults: the thesis preset")
+                       "(vehicle, sonar, grid, planner, sim) applied over the preset")
     group.add_argument("--set", metavar="GROUP.KEY=VALUE", nargs="+", action="extend",
                        help="override parameters, e.g. --set planner.mu1=6 sonar.p_miss=0")
     group.add_argument("--goal-tolerance", type=float, metavar="M",

@@ -39,7 +39,9 @@ FREE_PIXEL = 255
 
 
 class CertaintyGrid:
-    """Certainty counts ``counts[iy, ix]`` (int16) over a ``GridGeometry``.
+    """Certainty counts ``counts[iy, ix]`` (int16) over a ``GridGeometry``, and which cells
+    any beam has covered so far (``explored[iy, ix]``, bool: voted, de-voted, or looked
+    through by a beam that returned nothing).
 
     Parameters
     ----------
@@ -57,6 +59,7 @@ class CertaintyGrid:
         self.config = config or GridConfig()
         self.beam = beam or Beam.from_config(SonarConfig())
         self.counts = np.full(geometry.shape, self.config.initial, dtype=np.int16)
+        self.explored = np.zeros(geometry.shape, dtype=bool)
 
     @classmethod
     def for_world(cls, world, config) -> CertaintyGrid:
@@ -90,19 +93,28 @@ class CertaintyGrid:
         cell is ``window[size // 2, size // 2]``. Cells beyond the grid read 0 (free):
         the grid is laid out larger than the world, whose bounds the sonars see.
         """
+        return self._window_of(self.counts, x, y, size, 0)
+
+    def explored_window(self, x: float, y: float, size: int) -> np.ndarray:
+        """``explored`` over the same window as ``window`` (bool); cells beyond the grid
+        read True (explored and free, as ``window`` reads them 0)."""
+        return self._window_of(self.explored, x, y, size, True)
+
+    def _window_of(self, array: np.ndarray, x: float, y: float, size: int,
+                   outside) -> np.ndarray:
         if size < 1 or size % 2 == 0:
             raise ValueError(f"active window size must be a positive odd number of cells, "
                              f"got {size!r}")
         ix, iy = self.geometry.world_to_cell(x, y)
         half = size // 2
-        out = np.zeros((size, size), dtype=self.counts.dtype)
+        out = np.full((size, size), outside, dtype=array.dtype)
         h, w = self.geometry.shape
         y0, y1 = iy - half, iy + half + 1
         x0, x1 = ix - half, ix + half + 1
         sy0, sy1 = max(y0, 0), min(y1, h)
         sx0, sx1 = max(x0, 0), min(x1, w)
         if sy0 < sy1 and sx0 < sx1:
-            out[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = self.counts[sy0:sy1, sx0:sx1]
+            out[sy0 - y0:sy1 - y0, sx0 - x0:sx1 - x0] = array[sy0:sy1, sx0:sx1]
         return out
 
     def _beam_block(self, x: float, y: float, heading: float, max_range: float):
@@ -158,7 +170,8 @@ class CertaintyGrid:
         return jy + rows.start, jx + cols.start, rho[jy, jx]
 
     def update(self, reading) -> None:
-        """Vote and de-vote the cells of one sonar reading (§3.1–3.2, module docstring).
+        """Vote and de-vote the cells of one sonar reading (§3.1–3.2, module docstring), and
+        mark the cells its beam covered (out to the return, or to maximum range) explored.
 
         ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
         rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.sensing.sonar.Reading`.
@@ -167,13 +180,14 @@ class CertaintyGrid:
         half = 0.5 * self.geometry.resolution
         cfg = self.config
         if math.isnan(r):
-            if not cfg.devote_on_miss or cfg.vote_down == 0:
-                return
             block = self._beam_block(reading.x, reading.y, reading.heading,
                                      self.beam.max_range_m)
             if block is None:
                 return
             rows, cols, mask, _ = block
+            self.explored[rows, cols] |= mask
+            if not cfg.devote_on_miss or cfg.vote_down == 0:
+                return
             delta = mask * np.int16(-cfg.vote_down)
         else:
             if not (math.isfinite(r) and r >= 0):
@@ -183,6 +197,7 @@ class CertaintyGrid:
             if block is None:
                 return
             rows, cols, mask, rho = block
+            self.explored[rows, cols] |= mask
             delta = np.where(rho < r - half, np.int16(-cfg.vote_down), np.int16(cfg.vote_up))
             delta *= mask
         sub = self.counts[rows, cols]  # a view: the update is in place
@@ -246,6 +261,7 @@ class CertaintyGrid:
             counts = np.where(occupancy < 0, grid.config.initial,
                               np.rint(occupancy * grid.config.c_max / 100.0))
         grid.counts[...] = np.clip(counts, 0, grid.config.c_max)
+        grid.explored[...] = grid.counts != grid.config.initial   # what the file can tell
         return grid
 
 

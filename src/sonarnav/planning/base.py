@@ -22,6 +22,7 @@ from sonarnav.geometry import Pose, angle_diff
 from sonarnav.types import Command, VehicleState
 
 if TYPE_CHECKING:
+    from sonarnav.config import Config
     from sonarnav.mapping.certainty import CertaintyGrid
 
 
@@ -91,3 +92,11 @@ def cruise_speed(heading: float, yaw: float, max_speed: float) -> float:
     place, so it never flies sideways into unmapped space.
     """
     return max_speed * max(0.0, math.cos(angle_diff(heading, yaw)))
+
+
+def nominal_speed(heading: float, yaw: float, config: Config) -> float:
+    """The speed (m/s) a planner commands towards ``heading`` before any other limit:
+    ``cruise_speed`` with ``planner.slow_off_nose``, else v_max — the thesis's vehicle
+    "does not slow down unless all viable directions are blocked" (§4.2)."""
+    v_max = config.vehicle.max_speed_mps
+    return cruise_speed(heading, yaw, v_max) if config.planner.slow_off_nose else v_max

@@ -21,12 +21,19 @@ def obstacle_offsets(window: np.ndarray, threshold: int, table: ActiveWindow,
     own cell, measured from the vehicle's true position (not its cell centre), as the
     turning-circle test (4.15) and the path-blocked test of VFH* need.
     """
-    occupied = window >= threshold
+    return cell_offsets(window >= threshold, table, pose, geometry)
+
+
+def cell_offsets(mask: np.ndarray, table: ActiveWindow, pose: Pose,
+                 geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (m, map frame) relative to the vehicle of the window cells where the
+    ``(w_s, w_s)`` boolean ``mask`` is True, except the vehicle's own cell."""
+    selected = mask.copy()
     half = table.size // 2
-    occupied[half, half] = False
+    selected[half, half] = False
     ix, iy = geometry.world_to_cell(pose.x, pose.y)
     cx, cy = geometry.cell_to_world(ix, iy)
-    return table.dx[occupied] + (cx - pose.x), table.dy[occupied] + (cy - pose.y)
+    return table.dx[selected] + (cx - pose.x), table.dy[selected] + (cy - pose.y)
 
 
 def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float) -> float:

@@ -1,7 +1,7 @@
 """What every VFH-family planner (VFH, VFH+, VFH*) shares: the decision skeleton.
 
 Each decision: the subclass's ``_plan`` (histograms, candidates, choice), then the
-command — the chosen direction at ``cruise_speed``, limited so the vehicle can still
+command — the chosen direction at ``nominal_speed``, limited so the vehicle can still
 stop short of what it has mapped (``stopping_speed``) and slow enough near the goal that
 the goal never lies inside a turning circle (``goal_reach_speed``) — or the trapped
 manoeuvre of §4.2 (``EscapeTurn``) when nothing is free. The ``Decision`` carries a
@@ -24,8 +24,8 @@ from sonarnav.geometry import (
     sector_width,
     wrap_angle,
 )
-from sonarnav.planning.base import Decision, Observation, cruise_speed
-from sonarnav.planning.clearance import free_distance, obstacle_offsets
+from sonarnav.planning.base import Decision, Observation, nominal_speed
+from sonarnav.planning.clearance import cell_offsets, free_distance
 from sonarnav.planning.histogram import (
     ActiveWindow,
     Thresholds,
@@ -190,8 +190,8 @@ class HistogramPlanner:
     """Shared skeleton of the VFH family; subclasses implement ``_plan(context)``.
 
     The brake (``planner.brake_limit``) keeps the body radius plus half a cell diagonal
-    from the centres of occupied cells and (``planner.brake_unknown``) of cells not yet
-    declared free: the thesis lets the vehicle plan through unexplored space, cells
+    from the centres of occupied cells and (``planner.brake_unknown``) of cells no beam
+    has covered yet: the thesis lets the vehicle plan through unexplored space, cells
     starting just below the threshold (§3.2), but a vehicle that needs v·T + v²/2a to
     stop must not outrun its sonars round a corner. The thesis's simulated vehicle
     changed speed at will; ours has an acceleration limit. The wider r_obs margin is the
@@ -247,19 +247,22 @@ class HistogramPlanner:
         raise NotImplementedError
 
     def _speed(self, context: Context, heading: float) -> float:
-        v, pose, grid = self.config.vehicle, context.pose, context.observation.grid
-        speed = cruise_speed(heading, pose.yaw, v.max_speed_mps)
-        speed = min(speed, goal_reach_speed(pose.distance_to(context.goal),
-                                            angle_diff(pose.bearing_to(context.goal),
-                                                       pose.yaw),
-                                            v.max_yaw_rate))
-        if self.config.planner.brake_limit:
-            window = grid.window(pose.x, pose.y, context.table.size)
-            # brake for every cell not yet declared free (c >= initial): the vehicle may
-            # plan through unexplored space (§3.2) but must be able to stop before it
-            limit = (grid.config.initial if self.config.planner.brake_unknown
-                     else grid.threshold)
-            dx, dy = obstacle_offsets(window, limit, context.table, pose, grid.geometry)
+        v, p = self.config.vehicle, self.config.planner
+        pose, grid = context.pose, context.observation.grid
+        speed = nominal_speed(heading, pose.yaw, self.config)
+        if p.goal_approach_limit:
+            speed = min(speed, goal_reach_speed(pose.distance_to(context.goal),
+                                                angle_diff(pose.bearing_to(context.goal),
+                                                           pose.yaw),
+                                                v.max_yaw_rate))
+        if p.brake_limit:
+            size = context.table.size
+            blocking = grid.window(pose.x, pose.y, size) >= grid.threshold
+            if p.brake_unknown:
+                # the vehicle may plan through unexplored space (§3.2) but must be able to
+                # stop before it: cells no beam has covered yet count as obstacles here
+                blocking |= ~grid.explored_window(pose.x, pose.y, size)
+            dx, dy = cell_offsets(blocking, context.table, pose, grid.geometry)
             reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = free_distance(dx, dy, heading, reach)
             speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,

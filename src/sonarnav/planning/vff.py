@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.planning.base import Decision, Observation, cruise_speed
+from sonarnav.planning.base import Decision, Observation, nominal_speed
 from sonarnav.planning.histogram import window_offsets
 from sonarnav.planning.registry import register
 from sonarnav.types import Command
@@ -75,6 +75,6 @@ class VFFPlanner:
         f_a = p.vff_attraction * np.array([math.cos(bearing), math.sin(bearing)])
         f = f_a + p.vff_repulsion * f_r                                # eq. 4.3
         heading = math.atan2(f[1], f[0])
-        speed = cruise_speed(heading, pose.yaw, self.config.vehicle.max_speed_mps)
+        speed = nominal_speed(heading, pose.yaw, self.config)
         return Decision(command=Command(heading=heading, speed=speed), direction=heading,
                         record=VFFRecord(window, f_a, f_r, f))

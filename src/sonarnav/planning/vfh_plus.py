@@ -46,11 +46,6 @@ from sonarnav.planning.histogram_planner import (
 from sonarnav.planning.registry import register
 
 
-def turning_radius(speed: float, max_yaw_rate: float) -> float:
-    """r_t = v / ω_max (m), the radius of the tightest turn at forward ``speed`` (m/s)."""
-    return max(speed, 0.0) / max_yaw_rate
-
-
 @dataclass(frozen=True, eq=False)
 class PolarView:
     """The VFH+ histograms and candidates at one pose (root or projected node).
@@ -91,7 +86,7 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     m = cell_magnitudes(window, grid.threshold, table)                   # eq. 4.4
     primary = primary_histogram(m, table)                                # eq. 4.10–4.12
     binary = binary_histogram(primary, tau.low, tau.high, previous_binary)     # 4.13
-    r_t = turning_radius(speed, config.vehicle.max_yaw_rate)
+    r_t = config.vehicle.turn_radius_m(speed)
     dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
     left, right = turn_limits(dx, dy, pose.yaw, r_t, table.r_obs)        # eq. 4.14–4.17
     masked = masked_histogram(binary, pose.yaw, left, right)             # eq. 4.18

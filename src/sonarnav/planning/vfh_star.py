@@ -61,22 +61,28 @@ def step_length(p: PlannerConfig, table: ActiveWindow) -> float:
 
 def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
                  max_yaw_rate: float, speed: float | None = None,
-                 max_accel: float = math.inf) -> tuple[Pose, float]:
+                 max_accel: float = math.inf, *,
+                 slow_off_nose: bool = True) -> tuple[Pose, float]:
     """Fly one step of length ``d_s`` (m) towards ``heading`` (rad) from ``pose``.
 
-    The same law the vehicle follows under ``cruise_speed``: while the heading error
+    Without ``slow_off_nose`` the vehicle flies at V throughout (the thesis's law):
+    ``project_arc``. With it, the law the vehicle follows under ``cruise_speed``: while
+    the heading error
     u exceeds 90° the vehicle yaws in place; then it turns at ω_max while flying at
-    V·cos u (V = v_max). With R = V / ω the turn covers R·(sin u_a − sin u) of path, so
+    V·cos u (V = v_max). With R = V / ω (or V² / a_max if larger: the vehicle's
+    ``turn_radius_m``) the turn covers R·(sin u_a − sin u) of path, so
     the step ends mid-turn at sin u_b = sin u_a − d_s / R, or aligned followed by a
     straight segment. The turning arc is integrated in closed form at V (the widest
     arc the vehicle can fly). The speed at the end of the step is V·cos u_b, no more
     than the vehicle reaches from ``speed`` (m/s) at ``max_accel`` (m/s²) over d_s:
     √(v² + 2·a·d_s). Returns the projected pose and that speed (m/s).
     """
+    if not slow_off_nose:
+        return project_arc(pose, heading, d_s, max_speed, max_yaw_rate, speed, max_accel)
     e0 = float(angle_diff(heading, pose.yaw))
     s = 1.0 if e0 >= 0 else -1.0          # error e = s·u, u ≥ 0; yaw ψ = heading − s·u
     u_a = min(abs(e0), math.pi / 2)
-    r = max_speed / max_yaw_rate
+    r = max(max_speed / max_yaw_rate, max_speed**2 / max_accel)
     turn_path = r * math.sin(u_a)
     if turn_path >= d_s:
         u_b = math.asin(max(math.sin(u_a) - d_s / r, 0.0))
@@ -96,6 +102,31 @@ def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
     if speed is not None:
         end_speed = min(end_speed, math.sqrt(speed**2 + 2 * max_accel * d_s))
     return Pose(pose.x + dx, pose.y + dy, c - s * u_b), end_speed
+
+
+def project_arc(pose: Pose, heading: float, d_s: float, max_speed: float,
+                max_yaw_rate: float, speed: float | None = None,
+                max_accel: float = math.inf) -> tuple[Pose, float]:
+    """One step of ``d_s`` (m) towards ``heading`` at constant speed V = ``max_speed``:
+    a turn on the circle of radius R = V / ω (or V² / a_max) through the pose until aligned
+    (turned angle φ ≤ |heading error|, path R·φ), then straight. A left turn (s = +1)
+    from yaw ψ0 ends at x = s·R·(sin(ψ0 + s·φ) − sin ψ0), y = s·R·(cos ψ0 − cos(ψ0 + s·φ))
+    relative to the start. The end speed is V, or less as ``project_step`` says."""
+    e0 = float(angle_diff(heading, pose.yaw))
+    s = 1.0 if e0 >= 0 else -1.0
+    r = max(max_speed / max_yaw_rate, max_speed**2 / max_accel)
+    phi = min(abs(e0), d_s / r)
+    psi0 = pose.yaw
+    dx = s * r * (math.sin(psi0 + s * phi) - math.sin(psi0))
+    dy = s * r * (math.cos(psi0) - math.cos(psi0 + s * phi))
+    if phi >= abs(e0):
+        straight = d_s - r * phi
+        dx += straight * math.cos(heading)
+        dy += straight * math.sin(heading)
+    end_speed = max_speed
+    if speed is not None:
+        end_speed = min(end_speed, math.sqrt(speed**2 + 2 * max_accel * d_s))
+    return Pose(pose.x + dx, pose.y + dy, psi0 + s * phi), end_speed
 
 
 def effective_direction(p0: Pose, p1: Pose) -> float:
@@ -234,7 +265,7 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
         node = tree[index]
         if node.goal:
             return SearchResult(_first_step(tree, index), tree, _branch(tree, index), False)
-        if expansions >= p.max_expansions:
+        if p.max_expansions and expansions >= p.max_expansions:
             heapq.heappush(heap, (node.g + node.h, index))
             break
         expansions += 1
@@ -244,7 +275,8 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
         for c in view.candidates:
             child_pose, child_speed = project_step(node.pose, sector_angle(c, k), d_s,
                                                    v.max_speed_mps, v.max_yaw_rate,
-                                                   node.speed, v.max_accel_mps2)
+                                                   node.speed, v.max_accel_mps2,
+                                                   slow_off_nose=p.slow_off_nose)
             ke = fractional_sector(effective_direction(node.pose, child_pose), k)
             if node.sector is None:                                            # the root
                 cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
@@ -266,11 +298,12 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
 
 def _node_view(context: Context, node: Node, config: Config) -> PolarView:
     """The VFH+ view at a projected node; if nothing is reachable at the node's speed,
-    the vehicle brakes there (it can hover), so the view at speed 0 is used instead."""
+    the vehicle brakes there (it can hover), so the view at speed 0 is used instead
+    (``planner.hover_nodes``; the thesis leaves such a node without children)."""
     grid, table, goal = context.observation.grid, context.table, context.goal
     view = polar_view(grid, table, node.pose, goal, node.speed, config, context.thresholds,
                       node.hysteresis)
-    if not view.candidates and node.speed > 0:
+    if not view.candidates and node.speed > 0 and config.planner.hover_nodes:
         node.speed = 0.0
         node.braked = True
         view = polar_view(grid, table, node.pose, goal, 0.0, config, context.thresholds,

@@ -61,7 +61,8 @@ class Trace:
     """Everything needed to draw a flight afterwards.
 
     Arrays are sampled every physics tick: ``t`` (s), ``x``, ``y`` (m), ``yaw`` (rad),
-    ``speed`` (m/s), ``altitude`` and ``altitude_error`` (m, true minus held altitude).
+    ``speed`` (m/s), ``yaw_rate`` (rad/s), ``altitude`` and ``altitude_error`` (m, true
+    minus held altitude).
     ``readings`` are every sonar reading, ``decisions`` every ``DecisionRecord``,
     ``snapshots`` copies of the certainty grid (``Snapshot``).
     """
@@ -74,6 +75,7 @@ class Trace:
     y: np.ndarray
     yaw: np.ndarray
     speed: np.ndarray
+    yaw_rate: np.ndarray
     altitude: np.ndarray
     altitude_error: np.ndarray
     readings: list[Reading] = field(default_factory=list)
@@ -87,7 +89,7 @@ class TraceRecorder:
     The certainty grid is copied every ``snapshot_every`` ticks and at the end.
     """
 
-    COLUMNS = ("t", "x", "y", "yaw", "speed", "altitude", "altitude_error")
+    COLUMNS = ("t", "x", "y", "yaw", "speed", "yaw_rate", "altitude", "altitude_error")
 
     def __init__(self, world, start: Pose, goal: tuple[float, float], held_altitude_m: float,
                  snapshot_every: int) -> None:
@@ -105,8 +107,8 @@ class TraceRecorder:
                 grid: CertaintyGrid) -> None:
         if tick % self.snapshot_every == 0:
             self.snapshots.append(Snapshot(t_s, grid.counts.copy()))
-        self.samples.append((t_s, state.x, state.y, state.yaw, state.speed, state.altitude,
-                             state.altitude - self.held_altitude_m))
+        self.samples.append((t_s, state.x, state.y, state.yaw, state.speed, state.yaw_rate,
+                             state.altitude, state.altitude - self.held_altitude_m))
         self._last = (tick, t_s, grid)
 
     def on_reading(self, reading: Reading) -> None:

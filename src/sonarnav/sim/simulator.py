@@ -15,6 +15,7 @@ bit. The planner is given the true pose (perfect localisation, as in the thesis)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -121,7 +122,7 @@ class Simulator:
         moved = step_planar(before, self.command, dt, self.config.vehicle)
         altitude = step_altitude(before.altitude, self.measured_altitude, dt,
                                  self.config.vehicle, self.rng)
-        self.state = VehicleState(moved.x, moved.y, moved.yaw, moved.speed, altitude)
+        self.state = dataclasses.replace(moved, altitude=altitude)
         self.tick += 1
         step_m = math.hypot(self.state.x - before.x, self.state.y - before.y)
         self.path_length_m += step_m
@@ -132,8 +133,9 @@ class Simulator:
             if condition.check(tick):
                 self.outcome = condition.outcome
                 break
-        if self.outcome != "collision":
-            self.min_clearance_m = min(self.min_clearance_m, clearance)
+        # a collision touched: the least clearance of the swept step was 0
+        self.min_clearance_m = min(self.min_clearance_m,
+                                   0.0 if self.outcome == "collision" else clearance)
         if self.outcome is not None:
             self._finish()
         return self.outcome

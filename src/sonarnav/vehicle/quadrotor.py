@@ -1,7 +1,8 @@
 """Quadrotor kinematics at constant altitude (thesis §2.1, §4.2).
 
 The vehicle flies along its nose: it yaws towards the commanded heading at no more than
-ω_max (60 °/s), reaches the commanded forward speed with a finite acceleration, never
+ω_max (60 °/s) with a finite yaw acceleration, reaches the commanded forward speed with
+a horizontal acceleration (along-track and centripetal together) of at most a_max, never
 exceeds v_max (1.524 m/s) and can hover and yaw in place at zero speed. Altitude is held
 by a proportional loop on the downward sonar's reading, disturbed by a random vertical
 gust; the altitude error is recorded in the trace.
@@ -22,22 +23,30 @@ def step_planar(state: VehicleState, command: Command, dt: float,
                 config: VehicleConfig) -> VehicleState:
     """Advance the planar motion by ``dt`` seconds under ``command``.
 
-    Yaw moves towards ``command.heading`` by at most ω_max·dt (without overshoot); speed
-    moves towards ``clip(command.speed, 0, v_max)`` by at most a_max·dt; the position
-    advances along the mean yaw of the step at the mean speed of the step.
+    Yaw: the rate ω moves by at most α_max·dt towards the fastest rate that can still
+    stop at ``command.heading`` without overshoot, sign(e)·min(ω_max, √(2·α_max·|e|),
+    |e|/dt) for a heading error e. Tilt: the horizontal acceleration — along-track
+    dv/dt and across-track v·ω — stays within a_max: |ω| ≤ a_max / v, and the speed
+    moves towards ``clip(command.speed, 0, v_max)`` by at most √(a_max² − (v·ω)²)·dt.
+    The position advances along the mean yaw of the step at the mean speed of the step.
     """
-    yaw_error = angle_diff(command.heading, state.yaw)
-    max_turn = config.max_yaw_rate * dt
-    yaw = wrap_angle(state.yaw + min(max(yaw_error, -max_turn), max_turn))
+    e = angle_diff(command.heading, state.yaw)
+    alpha, a_max = config.max_yaw_accel, config.max_accel_mps2
+    w_goal = math.copysign(min(config.max_yaw_rate, math.sqrt(2.0 * alpha * abs(e)),
+                               abs(e) / dt), e)
+    w = state.yaw_rate + min(max(w_goal - state.yaw_rate, -alpha * dt), alpha * dt)
+    if abs(w) * state.speed > a_max:
+        w = math.copysign(a_max / state.speed, w)
+    yaw = wrap_angle(state.yaw + w * dt)
+    along = math.sqrt(max(a_max**2 - (state.speed * w) ** 2, 0.0))
     target_speed = min(max(command.speed, 0.0), config.max_speed_mps)
-    max_dv = config.max_accel_mps2 * dt
-    speed = state.speed + min(max(target_speed - state.speed, -max_dv), max_dv)
+    speed = state.speed + min(max(target_speed - state.speed, -along * dt), along * dt)
     mean_yaw = state.yaw + 0.5 * angle_diff(yaw, state.yaw)
     distance = 0.5 * (state.speed + speed) * dt
     return VehicleState(
         x=state.x + distance * math.cos(mean_yaw),
         y=state.y + distance * math.sin(mean_yaw),
-        yaw=yaw, speed=speed, altitude=state.altitude,
+        yaw=yaw, speed=speed, altitude=state.altitude, yaw_rate=w,
     )
 
 
