@@ -227,13 +227,7 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
         row.update(outcome="error", reached=0, collided=0,
                    message=f"{type(exc).__name__}: {exc}"[:1000])
     else:
-        row.update(
-            outcome=episode.outcome, reached=int(episode.reached),
-            collided=int(episode.collided), time_s=episode.time_s,
-            path_length_m=episode.path_length_m, min_clearance_m=episode.min_clearance_m,
-            steps=episode.steps, decision_time_mean_s=episode.decision_time_mean_s,
-            decision_time_p95_s=episode.decision_time_p95_s, searches=episode.searches,
-            trapped_count=episode.trapped_count)
+        row.update(episode.stats.row())
         if episode.trace is not None:
             path = _path_polyline(episode.trace)
     row["wall_s"] = time.perf_counter() - started

@@ -20,14 +20,17 @@ definition, whatever executor ran it.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import sqlite3
 from datetime import UTC, datetime
 from pathlib import Path
 
 from sonarnav import __version__
+from sonarnav.sim.episode import TIMING_FIELDS, EpisodeStats
 
 SCHEMA_VERSION = 1
+_SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
 
 EPISODE_COLUMNS = (
     ("experiment_id", "TEXT NOT NULL"), ("planner", "TEXT NOT NULL"),
@@ -36,15 +39,16 @@ EPISODE_COLUMNS = (
     ("start_x", "REAL"), ("start_y", "REAL"), ("start_yaw", "REAL"),
     ("goal_x", "REAL"), ("goal_y", "REAL"),
     ("outcome", "TEXT NOT NULL"), ("reached", "INTEGER NOT NULL"),
-    ("collided", "INTEGER NOT NULL"), ("time_s", "REAL"), ("path_length_m", "REAL"),
-    ("shortest_path_m", "REAL"), ("min_clearance_m", "REAL"), ("steps", "INTEGER"),
-    ("decision_time_mean_s", "REAL"), ("decision_time_p95_s", "REAL"),
-    ("searches", "INTEGER"), ("trapped_count", "INTEGER"), ("message", "TEXT"),
+    ("collided", "INTEGER NOT NULL"),
+    # the episode's statistics: the fields of sim.EpisodeStats (its one home)
+    *((f.name, _SQL_TYPES[str(f.type)]) for f in dataclasses.fields(EpisodeStats)
+      if f.name != "outcome"),
+    ("shortest_path_m", "REAL"), ("message", "TEXT"),
     ("extra", "TEXT"), ("params", "TEXT"), ("wall_s", "REAL"), ("finished_utc", "TEXT"),
 )
 COLUMN_NAMES = tuple(name for name, _ in EPISODE_COLUMNS)
 KEY_COLUMNS = ("experiment_id", "planner", "task_id", "run")
-TIMING_COLUMNS = ("decision_time_mean_s", "decision_time_p95_s", "wall_s", "finished_utc")
+TIMING_COLUMNS = (*TIMING_FIELDS, "wall_s", "finished_utc")
 
 _SCHEMA = f"""
 CREATE TABLE schema_version (version INTEGER NOT NULL);
