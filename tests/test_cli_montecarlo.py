@@ -114,15 +114,32 @@ def test_unreachable_dask_scheduler_is_one_line(tasks_csv, tmp_path, capsys):
          "tcp://127.0.0.1:9", "--workers", "2"], capsys)
 
 
-def test_reproduce_writes_the_table_51_report(tmp_path, capsys):
+def test_reproduce_writes_both_presets_side_by_side(tmp_path, capsys):
     out = tmp_path / "repro"
     assert main(["reproduce", "--out", str(out), "--runs", "1", "--workers", "1",
                  "--time-limit", "1.5"]) == 0
     printed = capsys.readouterr().out
-    assert "| Course | VFH | VFH* | VFH (thesis) | VFH* (thesis) |" in printed
-    report = (out / "report.md").read_text()
-    for course in ("course-a", "course-b", "course-c", "course-d"):
-        assert f"| {course} |" in report
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["planners"]["vfh"]["episodes"] == 4
-    assert (out / "paths.png").exists() and (out / "results.db").exists()
+    assert ("| Course | VFH · default | VFH* · default | VFH · thesis-literal | "
+            "VFH* · thesis-literal | VFH (thesis) | VFH* (thesis) |") in printed
+    assert printed.split("\n")[0] in (out / "presets.md").read_text()
+    for preset in ("default", "thesis-literal"):
+        report = (out / preset / "report.md").read_text()
+        for course in ("course-a", "course-b", "course-c", "course-d"):
+            assert f"| {course} |" in report
+        summary = json.loads((out / preset / "summary.json").read_text())
+        assert summary["planners"]["vfh"]["episodes"] == 4
+        assert (out / preset / "paths.png").exists()
+    literal = (out / "thesis-literal" / "params.yaml").read_text()
+    assert "devote_on_miss: false" in literal and "slow_off_nose: false" in literal
+    assert (out / "results.db").exists()
+
+
+def test_reproduce_one_preset(tmp_path, capsys):
+    out = tmp_path / "repro"
+    assert main(["reproduce", "--out", str(out), "--runs", "1", "--workers", "1",
+                 "--time-limit", "1.5", "--preset", "thesis-literal", "--json"]) == 0
+    presets = json.loads(capsys.readouterr().out)["presets"]
+    assert list(presets) == ["thesis-literal"]
+    assert presets["thesis-literal"]["planners"]["vfh-star"]["episodes"] == 4
+    assert main(["reproduce", "--out", str(out), "--preset", "thesis-litteral"]) == 2
+    assert "unknown preset 'thesis-litteral'" in capsys.readouterr().err

@@ -26,11 +26,13 @@ from sonarnav.evaluation.experiment import (
     random_experiment,
     run_experiment,
 )
+from sonarnav.config import PRESETS
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")
+REPRODUCE_PRESETS = tuple(PRESETS)          # default and thesis-literal, side by side
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -53,8 +55,11 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rp = sub.add_parser(
         "reproduce", help="the thesis's Table 5.1 experiment, with its report",
         description="VFH and VFH* on course-a … course-d, 25 random start/goal pairs each "
-                    "(thesis §5.3), default parameters; writes the report into DIR. Running "
-                    "it again continues an unfinished run.")
+                    "(thesis §5.3), with the default parameters and with thesis-literal ones "
+                    "(every addition off; --preset runs one of them), on the same tasks and "
+                    "noise seeds; writes DIR/presets.md (the two side by side) and a report "
+                    "per preset into DIR/PRESET/. Running it again continues an unfinished "
+                    "run.")
     rp.add_argument("--out", default="reproduce", metavar="DIR",
                     help="output folder (default ./reproduce); holds results.db")
     rp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
@@ -232,24 +237,50 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s) and
     # sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
-    from sonarnav.evaluation.summary import success_table, summarize
+    from sonarnav.evaluation.summary import preset_table, summarize
     from sonarnav.plotting.report import write_report
 
     _positive(args.runs, "--runs")
     _check_executor(args)
-    config = config_from_args(args)
-    experiment = random_experiment(COURSES, REPRODUCE_PLANNERS, n_tasks=args.runs,
-                                   seed=args.seed, config=config)
+    names = [args.preset] if args.preset else list(REPRODUCE_PRESETS)
+    configs = {name: config_from_args(args, name) for name in names}   # refuse bad input first
     out = Path(args.out)
     db = out / "results.db"
-    _run(experiment, db, workers=args.workers, dask=args.dask, resume=True, quiet=args.json)
-    with ResultStore(db, create=False) as store:
-        written = write_report(store, experiment.experiment_id, out)
-        summary = summarize(store.episodes(experiment.experiment_id))
+    summaries, written, ids = {}, [], {}
+    for name, config in configs.items():
+        experiment = random_experiment(COURSES, REPRODUCE_PLANNERS, n_tasks=args.runs,
+                                       seed=args.seed, config=config)
+        _run(experiment, db, workers=args.workers, dask=args.dask, resume=True,
+             quiet=args.json)
+        ids[name] = experiment.experiment_id
+        with ResultStore(db, create=False) as store:
+            written += write_report(store, experiment.experiment_id, out / name)
+            summaries[name] = summarize(store.episodes(experiment.experiment_id))
+    table = preset_table(summaries)
+    written.append(_write_presets(out / "presets.md", table, ids, args))
     if args.json:
-        print(_summary_json(summary, experiment.experiment_id, db))
+        print(json.dumps({"db": str(db), "presets": {
+            name: {"experiment_id": ids[name]} | summary
+            for name, summary in summaries.items()}}, indent=1))
     else:
-        print("\n".join(success_table(summary)))
+        print("\n".join(table))
         for path in written:
             print(f"wrote {path}")
     return 0
+
+
+def _write_presets(path: Path, table: list[str], ids: dict[str, str],
+                   args: argparse.Namespace) -> Path:
+    """``presets.md``: the success table of every preset side by side, with the command."""
+    lines = ["# Table 5.1, reproduced", "",
+             f"`sonarnav reproduce --seed {args.seed} --runs {args.runs}`: VFH and VFH* on "
+             "the same random tasks and noise seeds with each parameter preset (`default`: "
+             "the thesis's parameters with this project's additions; `thesis-literal`: "
+             "every addition off, docs/additions.md). Each preset's full report is in its "
+             "own folder.", "",
+             *table, "",
+             *(f"* `{name}`: experiment `{eid}`, report in `{name}/report.md`"
+               for name, eid in ids.items()), ""]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path

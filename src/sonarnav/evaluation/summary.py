@@ -162,18 +162,28 @@ def _thesis_cell(planner: str, world: str | None, worlds: list[str]) -> str:
 def success_table(summary: dict) -> list[str]:
     """Markdown lines of the Table 5.1-style success table: one row per course and one
     overall, one column per planner, plus the thesis's numbers when the courses match."""
-    planners = list(summary["planners"])
-    worlds = world_order({w for p in summary["planners"].values() for w in p["per_world"]})
+    return preset_table({"": summary})
+
+
+def preset_table(summaries: dict[str, dict]) -> list[str]:
+    """``success_table`` for several summaries side by side (e.g. one per parameter
+    preset): a column per (summary, planner), headed "planner · name" when the name is
+    not empty, then the thesis's numbers for the planners it reports."""
+    columns = [(name, p) for name, summary in summaries.items() for p in summary["planners"]]
+    worlds = world_order({w for summary in summaries.values()
+                          for p in summary["planners"].values() for w in p["per_world"]})
+    planners = list(dict.fromkeys(p for _, p in columns))
     thesis = [p for p in planners if p in THESIS_TABLE_5_1
               and set(worlds) <= set(THESIS_TABLE_5_1[p])]
-    header = ["Course"] + [display_name(p) for p in planners] + \
+    header = ["Course"] + [display_name(p) + (f" · {name}" if name else "")
+                           for name, p in columns] + \
         [f"{display_name(p)} (thesis)" for p in thesis]
     body = []
     for world in [*worlds, None]:
         cells = []
-        for p in planners:
-            stats = summary["planners"][p] if world is None else \
-                summary["planners"][p]["per_world"].get(world)
+        for name, p in columns:
+            stats = summaries[name]["planners"][p]
+            stats = stats if world is None else stats["per_world"].get(world)
             cells.append(_cell(stats) if stats else "–")
         body.append([world or "**All**", *cells, *(_thesis_cell(p, world, worlds) for p in thesis)])
     return _table(header, body)
