@@ -18,6 +18,7 @@ from sonarnav.cli.common import (
     add_executor_options,
     config_from_args,
 )
+from sonarnav.config import PRESETS
 from sonarnav.evaluation.experiment import (
     Experiment,
     ExperimentError,
@@ -26,7 +27,6 @@ from sonarnav.evaluation.experiment import (
     random_experiment,
     run_experiment,
 )
-from sonarnav.config import PRESETS
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
 
