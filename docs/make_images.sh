@@ -9,5 +9,5 @@ sonarnav compare --world long-wall --planners vfh vfh-star --out "$out"
 sonarnav fly --world perpendicular-wall --planner vfh-star --inspect 20 --out "$out"
 sonarnav survey --set sonar.p_spurious=0.05 --out "$out"
 sonarnav reproduce --out reproduce
-cp reproduce/paths.png "$out/reproduce_paths.png"
-cp reproduce/success.png "$out/reproduce_success.png"
+cp reproduce/default/paths.png "$out/reproduce_paths.png"
+cp reproduce/default/success.png "$out/reproduce_success.png"
