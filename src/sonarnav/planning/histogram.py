@@ -293,9 +293,8 @@ def turn_limits(obstacle_dx: np.ndarray, obstacle_dy: np.ndarray, heading: float
     cw = np.atleast_1d(angle_diff(heading, beta))
     left = (ccw >= 0) & ((lx - dx) ** 2 + (ly - dy) ** 2 < reach)         # eq. 4.16
     right = (cw >= 0) & ((rx - dx) ** 2 + (ry - dy) ** 2 < reach)         # eq. 4.17
-    dist = np.hypot(dx, dy)  # MUT
-    left_span = float(ccw[left][np.argmax(dist[left])]) if left.any() else math.pi
-    right_span = float(cw[right][np.argmax(dist[right])]) if right.any() else math.pi
+    left_span = float(np.min(ccw[left], initial=math.pi))
+    right_span = float(np.min(cw[right], initial=math.pi))
     return left_span, right_span
 
 
