@@ -1,7 +1,15 @@
 """Small builders shared by the planner tests."""
 
+import math
+
+from sonarnav.geometry import GridGeometry
+from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import Observation
 from sonarnav.types import VehicleState
+
+RES = 0.15                            # cell side (m) of the planner tests' grids
+CENTRE = 40                           # the vehicle's cell (CENTRE, CENTRE) of an 80 × 80 grid
+XY = (CENTRE + 0.5) * RES             # the centre of that cell: 6.075 m
 
 
 def observe(grid, pose, goal, *, speed: float = 0.0, t_s: float = 0.0,
@@ -9,3 +17,18 @@ def observe(grid, pose, goal, *, speed: float = 0.0, t_s: float = 0.0,
     """The observation of a vehicle at ``pose`` flying at ``speed`` (m/s) towards ``goal``."""
     return Observation(grid, VehicleState(pose.x, pose.y, pose.yaw, speed), goal, t_s,
                        period_s, goal_tolerance_m)
+
+
+def open_grid(cells: int = 80, resolution: float = RES) -> CertaintyGrid:
+    """A ``cells × cells`` grid from (0, 0), explored and declared free everywhere (c = 0)."""
+    grid = CertaintyGrid(GridGeometry(0.0, 0.0, resolution, cells, cells))
+    grid.counts[:] = 0
+    if hasattr(grid, "explored"):        # grids that track which cells a beam has covered
+        grid.explored[:] = True
+    return grid
+
+
+def goal_at(bearing_deg: float, distance: float = 5.0, origin=(XY, XY)) -> tuple[float, float]:
+    """The point ``distance`` (m) from ``origin`` in the map-frame direction ``bearing_deg``."""
+    b = math.radians(bearing_deg)
+    return origin[0] + distance * math.cos(b), origin[1] + distance * math.sin(b)

@@ -19,6 +19,7 @@ from sonarnav.planning import (
 from sonarnav.planning.clearance import free_distance
 from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
 from sonarnav.planning.vfh_plus import initial_cost
+from sonarnav.planning.vfh_star import projected_cost
 from sonarnav.types import Command
 
 RES = 0.15
@@ -67,9 +68,22 @@ def test_planner_config_validation(values, message):
         PlannerConfig(**values)
 
 
-def test_equal_thresholds_and_unit_discount_are_accepted():
-    p = PlannerConfig(tau_low=7000.0, tau_high=7000.0, discount=1.0, n_g=1)
-    assert p.tau_low == p.tau_high and p.discount == 1.0
+def test_equal_thresholds_and_unit_discount_are_accepted_and_take_effect():
+    # the boundaries of the validation (τ_low = τ_high, λ = 1, n_g = 1) are accepted, and
+    # the planners use them: a 2.5 m wall 1.5 m ahead, goal beyond it
+    cfg = Config.from_dict({"planner": {"tau_low": 7000.0, "tau_high": 7000.0,
+                                        "discount": 1.0, "n_g": 1}})
+    grid = make_grid()
+    grid.counts[CENTRE - 8:CENTRE + 9, CENTRE + 10] = 20
+    d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0)))
+    assert d.record.histograms.thresholds == (7000.0, 7000.0)
+    # n_g = 1: every branch is one step long, so the search picks the least g0 (4.20)
+    tree, path = d.record.search.tree, d.record.search.path
+    assert len(path) == 2 and all(n.depth <= 1 for n in tree)
+    assert d.record.chosen_sector == min(d.record.candidates, key=lambda item: item[1])[0]
+    # λ = 1: a projected step costs the same at every depth (4.22)
+    assert projected_cost(10.0, 4.0, 13.0, 0.7, 9.0, 4, cfg.planner) == pytest.approx(
+        projected_cost(10.0, 4.0, 13.0, 0.7, 9.0, 1, cfg.planner))
 
 
 def test_vfh_chooses_the_candidate_least_deviating_from_the_target():
