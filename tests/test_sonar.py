@@ -8,8 +8,9 @@ import pytest
 from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
-from sonarnav.geometry import Pose
+from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.sensing.sonar import Beam, Reading, SonarArray, nearest_echo, noisy_range
+from sonarnav.world import World
 
 BEAM = Beam.from_config(SonarConfig())
 TAN30 = math.tan(math.radians(30))
@@ -24,7 +25,17 @@ def wall_x(d, spacing=0.05, y_lo=-8.0, y_hi=8.0):
 
 class FakeWorld:
     def __init__(self, points):
-        self.obstacle_tree = cKDTree(points)
+        self.surface = cKDTree(points)
+
+
+def side_wall_world(face_y=0.30):
+    """10 m x 4 m at 0.05 m (x ∈ [-5, 5], y ∈ [-2, 2]) with a wall along all x filling
+    y ∈ [face_y, face_y + 0.5] (``face_y`` a multiple of 0.05 m)."""
+    geometry = GridGeometry(-5.0, -2.0, 0.05, 200, 80)
+    occupied = np.zeros(geometry.shape, dtype=bool)
+    row = round((face_y + 2.0) / 0.05)
+    occupied[row:row + 10, :] = True
+    return World(occupied, geometry, name="side-wall")
 
 
 # --- beam geometry -----------------------------------------------------------------
@@ -118,8 +129,62 @@ def test_nearest_echo_tree_equals_points():
 
 
 def test_nearest_echo_rejects_bad_points():
-    with pytest.raises(ValueError, match="tree_or_points"):
+    with pytest.raises(ValueError, match="surface"):
         nearest_echo(np.zeros((4, 3)), 0.0, 0.0, 0.0, BEAM)
+
+
+# --- nearest echo in a world of solid squares ----------------------------------------
+
+def test_nearest_echo_sees_a_wall_face_inside_the_edge_of_the_beam():
+    # A wall face 0.30 m to the side of a sensor heading +x: the beam's half-width is
+    # 0.3048 m, so the face lies inside the beam from where the cone edge reaches it,
+    # f = 0.30 / tan30° = 0.5196 m, at 0.30 / sin30° = 0.600 m. Cell centres (0.325 m
+    # off the axis) never enter the beam: the old centre test returned inf.
+    world = side_wall_world(0.30)
+    assert world.clearance(0.0, 0.0) == pytest.approx(0.30)
+    assert nearest_echo(world.surface, 0.0, 0.0, 0.0, BEAM) == pytest.approx(0.6, abs=1e-9)
+    # the cell centres alone (the old model) miss it and see the east border at 5 m
+    assert nearest_echo(world.obstacle_tree, 0.0, 0.0, 0.0, BEAM) > 5.0
+    # a face 0.35 m to the side lies outside the 0.3048 m beam (the east border at 5 m is
+    # seen); at 0.25 m the cone edge meets it at 0.25 / sin30° = 0.5 m
+    assert nearest_echo(side_wall_world(0.35).surface, 0.0, 0.0, 0.0,
+                        BEAM) == pytest.approx(5.0, abs=1e-9)
+    assert nearest_echo(side_wall_world(0.25).surface, 0.0, 0.0, 0.0,
+                        BEAM) == pytest.approx(0.5, abs=1e-9)
+    forward, _ = SonarArray(EXACT).read(world, Pose(0.0, 0.0, 0.0), 0.5, np.random.default_rng(0))
+    assert forward.true_range_m == pytest.approx(0.6, abs=1e-9)
+    assert forward.range_m == pytest.approx(24 * 0.0254)   # 0.6 m = 23.6 in
+
+
+def test_nearest_echo_is_the_distance_to_the_face_not_to_cell_centres():
+    # a wall across the beam whose face is 2.0 m ahead: 2.0 m, not 2.025 m (the centres
+    # of its cells); at 30° incidence the nearest point is on the beam's edge
+    geometry = GridGeometry(-1.0, -3.0, 0.05, 100, 120)
+    occupied = np.zeros(geometry.shape, dtype=bool)
+    occupied[:, 60:64] = True                                    # x ∈ [2.0, 2.2]
+    world = World(occupied, geometry)
+    assert nearest_echo(world.surface, 0.0, 0.0, 0.0, BEAM) == pytest.approx(2.0, abs=1e-9)
+    assert nearest_echo(world.obstacle_tree, 0.0, 0.0, 0.0, BEAM) == pytest.approx(
+        math.hypot(2.025, 0.025))                                # the centres: 2.5 cm long
+    expected = math.hypot((2.0 - 0.3048 * 0.5) / math.cos(math.radians(30)), 0.3048)
+    assert nearest_echo(world.surface, 0.0, 0.0, math.radians(30), BEAM) == pytest.approx(
+        expected, abs=1e-9)
+
+
+def test_a_sensor_in_or_on_an_obstacle_reads_zero():
+    world = side_wall_world(0.30)
+    surface = world.surface
+    for heading in (0.0, math.pi / 2, -math.pi / 2, math.pi):
+        assert nearest_echo(surface, 1.0, 0.45, heading, BEAM) == 0.0   # inside the wall
+        assert nearest_echo(surface, 1.0, 0.30, heading, BEAM) == 0.0   # on its face
+        assert nearest_echo(surface, 1.0, 0.30 - 1e-10, heading, BEAM) == 0.0  # 0.1 nm
+        assert nearest_echo(surface, 7.0, 0.0, heading, BEAM) == 0.0    # outside the map
+    # 1 µm below the face, heading away from it: the echo of the far side of the map
+    assert nearest_echo(surface, 1.0, 0.30 - 1e-6, -math.pi / 2, BEAM) == pytest.approx(
+        2.30 - 1e-6, abs=1e-9)
+    reading = SonarArray(EXACT).read(world, Pose(1.0, 0.45, 0.0), 0.5,
+                                     np.random.default_rng(0))[0]
+    assert reading.true_range_m == 0.0 and reading.range_m == pytest.approx(0.1524)
 
 
 # --- noise model -------------------------------------------------------------------

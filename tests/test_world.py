@@ -56,7 +56,7 @@ def test_clearance_matches_brute_force_and_broadcasts():
     border = np.minimum.reduce([pts[:, 0] + 1.0, 3.0 - pts[:, 0], pts[:, 1] - 0.5,
                                 3.0 - pts[:, 1]])
     expected = np.minimum(np.hypot(dx, dy).min(axis=1), border)
-    np.testing.assert_allclose(got, expected, atol=1e-3)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
     assert world.clearance(pts[:3, :1], pts[:2, 1]).shape == (3, 2)
 
 
@@ -109,6 +109,31 @@ def test_obstacle_points_are_boundary_cells_and_the_outside_ring():
     assert (1.5, 1.5) in as_set and (2.5, 2.5) not in as_set     # block edge, not centre
     distance, _ = world.obstacle_tree.query([0.5, 0.5])
     assert distance == pytest.approx(1.0)
+
+
+def test_surface_is_the_solid_cells_with_a_free_edge_neighbour():
+    geometry = GridGeometry(0.0, 0.0, 1.0, 5, 5)
+    occupied = np.zeros(geometry.shape, dtype=bool)
+    occupied[1:4, 1:4] = True                                    # 3 x 3 block
+    surface = World(occupied, geometry).surface
+    # ring: 5 cells along each side of the map (not its corners); block: 8 of 9 cells
+    assert len(surface) == 28 and surface.half == 0.5
+    as_set = {tuple(p) for p in surface.centres}
+    assert (-0.5, 2.5) in as_set and (-0.5, -0.5) not in as_set  # ring side, not corner
+    assert (1.5, 1.5) in as_set and (2.5, 2.5) not in as_set
+    assert surface.tree.n == 28
+
+
+def test_solid_at_uses_the_cell_of_the_point_and_a_tolerance():
+    surface = wall_world().surface                               # wall x ∈ [2.50, 2.55]
+    assert surface.solid_at(2.52, 1.5) and surface.solid_at(2.50, 1.5)
+    assert not surface.solid_at(2.49, 1.5) and not surface.solid_at(2.56, 1.5)
+    assert surface.solid_at(2.5 - 1e-10, 1.5, tolerance=1e-9)
+    assert surface.solid_at(2.55 + 1e-10, 1.5, tolerance=1e-9)
+    assert not surface.solid_at(2.5 - 1e-8, 1.5, tolerance=1e-9)
+    assert surface.solid_at(-0.01, 1.0) and surface.solid_at(5.0, 1.0)  # outside the map
+    assert surface.solid_at(1e-10, 1.0, tolerance=1e-9)                 # on the border
+    assert not surface.solid_at(0.01, 1.0, tolerance=1e-9)
 
 
 def test_world_validates_its_inputs():

@@ -4,7 +4,8 @@
   2 ft (0.6096 m) wide, then stays 2 ft wide out to 20 ft (6.096 m); the minimum range is
   6 in. An obstacle anywhere inside this region elicits a return.
 * **Echo**: the sonar reports the *nearest* obstacle anywhere inside the beam, not the
-  obstacle along one ray (:func:`nearest_echo`).
+  obstacle along one ray (:func:`nearest_echo`): the exact distance to the nearest point
+  of any solid square of the truth world that meets the beam.
 * **Noise** (§3.1, "false returns or fails to receive a return"): Gaussian range noise,
   1 in quantisation, missed echoes and spurious returns (:func:`noisy_range`).
 * **Mounts** (§2.2): one sonar fixed forward, one panning ±90° in front of the vehicle, one
@@ -15,6 +16,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -22,6 +25,10 @@ from scipy.spatial import cKDTree
 from sonarnav.config import SonarConfig
 from sonarnav.geometry import Pose, wrap_angle
 from sonarnav.types import Reading
+from sonarnav.world.truth import Surface
+
+_SLACK_M = 1e-9   # added to search radii so rounding never drops a square
+TOUCH_M = 1e-9    # a sensor this close to a solid square touches it (reads 0)
 
 
 @dataclass(frozen=True)
@@ -52,6 +59,11 @@ class Beam:
         if not 0 < self.min_range_m < self.max_range_m < math.inf:
             raise ValueError("Beam ranges must satisfy 0 < min_range_m < max_range_m < inf, "
                              f"got {self.min_range_m!r} and {self.max_range_m!r}")
+
+    @cached_property
+    def _shape(self) -> _BeamShape:
+        """Derived constants of the beam (computed once): see :class:`_BeamShape`."""
+        return _BeamShape.of(self)
 
     @classmethod
     def from_config(cls, config: SonarConfig) -> Beam:
@@ -106,13 +118,54 @@ class Beam:
         return mask, rho
 
 
-def nearest_echo(tree_or_points, x: float, y: float, heading: float, beam: Beam) -> float:
-    """Distance (m) to the nearest obstacle point anywhere inside the beam.
+class _BeamShape(NamedTuple):
+    """Constants of a beam used by :func:`nearest_echo` (m, rad)."""
+
+    tan_a: float
+    cos_a: float
+    sin_a: float
+    half_w: float
+    shoulder: float            # forward distance where the cone reaches full width
+    cone: float                # length of a cone edge (to the shoulder, or to max range)
+    far: float                 # max range
+    stretches: tuple[float, ...]  # forward distances ending the stretches searched in turn
+
+    @classmethod
+    def of(cls, beam: Beam) -> _BeamShape:
+        a = beam.half_angle
+        half_w = beam.max_half_width_m
+        far = beam.max_range_m
+        shoulder = half_w / math.tan(a)
+        ends = [e for e in (min(shoulder, 1.0), 1.5, 3.0) if e < far]
+        return cls(math.tan(a), math.cos(a), math.sin(a), half_w, shoulder,
+                   min(math.hypot(shoulder, half_w), far), far, (*ends, far))
+
+    def rays(self, c: float, s: float) -> list[tuple[float, float, float, float, float, float]]:
+        """The edges of the beam along ``(c, s)``, relative to the sensor.
+
+        ``(ox, oy, ux, uy, length, f0)``: origin, unit direction and length (m) of each
+        edge; ``f0`` is 0 for the two cone edges (from the apex) and the shoulder's
+        forward distance for the two straight edges.
+        """
+        rays = []
+        for side in (1.0, -1.0):
+            rays.append((0.0, 0.0, self.cos_a * c - side * self.sin_a * s,
+                         self.cos_a * s + side * self.sin_a * c, self.cone, 0.0))
+            if self.shoulder < self.far:
+                rays.append((self.shoulder * c - side * self.half_w * s,
+                             self.shoulder * s + side * self.half_w * c,
+                             c, s, self.far - self.shoulder, self.shoulder))
+        return rays
+
+
+def nearest_echo(surface, x: float, y: float, heading: float, beam: Beam) -> float:
+    """Distance (m) to the nearest point of an obstacle anywhere inside the beam (exact).
 
     Parameters
     ----------
-    tree_or_points : scipy.spatial.cKDTree or ndarray, shape (N, 2)
-        Obstacle surface points (m), ``map`` frame.
+    surface : Surface, scipy.spatial.cKDTree or ndarray, shape (N, 2)
+        The obstacles: a world's ``World.surface`` (solid squares), or obstacle points
+        (m, ``map`` frame) as a tree or an array, taken as squares of side 0.
     x, y : float
         Sensor position (m).
     heading : float
@@ -122,32 +175,134 @@ def nearest_echo(tree_or_points, x: float, y: float, heading: float, beam: Beam)
     Returns
     -------
     float
-        The smallest Euclidean distance of a point inside the beam, ``math.inf`` if none.
+        ``min |q − sensor|`` over the points ``q`` of every square that lie in the beam
+        (:meth:`Beam.contains`: forward distance > 0, ``|lateral| <= half_width``,
+        distance <= ``max_range_m``), to rounding; ``math.inf`` if no square meets the
+        beam. A sensor in or on a solid square (an occupied cell or the outside of the
+        map, or within ``TOUCH_M`` = 1 nm of one: where the world's clearance is 0)
+        reads 0 whatever its heading (``noisy_range`` then reports ``min_range_m``).
+        Points and squares without a grid have no inside: a sensor on a point or in a
+        square reads 0 through the distance itself.
 
     Notes
     -----
-    With a tree, only the points in the smallest disc that encloses the beam are tested:
-    the beam lies in the rectangle ``0 <= f <= R``, ``|lateral| <= w/2`` along its axis, so
-    the disc is centred ``R/2`` ahead with radius ``hypot(R/2, w/2)`` (a quarter of the
-    area of the disc of radius ``R`` around the sensor, same answer).
+    Let ``K`` be the beam without its range limit (closed). For one square ``Q`` the
+    nearest point ``q*`` of ``Q ∩ K`` is the nearest point of ``Q`` itself when that
+    lies in ``K``; otherwise it lies on the boundary of ``K`` (the two cone edges from
+    the apex to the shoulders where the beam reaches full width, then the two straight
+    edges), where the distance grows along each edge, so it is where the first edge
+    enters ``Q``. The range limit is a disc about the apex: ``Q`` contributes iff
+    ``|q*| <= max_range_m``. The squares come from one tree query per stretch of the
+    beam, nearest stretch first, stopping once the nearest echo so far is closer than
+    the next stretch; a square is examined only if its centre lies within half a
+    diagonal of the beam and its nearest point is closer than the echo so far.
     """
-    if isinstance(tree_or_points, cKDTree):
-        reach = 0.5 * beam.max_range_m
-        centre = (x + reach * math.cos(heading), y + reach * math.sin(heading))
-        radius = math.hypot(reach, beam.max_half_width_m) + 1e-9
-        index = tree_or_points.query_ball_point(centre, radius, return_sorted=False)
-        if not index:
+    squares = _as_surface(surface)
+    if squares.solid_at(x, y, TOUCH_M):
+        return 0.0
+    shape = beam._shape
+    tan_a, half_w = shape.tan_a, shape.half_w
+    c, s = math.cos(heading), math.sin(heading)
+    half = squares.half
+    diag = half * math.sqrt(2.0)
+    diag_cone = diag / shape.cos_a
+    tree, xs, ys = squares.tree, squares.xs, squares.ys
+    best2 = math.inf    # squared distance of the nearest echo so far
+    near = 0.0
+    for end in shape.stretches:
+        mid = 0.5 * (near + end)
+        radius = math.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + _SLACK_M
+        pending = []
+        for i in tree.query_ball_point((x + mid * c, y + mid * s), radius,
+                                       return_sorted=False):
+            dx = xs[i] - x
+            dy = ys[i] - y
+            forward = dx * c + dy * s
+            if forward < -diag:
+                continue
+            lateral = dy * c - dx * s
+            if lateral < 0.0:
+                lateral = -lateral
+            if lateral > half_w + diag or lateral > forward * tan_a + diag_cone:
+                continue              # the centre is farther than diag from the beam
+            # nearest point of the square to the sensor
+            qx = dx - half if dx > half else (dx + half if dx < -half else 0.0)
+            qy = dy - half if dy > half else (dy + half if dy < -half else 0.0)
+            d2 = qx * qx + qy * qy
+            if d2 >= best2:
+                continue
+            q_lateral = qy * c - qx * s
+            if q_lateral < 0.0:
+                q_lateral = -q_lateral
+            if q_lateral <= (qx * c + qy * s) * tan_a and q_lateral <= half_w:
+                best2 = d2
+            else:
+                pending.append((d2, dx, dy))
+        if pending:
+            best2 = _edge_echo(sorted(pending), half, c, s, shape, best2)
+        if best2 <= end * end:
+            break
+        near = end
+    return math.sqrt(best2) if best2 <= shape.far * shape.far else math.inf
+
+
+def _edge_echo(pending: list[tuple[float, float, float]], half: float, c: float, s: float,
+               shape: _BeamShape, best2: float) -> float:
+    """Least squared echo distance of squares whose nearest point is outside the beam.
+
+    ``pending`` holds ``(d2, dx, dy)`` sorted by ``d2``, the squared distance of the
+    square's nearest point (a lower bound of its echo); ``dx, dy`` its centre relative
+    to the sensor (m). The echo of such a square is where an edge of the beam enters it.
+    """
+    rays = shape.rays(c, s)
+    half_w = shape.half_w
+    for d2, dx, dy in pending:
+        if d2 >= best2:
+            break
+        box = (dx - half, dx + half, dy - half, dy + half)
+        for ox, oy, ux, uy, length, offset in rays:
+            t = _ray_entry(ox, oy, ux, uy, length, box)
+            if t < math.inf:
+                # along a cone edge the distance is t; along a straight edge from the
+                # shoulder it is hypot(shoulder + t, half_w)
+                r2 = t * t if offset == 0.0 else (offset + t) ** 2 + half_w * half_w
+                if r2 < best2:
+                    best2 = r2
+    return best2
+
+
+def _as_surface(surface) -> Surface:
+    if isinstance(surface, Surface):
+        return surface
+    if isinstance(surface, cKDTree):
+        return Surface(surface.data, 0.0, tree=surface)
+    points = np.asarray(surface, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError("nearest_echo: surface must be a Surface, a cKDTree or an (N, 2) "
+                         f"array of points, got an array of shape {points.shape}")
+    return Surface(points, 0.0)
+
+
+def _ray_entry(ox: float, oy: float, ux: float, uy: float, length: float,
+               box: tuple[float, float, float, float]) -> float:
+    """Parameter (m) where the segment ``o + t·u``, 0 <= t <= length, enters the box.
+
+    ``box`` is ``(x0, x1, y0, y1)``; ``math.inf`` if the segment misses it.
+    """
+    t0, t1 = 0.0, length
+    for o, u, lo, hi in ((ox, ux, box[0], box[1]), (oy, uy, box[2], box[3])):
+        if u != 0.0:
+            ta = (lo - o) / u
+            tb = (hi - o) / u
+            if ta > tb:
+                ta, tb = tb, ta
+            if ta > t0:
+                t0 = ta
+            if tb < t1:
+                t1 = tb
+        elif o < lo or o > hi:
             return math.inf
-        points = tree_or_points.data[index]
-    else:
-        points = np.asarray(tree_or_points, dtype=float)
-        if points.ndim != 2 or points.shape[1] != 2:
-            raise ValueError("nearest_echo: tree_or_points must be a cKDTree or an (N, 2) "
-                             f"array of points, got an array of shape {points.shape}")
-    mask, rho = beam.contains(points[:, 0] - x, points[:, 1] - y, heading)
-    if not mask.any():
-        return math.inf
-    return float(rho[mask].min())
+    return t0 if t0 <= t1 else math.inf
 
 
 def _quantise_clamp(r: float, config: SonarConfig) -> float:
@@ -220,14 +375,15 @@ class SonarArray:
     def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
         """Readings of the forward and the panning sonar (in that order) at ``pose``.
 
-        ``world`` needs only ``obstacle_tree`` (a cKDTree of obstacle surface points, m).
-        Draws from ``rng`` as :func:`noisy_range` does, forward first.
+        ``world`` needs only ``surface`` (``World.surface``, or anything
+        :func:`nearest_echo` accepts). Draws from ``rng`` as :func:`noisy_range` does,
+        forward first.
         """
-        tree = world.obstacle_tree
+        surface = world.surface
         readings = []
         for name, heading in (("forward", pose.yaw),
                               ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s)))):
-            true = nearest_echo(tree, pose.x, pose.y, heading, self.beam)
+            true = nearest_echo(surface, pose.x, pose.y, heading, self.beam)
             readings.append(Reading(t_s, name, pose.x, pose.y, heading,
                                     noisy_range(true, self.config, rng), true))
         return readings

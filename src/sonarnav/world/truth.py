@@ -1,20 +1,31 @@
-"""Ground-truth worlds: a fine occupancy grid, its clearance field and collision queries.
+"""Ground-truth worlds: a fine occupancy grid, exact clearance and collision queries.
 
 A ``World`` is what the simulated sonars see and what collisions are judged against. It
 is a boolean grid ``occupied[iy, ix]`` (row 0 at the bottom, ``geometry`` module) on a
 fine truth grid (0.05 m for the built-in worlds); **everything outside the map is solid**.
+Every occupied cell is a closed solid square; a solid ring of cells surrounds the map.
 
 Derived data, each built once on first use:
 
-* *clearance*: the distance (m) from a point to the nearest obstacle surface, where every
-  occupied cell is a solid square and a solid ring surrounds the map. It comes from the
-  Euclidean feature transform (``scipy.ndimage.distance_transform_edt``): the nearest
-  obstacle cell of each cell and of its eight neighbours are the candidates, and the exact
-  point-to-square distance to each is taken (agrees with a brute-force search to well
-  under a millimetre in practice; it is 0 inside obstacles and outside the map);
+* ``surface`` (:class:`Surface`): the solid squares that touch free space across an edge
+  (4-neighbourhood), ring included, with a ``scipy.spatial.cKDTree`` over their centres.
+  For a point outside the solid, the nearest solid point always lies on one of them (it
+  is on the boundary of the solid, and of the squares that contain a boundary point one
+  has a free edge neighbour), so exact distances need only these squares;
+* *clearance*: the exact distance (m) from a point to the nearest solid square, 0 inside
+  obstacles and outside the map. At every cell centre it comes from one Euclidean
+  distance transform on the lattice of half cells (the point of a square nearest to a
+  cell centre is a corner or an edge midpoint of the square, so it lies on that lattice),
+  with the nearest solid point ``q`` of each centre: ``clearance_field``. For any point
+  ``p`` of a free cell, ``|p − q|`` (``q`` of the cell's centre) bounds its clearance
+  from above, so its nearest square is among the surface squares whose centre lies
+  within ``|p − q| + res/√2`` of ``p`` (a square lies within ``res/√2`` of its centre):
+  one tree query, then the exact point-to-square distance over those;
+* ``collides``: exact swept-disc test, the distance between the segment and the surface
+  squares near it against the radius;
 * *obstacle points*: centres of occupied cells that touch free space (8-neighbourhood),
-  including the ring of solid cells just outside the map, so the sonars see the borders;
-  ``obstacle_tree`` is a ``scipy.spatial.cKDTree`` over them.
+  including the ring of solid cells just outside the map, so maps can be scored against
+  them; ``obstacle_tree`` is a ``scipy.spatial.cKDTree`` over them.
 
 Shape worlds (YAML files of rectangles, circles, polygons and walls) are read by
 ``sonarnav.world.shapes``.
@@ -25,6 +36,7 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
+from itertools import chain
 
 import numpy as np
 from scipy import ndimage
@@ -35,7 +47,7 @@ from sonarnav.geometry import GridGeometry, Pose
 KINDS = ("scenario", "course", "demo", "map")
 DEFAULT_RESOLUTION_M = 0.05
 EDGE_TOLERANCE_M = 1e-9
-_NEIGHBOURS = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])
+_SLACK_M = 1e-6   # added to search radii so rounding never drops the deciding square
 
 
 class WorldError(ValueError):
@@ -47,6 +59,140 @@ def point_xy(point) -> tuple[float, float]:
     if isinstance(point, Pose):
         return point.x, point.y
     return float(point[0]), float(point[1])
+
+
+class Surface:
+    """Closed axis-aligned solid squares, indexed for exact distance queries.
+
+    For a ``World`` (its ``surface``) these are the solid cells, ring included, that have
+    a free edge neighbour; the interior of the obstacles is not listed, so ``solid_at``
+    tells whether a point lies inside the solid at all.
+
+    Parameters
+    ----------
+    centres : array_like, shape (N, 2)
+        Square centres (m), ``map`` frame.
+    half : float
+        Half the side of every square (m), >= 0; 0 makes the squares points.
+    geometry : GridGeometry, optional
+        With ``occupied``: the grid the squares come from. Without it nothing is solid
+        but the squares themselves, and ``solid_at`` is always False.
+    occupied : ndarray of bool, shape (height, width), optional
+        ``occupied[iy, ix]`` of that grid.
+    tree : scipy.spatial.cKDTree, optional
+        A tree over exactly ``centres`` (built if not given).
+    """
+
+    def __init__(self, centres, half: float, *, geometry: GridGeometry | None = None,
+                 occupied: np.ndarray | None = None, tree: cKDTree | None = None) -> None:
+        points = np.array(centres, dtype=float).reshape(-1, 2)
+        if not (math.isfinite(half) and half >= 0):
+            raise ValueError(f"Surface: half must be a finite number >= 0 m, got {half!r}")
+        if (geometry is None) != (occupied is None):
+            raise ValueError("Surface: give geometry and occupied together, or neither")
+        points.setflags(write=False)
+        self.centres = points
+        self.half = float(half)
+        self.geometry = geometry
+        self.occupied = occupied
+        self.tree = tree if tree is not None else cKDTree(points)
+        # (x_min, x_max, y_min, y_max, resolution, width, height) for fast scalar checks
+        self._grid: tuple[float, float, float, float, float, int, int] | None = \
+            None if geometry is None else (
+            *geometry.extent, geometry.resolution, geometry.width, geometry.height)
+
+    def __len__(self) -> int:
+        return len(self.centres)
+
+    @cached_property
+    def xs(self) -> list[float]:
+        """x of the centres (m) as a Python list (fast scalar loops)."""
+        return self.centres[:, 0].tolist()
+
+    @cached_property
+    def ys(self) -> list[float]:
+        """y of the centres (m) as a Python list (fast scalar loops)."""
+        return self.centres[:, 1].tolist()
+
+    def solid_at(self, x: float, y: float, tolerance: float = 0.0) -> bool:
+        """True if the point (m) lies outside the map or in an occupied cell.
+
+        The cell of a point is the one ``GridGeometry.world_to_cell`` gives (a point on
+        the edge between two cells belongs to the one above / to the right). With a
+        ``tolerance`` (m, much less than a cell), also True within that distance of the
+        outside of the map or of an occupied cell. Always False for squares without a
+        grid.
+        """
+        occupied = self.occupied
+        if self._grid is None or occupied is None:
+            return False
+        x_min, x_max, y_min, y_max, res, width, height = self._grid
+        if not (x_min + tolerance <= x < x_max - tolerance
+                and y_min + tolerance <= y < y_max - tolerance):
+            return True
+        fx = (x - x_min) / res
+        fy = (y - y_min) / res
+        ix = min(int(fx), width - 1)
+        iy = min(int(fy), height - 1)
+        if occupied[iy, ix]:
+            return True
+        if tolerance <= 0.0:
+            return False
+        near = tolerance / res
+        steps_x = [0] + [d for d, close in ((-1, fx - ix < near), (1, ix + 1 - fx < near))
+                         if close and 0 <= ix + d < width]
+        steps_y = [0] + [d for d, close in ((-1, fy - iy < near), (1, iy + 1 - fy < near))
+                         if close and 0 <= iy + d < height]
+        return any(occupied[iy + dy, ix + dx] for dy in steps_y for dx in steps_x)
+
+
+def segment_square_distance(ax: float, ay: float, bx: float, by: float, cx, cy,
+                            half: float) -> np.ndarray:
+    """Distance (m) from the segment a → b to closed axis-aligned squares.
+
+    Parameters
+    ----------
+    ax, ay, bx, by : float
+        Segment ends (m).
+    cx, cy : ndarray, shape (N,)
+        Square centres (m).
+    half : float
+        Half side (m) of the squares.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        0 where the segment meets a square; otherwise the least of the distances from the
+        segment's ends to the square and from the square's corners to the segment (two
+        disjoint convex polygons are closest at a vertex of one of them).
+    """
+    cx = np.asarray(cx, dtype=float)
+    cy = np.asarray(cy, dtype=float)
+    vx, vy = bx - ax, by - ay
+    # Liang–Barsky: the parameter interval [t_lo, t_hi] of the segment inside each square
+    t_lo = np.zeros(cx.shape)
+    t_hi = np.ones(cx.shape)
+    for a, v, c in ((ax, vx, cx), (ay, vy, cy)):
+        if v != 0.0:
+            ta = (c - half - a) / v
+            tb = (c + half - a) / v
+            t_lo = np.maximum(t_lo, np.minimum(ta, tb))
+            t_hi = np.minimum(t_hi, np.maximum(ta, tb))
+        else:
+            t_hi = np.where(np.abs(a - c) > half, -1.0, t_hi)
+    hit = t_lo <= t_hi
+    dist = np.minimum(
+        np.hypot(np.maximum(np.abs(ax - cx) - half, 0.0), np.maximum(np.abs(ay - cy) - half, 0.0)),
+        np.hypot(np.maximum(np.abs(bx - cx) - half, 0.0), np.maximum(np.abs(by - cy) - half, 0.0)))
+    vv = vx * vx + vy * vy
+    for sx in (-half, half):
+        for sy in (-half, half):
+            qx = cx + sx - ax
+            qy = cy + sy - ay
+            t = np.clip((qx * vx + qy * vy) / vv, 0.0, 1.0) if vv > 0 else 0.0
+            np.minimum(dist, np.hypot(qx - t * vx, qy - t * vy), out=dist)
+    dist[hit] = 0.0
+    return dist
 
 
 class World:
@@ -122,13 +268,59 @@ class World:
         return np.pad(self.occupied, 1, constant_values=True)
 
     @cached_property
-    def _features(self) -> np.ndarray:
-        """Index ``[2, iy, ix]`` (int32) of the nearest solid cell of the padded grid."""
-        _, indices = ndimage.distance_transform_edt(~self._solid, return_indices=True)
-        return indices.astype(np.int32)
+    def surface(self) -> Surface:
+        """Solid squares (ring included) with a free edge neighbour: see :class:`Surface`."""
+        solid = self._solid
+        cross = ndimage.generate_binary_structure(2, 1)
+        boundary = solid & ~ndimage.binary_erosion(solid, structure=cross, border_value=1)
+        iy, ix = np.nonzero(boundary)
+        g = self.geometry
+        centres = np.column_stack([g.origin_x + (ix - 0.5) * g.resolution,
+                                   g.origin_y + (iy - 0.5) * g.resolution])
+        return Surface(centres, 0.5 * g.resolution, geometry=g, occupied=self.occupied)
+
+    @cached_property
+    def _centre_nearest(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact clearance (m) of every cell centre and the nearest solid point (m) to it.
+
+        ``(distance, x, y)``, float64 arrays ``[iy, ix]``; in an occupied cell the distance
+        is 0 and the point is the centre itself. A Euclidean distance transform on the
+        lattice of half cells of the padded grid: a lattice point is solid when it lies
+        in a solid square; the nearest point of any square to a cell centre is a lattice
+        point, so the transform is exact there.
+        """
+        solid = self._solid
+        rows, cols = solid.shape
+        lattice = np.zeros((2 * rows + 1, 2 * cols + 1), dtype=bool)
+        for dy in range(3):
+            for dx in range(3):
+                lattice[dy:dy + 2 * rows:2, dx:dx + 2 * cols:2] |= solid
+        g = self.geometry
+        step = 0.5 * g.resolution
+        distance, (ly, lx) = ndimage.distance_transform_edt(~lattice, sampling=step,
+                                                            return_indices=True)
+        centres = (slice(3, 2 * g.height + 3, 2), slice(3, 2 * g.width + 3, 2))
+        # lattice index k is at origin + (k / 2 − 1) cells (the padding adds one cell)
+        out = (np.ascontiguousarray(distance[centres]),
+               g.origin_x + (lx[centres] - 2) * step,
+               g.origin_y + (ly[centres] - 2) * step)
+        for array in out:
+            array.setflags(write=False)
+        return out
+
+    @cached_property
+    def clearance_field(self) -> np.ndarray:
+        """Clearance (m, float32 ``[iy, ix]``) of every cell centre; 0 in obstacles.
+
+        Exact (one distance transform on the lattice of half cells), so equal to
+        ``clearance`` at the cell centres to float32 rounding.
+        """
+        field_m = self._centre_nearest[0].astype(np.float32)
+        field_m.setflags(write=False)
+        return field_m
 
     def clearance(self, x, y):
-        """Distance (m) from the point(s) to the nearest obstacle surface.
+        """Distance (m) from the point(s) to the nearest obstacle surface (exact).
 
         Parameters
         ----------
@@ -138,73 +330,109 @@ class World:
         Returns
         -------
         float or ndarray
-            0 inside obstacles and outside the map.
+            The distance to the nearest solid square (occupied cells and the solid
+            outside of the map); 0 inside obstacles and outside the map (a point on the
+            upper or right edge of the map counts as outside, ``contains_point``).
         """
+        if isinstance(x, float | int) and isinstance(y, float | int):
+            return self._clearance_at(float(x), float(y))
         xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        g = self.geometry
-        inside = g.contains_point(xs, ys)
-        px = np.where(inside, xs, g.origin_x).ravel()
-        py = np.where(inside, ys, g.origin_y).ravel()
-        # Cell indices in the padded grid (the ring adds 1); neighbours stay in range.
-        ix = np.floor((px - g.origin_x) / g.resolution).astype(np.int64) + 1
-        iy = np.floor((py - g.origin_y) / g.resolution).astype(np.int64) + 1
-        ix = np.clip(ix, 1, g.width)
-        iy = np.clip(iy, 1, g.height)
-        ny = iy[:, None] + _NEIGHBOURS[None, :, 0]
-        nx = ix[:, None] + _NEIGHBOURS[None, :, 1]
-        dist = self._square_distance(px[:, None], py[:, None], ny, nx).min(axis=1)
-        dist = dist.reshape(xs.shape)
-        dist = np.where(inside, dist, 0.0)
+        dist = self._clearance_many(xs.ravel(), ys.ravel()).reshape(xs.shape)
         if dist.ndim == 0:
             return float(dist)
         return dist
 
-    def _square_distance(self, px, py, ny, nx):
-        """Distance (m) from points to the nearest solid squares of padded cells (ny, nx)."""
-        g = self.geometry
-        fy = self._features[0][ny, nx]
-        fx = self._features[1][ny, nx]
-        half = 0.5 * g.resolution
-        dx = np.maximum(np.abs(px - (g.origin_x + (fx - 0.5) * g.resolution)) - half, 0.0)
-        dy = np.maximum(np.abs(py - (g.origin_y + (fy - 0.5) * g.resolution)) - half, 0.0)
-        return np.hypot(dx, dy)
+    def _clearance_at(self, x: float, y: float) -> float:
+        """``clearance`` of one point (m), in plain Python floats."""
+        surface = self.surface
+        if surface._grid is None:   # never: a world's surface has the world's grid
+            raise RuntimeError("World.surface has no grid")
+        x_min, x_max, y_min, y_max, res, width, height = surface._grid
+        if not (x_min <= x < x_max and y_min <= y < y_max):
+            return 0.0
+        ix = min(int((x - x_min) / res), width - 1)
+        iy = min(int((y - y_min) / res), height - 1)
+        if self.occupied[iy, ix]:
+            return 0.0
+        half = surface.half
+        _, near_x, near_y = self._centre_nearest
+        # a solid point of the centre's nearest square bounds the clearance from above
+        reach = (math.hypot(x - float(near_x[iy, ix]), y - float(near_y[iy, ix]))
+                 + half * math.sqrt(2.0) + _SLACK_M)
+        xs, ys = surface.xs, surface.ys
+        best = math.inf
+        for i in surface.tree.query_ball_point((x, y), reach, return_sorted=False):
+            dx = abs(x - xs[i]) - half
+            dy = abs(y - ys[i]) - half
+            if dx < 0.0:
+                dx = 0.0
+            if dy < 0.0:
+                dy = 0.0
+            d2 = dx * dx + dy * dy
+            if d2 < best:
+                best = d2
+        return math.sqrt(best)
 
-    @cached_property
-    def clearance_field(self) -> np.ndarray:
-        """Clearance (m, float32 ``[iy, ix]``) of every cell centre; 0 in obstacles.
-
-        Equal to ``clearance`` at the cell centres (same candidates), computed as nine
-        whole-grid passes, one per neighbour offset.
-        """
+    def _clearance_many(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """``clearance`` of flat arrays of points (m)."""
         g = self.geometry
-        xc, yc = g.cell_to_world(np.arange(g.width), np.arange(g.height))
-        iy, ix = np.arange(1, g.height + 1)[:, None], np.arange(1, g.width + 1)[None, :]
-        field_m = np.full(g.shape, np.inf)
-        for dy, dx in _NEIGHBOURS:
-            np.minimum(field_m, self._square_distance(xc[None, :], yc[:, None],
-                                                      iy + dy, ix + dx), out=field_m)
-        field_m = field_m.astype(np.float32)
-        field_m.setflags(write=False)
-        return field_m
+        out = np.zeros(xs.shape)
+        where = np.flatnonzero(g.contains_point(xs, ys))
+        px, py = xs[where], ys[where]
+        ix = np.minimum(np.floor((px - g.origin_x) / g.resolution).astype(np.intp),
+                        g.width - 1)
+        iy = np.minimum(np.floor((py - g.origin_y) / g.resolution).astype(np.intp),
+                        g.height - 1)
+        free = ~self.occupied[iy, ix]
+        where, px, py, ix, iy = where[free], px[free], py[free], ix[free], iy[free]
+        if where.size == 0:
+            return out
+        surface = self.surface
+        half = surface.half
+        _, near_x, near_y = self._centre_nearest
+        reach = (np.hypot(px - near_x[iy, ix], py - near_y[iy, ix])
+                 + half * math.sqrt(2.0) + _SLACK_M)
+        found = surface.tree.query_ball_point(np.column_stack([px, py]), reach,
+                                              return_sorted=False)
+        counts = np.fromiter(map(len, found), dtype=np.intp, count=len(found))
+        if not counts.all():  # the nearest square always lies within reach
+            raise RuntimeError("World.clearance: a search found no surface square")
+        index = np.fromiter(chain.from_iterable(found), dtype=np.intp,
+                            count=int(counts.sum()))
+        centres = surface.centres[index]
+        dx = np.maximum(np.abs(np.repeat(px, counts) - centres[:, 0]) - half, 0.0)
+        dy = np.maximum(np.abs(np.repeat(py, counts) - centres[:, 1]) - half, 0.0)
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        out[where] = np.sqrt(np.minimum.reduceat(dx * dx + dy * dy, starts))
+        return out
 
     def collides(self, p0, p1, radius: float) -> bool:
         """True if a disc of ``radius`` (m) moved along p0 → p1 touches an obstacle.
 
-        The segment is sampled every half cell or closer, endpoints included, so a wall
-        one cell thick is never jumped; between samples the swept disc is covered to
-        within ``s² / (8 r)`` (< 1 mm for s = 0.025 m, r = 0.27 m). Touching means a
-        clearance below ``radius`` (or, for ``radius`` 0, a sample in or on an obstacle).
-        ``p0``, ``p1`` are ``Pose`` or ``(x, y)``.
+        Exact: the swept disc touches the solid iff the distance between the segment and
+        the solid (occupied squares and the outside of the map) is below ``radius``, or
+        is 0 for ``radius`` 0. An end outside the map or in an occupied cell collides.
+        ``p0``, ``p1`` are ``Pose`` or ``(x, y)`` (m).
         """
         if not (math.isfinite(radius) and radius >= 0):
             raise ValueError(f"collides: radius must be a finite number >= 0 m, "
                              f"got {radius!r}")
         x0, y0 = point_xy(p0)
         x1, y1 = point_xy(p1)
-        n = max(1, math.ceil(math.hypot(x1 - x0, y1 - y0) / (0.5 * self.geometry.resolution)))
-        t = np.linspace(0.0, 1.0, n + 1)
-        clear = self.clearance(x0 + t * (x1 - x0), y0 + t * (y1 - y0))
-        return bool(np.any((clear < radius) | (clear <= 0.0)))
+        surface = self.surface
+        if surface.solid_at(x0, y0) or surface.solid_at(x1, y1):
+            return True
+        # Both ends are free, so the segment's nearest solid point (or its first contact)
+        # lies on a surface square whose centre is within radius + res/√2 of the segment.
+        reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
+        index = surface.tree.query_ball_point((0.5 * (x0 + x1), 0.5 * (y0 + y1)),
+                                              reach + _SLACK_M, return_sorted=False)
+        if not index:
+            return False
+        centres = surface.centres[index]
+        dist = segment_square_distance(x0, y0, x1, y1, centres[:, 0], centres[:, 1],
+                                       surface.half)
+        return bool(np.any((dist < radius) | (dist <= 0.0)))
 
     @cached_property
     def obstacle_points(self) -> np.ndarray:
