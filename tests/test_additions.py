@@ -99,3 +99,22 @@ def test_thesis_devoting_with_the_brake_reaches_the_goal():
     # de-voting only in front of a return left open space "unexplored" for the brake,
     # and the vehicle crawled (11.75 m in 60 s)
     assert _fly("grid.devote_on_miss=false").outcome == "reached"
+
+
+@pytest.mark.parametrize(("overrides", "front_count"), [
+    ([], 8), (["grid.initial=0"], 0), (["grid.devote_on_miss=false"], 8)])
+def test_cells_declared_free_whatever_the_grid_settings(overrides, front_count):
+    # a 2 m return straight ahead (+x) from (1.0, 4.5): the cells in front of the arc are
+    # de-voted and declared free, the arc (votes not yet cancelled) and the cells no beam
+    # covered are not; a beam with no return declares its cells free even when it
+    # de-votes nothing (grid.devote_on_miss=false)
+    cfg = Config().with_overrides(overrides)
+    grid = CertaintyGrid(GridGeometry(0.0, 0.0, 0.15, 60, 60), cfg.grid)
+    grid.update(Reading(0.0, "forward", 1.0, 4.5, 0.0, 2.0, 2.0))
+    grid.update(Reading(0.0, "forward", 1.0, 1.5, 0.0, math.nan, math.inf))
+    undeclared = grid.undeclared_window(4.575, 4.575, 61)     # the whole grid, offset 0
+    row, miss_row = 30, 10                                      # y = 4.575 m and 1.575 m
+    assert grid.counts[row, 15] == front_count and not undeclared[row, 15]   # x = 2.325 m
+    assert grid.counts[row, 19] == cfg.grid.initial + 1 and undeclared[row, 19]  # 2.925 m
+    assert undeclared[row, 30] and undeclared[45, 15]           # behind the arc; beside
+    assert not undeclared[miss_row, 15:45].any()                # looked through, no echo

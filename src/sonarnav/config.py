@@ -197,8 +197,9 @@ class PlannerConfig:
     brake_limit: bool = True          # fly no faster than lets the vehicle stop short of
     #                                   the first obstacle ahead (the thesis's vehicle had
     #                                   no acceleration limit)
-    brake_unknown: bool = True        # the brake also stops short of cells no beam has
-    #                                   covered yet (grid.explored), not only occupied ones
+    brake_unknown: bool = True        # the brake also stops short of cells not yet
+    #                                   declared free (unexplored, or echoed and not yet
+    #                                   de-voted below grid.initial), not only occupied ones
     slow_off_nose: bool = True        # speed v_max·cos(heading error), hover beyond 90°;
     #                                   the thesis flies at v_max unless trapped (§4.2)
     goal_approach_limit: bool = True  # slow so the goal never lies inside a turning

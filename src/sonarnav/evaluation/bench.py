@@ -88,7 +88,7 @@ def run_benchmarks(repeats: int = 20, config: Config | None = None,
     results.append(measure("certainty update, 5.5 m return",
                            lambda: grid.update(reading), repeats * 10))
     results.append(measure("nearest echo in the beam",
-                           lambda: nearest_echo(world.obstacle_tree, pose.x, pose.y,
+                           lambda: nearest_echo(world.surface, pose.x, pose.y,
                                                 pose.yaw, beam), repeats * 10))
     goal = world.goal
     if goal is None:

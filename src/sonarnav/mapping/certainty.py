@@ -41,7 +41,8 @@ FREE_PIXEL = 255
 class CertaintyGrid:
     """Certainty counts ``counts[iy, ix]`` (int16) over a ``GridGeometry``, and which cells
     any beam has covered so far (``explored[iy, ix]``, bool: voted, de-voted, or looked
-    through by a beam that returned nothing).
+    through by a beam that returned nothing) and which have ever been on a return's arc
+    (``echoed``).
 
     Parameters
     ----------
@@ -60,6 +61,7 @@ class CertaintyGrid:
         self.beam = beam or Beam.from_config(SonarConfig())
         self.counts = np.full(geometry.shape, self.config.initial, dtype=np.int16)
         self.explored = np.zeros(geometry.shape, dtype=bool)
+        self.echoed = np.zeros(geometry.shape, dtype=bool)
 
     @classmethod
     def for_world(cls, world, config) -> CertaintyGrid:
@@ -95,10 +97,16 @@ class CertaintyGrid:
         """
         return self._window_of(self.counts, x, y, size, 0)
 
-    def explored_window(self, x: float, y: float, size: int) -> np.ndarray:
-        """``explored`` over the same window as ``window`` (bool); cells beyond the grid
-        read True (explored and free, as ``window`` reads them 0)."""
-        return self._window_of(self.explored, x, y, size, True)
+    def undeclared_window(self, x: float, y: float, size: int) -> np.ndarray:
+        """Which cells of the same window as ``window`` are not yet declared free (bool):
+        no beam has covered them, or they were on a return's arc and de-votes have not
+        yet brought them below max(initial, 1). Cells beyond the grid are free, as
+        ``window`` reads them 0. Whether ``devote_on_miss`` is on or ``initial`` is 0
+        changes what a beam does to the counts, not which cells it declares."""
+        explored = self._window_of(self.explored, x, y, size, True)
+        echoed = self._window_of(self.echoed, x, y, size, False)
+        counts = self._window_of(self.counts, x, y, size, 0)
+        return ~explored | (echoed & (counts >= max(self.config.initial, 1)))
 
     def _window_of(self, array: np.ndarray, x: float, y: float, size: int,
                    outside) -> np.ndarray:
@@ -198,8 +206,9 @@ class CertaintyGrid:
                 return
             rows, cols, mask, rho = block
             self.explored[rows, cols] |= mask
-            delta = np.where(rho < r - half, np.int16(-cfg.vote_down), np.int16(cfg.vote_up))
-            delta *= mask
+            arc = mask & (rho >= r - half)
+            self.echoed[rows, cols] |= arc
+            delta = np.where(arc, np.int16(cfg.vote_up), np.int16(-cfg.vote_down)) * mask
         sub = self.counts[rows, cols]  # a view: the update is in place
         sub += delta
         np.maximum(sub, 0, out=sub)
@@ -262,6 +271,7 @@ class CertaintyGrid:
                               np.rint(occupancy * grid.config.c_max / 100.0))
         grid.counts[...] = np.clip(counts, 0, grid.config.c_max)
         grid.explored[...] = grid.counts != grid.config.initial   # what the file can tell
+        grid.echoed[...] = grid.counts > grid.config.initial
         return grid
 
 

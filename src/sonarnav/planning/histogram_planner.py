@@ -190,8 +190,8 @@ class HistogramPlanner:
     """Shared skeleton of the VFH family; subclasses implement ``_plan(context)``.
 
     The brake (``planner.brake_limit``) keeps the body radius plus half a cell diagonal
-    from the centres of occupied cells and (``planner.brake_unknown``) of cells no beam
-    has covered yet: the thesis lets the vehicle plan through unexplored space, cells
+    from the centres of occupied cells and (``planner.brake_unknown``) of cells not yet
+    declared free (``CertaintyGrid.undeclared_window``): the thesis lets the vehicle plan through unexplored space, cells
     starting just below the threshold (§3.2), but a vehicle that needs v·T + v²/2a to
     stop must not outrun its sonars round a corner. The thesis's simulated vehicle
     changed speed at will; ours has an acceleration limit. The wider r_obs margin is the
@@ -260,8 +260,8 @@ class HistogramPlanner:
             blocking = grid.window(pose.x, pose.y, size) >= grid.threshold
             if p.brake_unknown:
                 # the vehicle may plan through unexplored space (§3.2) but must be able to
-                # stop before it: cells no beam has covered yet count as obstacles here
-                blocking |= ~grid.explored_window(pose.x, pose.y, size)
+                # stop before it: cells not yet declared free count as obstacles here
+                blocking |= grid.undeclared_window(pose.x, pose.y, size)
             dx, dy = cell_offsets(blocking, context.table, pose, grid.geometry)
             reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = free_distance(dx, dy, heading, reach)
