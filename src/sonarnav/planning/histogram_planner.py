@@ -191,10 +191,11 @@ class HistogramPlanner:
 
     The brake (``planner.brake_limit``) keeps the body radius plus half a cell diagonal
     from the centres of occupied cells and (``planner.brake_unknown``) of cells not yet
-    declared free (``CertaintyGrid.undeclared_window``): the thesis lets the vehicle plan through unexplored space, cells
-    starting just below the threshold (§3.2), but a vehicle that needs v·T + v²/2a to
-    stop must not outrun its sonars round a corner. The thesis's simulated vehicle
-    changed speed at will; ours has an acceleration limit. The wider r_obs margin is the
+    declared free (``CertaintyGrid.undeclared_window``): the thesis lets the vehicle
+    plan through unexplored space, cells starting just below the threshold (§3.2), but
+    a vehicle that needs v·T + v²/2a to stop must not outrun its sonars round a corner.
+    The thesis's simulated vehicle changed speed at will; ours has an acceleration
+    limit. The wider r_obs margin is the
     histogram's job (eq. 4.9), so the two never disagree into a hover in a direction the
     histogram calls free. Near the goal the speed keeps the goal outside the turning
     circles (at full speed a goal within 2·r_t = 2.9 m, off to one side, could only be
