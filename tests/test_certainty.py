@@ -9,7 +9,8 @@ from PIL import Image
 from sonarnav.config import Config, GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.certainty import CertaintyGrid, MapQuality, map_quality
-from sonarnav.sensing.sonar import Beam, Reading
+from sonarnav.sensing.sonar import Beam
+from sonarnav.types import Reading
 
 # Small hand-drawn case: 0.1 m cells, sensor at the centre of cell (ix=0, iy=5),
 # pointing +x. Cell (i, 5 + j) has its centre at (0.1 i, 0.1 j) from the sensor.

@@ -9,7 +9,9 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.sensing.sonar import Beam, Reading, SonarArray, nearest_echo, noisy_range
+from sonarnav.sensing.array import SonarArray, noisy_range
+from sonarnav.sensing.sonar import Beam, nearest_echo
+from sonarnav.types import Reading
 from sonarnav.world import World
 
 BEAM = Beam.from_config(SonarConfig())

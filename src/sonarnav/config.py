@@ -1,5 +1,7 @@
 """Typed, validated parameter sets with units in their names, and presets.
 
+(Over 400 lines: the five parameter groups, each a short dataclass, belong together.)
+
 Every group is a frozen dataclass; derived values (turn radius, r_obs, …) are properties,
 never stored defaults. ``Config.from_dict`` rejects unknown keys with a suggestion, and
 ``Config.with_overrides(["planner.mu1=6"])`` is what the command line uses.

@@ -71,6 +71,23 @@ def _mapped_state(world_name: str, config: Config, seconds: float,
     return world, episode, states
 
 
+def _episode_speeds(config: Config, step: Callable[[str], object]) -> dict[str, dict]:
+    """One whole episode of every planner on the perpendicular wall: outcome, simulated
+    and wall time (s) and their ratio."""
+    episodes = {}
+    for name in planner_names():
+        step(f"episode {name}")
+        scenario = load_world("perpendicular-wall")
+        started = time.perf_counter()
+        ep = run_episode(scenario, make_planner(name, config), config,
+                         np.random.default_rng(1), record=False)
+        wall = time.perf_counter() - started
+        episodes[name] = {"world": scenario.name, "outcome": ep.outcome,
+                          "sim_time_s": ep.time_s, "wall_time_s": wall,
+                          "real_time_factor": ep.time_s / wall if wall > 0 else math.inf}
+    return episodes
+
+
 def run_benchmarks(repeats: int = 20, config: Config | None = None,
                    progress: Callable[[str], object] | None = None) -> dict:
     """Run every benchmark; returns a JSON-friendly dict of medians and ratios."""
@@ -110,18 +127,7 @@ def run_benchmarks(repeats: int = 20, config: Config | None = None,
         note = "A* forced on every decision" if name == "vfh-star" else ""
         results.append(measure(f"decide {name}", decide, max(repeats, len(sample)), note))
 
-    episodes = {}
-    for name in planner_names():
-        step(f"episode {name}")
-        scenario = load_world("perpendicular-wall")
-        started = time.perf_counter()
-        ep = run_episode(scenario, make_planner(name, config), config,
-                         np.random.default_rng(1), record=False)
-        wall = time.perf_counter() - started
-        episodes[name] = {"world": scenario.name, "outcome": ep.outcome,
-                          "sim_time_s": ep.time_s, "wall_time_s": wall,
-                          "real_time_factor": ep.time_s / wall if wall > 0 else math.inf}
-
+    episodes = _episode_speeds(config, step)
     by_name = {m.name: m for m in results}
     star = by_name.get("decide vfh-star")
     ratios = {}

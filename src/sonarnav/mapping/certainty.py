@@ -182,7 +182,7 @@ class CertaintyGrid:
         mark the cells its beam covered (out to the return, or to maximum range) explored.
 
         ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
-        rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.sensing.sonar.Reading`.
+        rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.types.Reading`.
         """
         r = float(reading.range_m)
         half = 0.5 * self.geometry.resolution

@@ -1,4 +1,4 @@
-"""Sonar model of the LV-MaxSonar-EZ4: beam, echoes, noise and the three mounts (thesis §2.2).
+"""Sonar model of the LV-MaxSonar-EZ4, geometry: the beam and its echoes (thesis §2.2).
 
 * **Beam** (§2.2): it expands with a half-angle of 30° from the centre line until it is
   2 ft (0.6096 m) wide, then stays 2 ft wide out to 20 ft (6.096 m); the minimum range is
@@ -6,10 +6,8 @@
 * **Echo**: the sonar reports the *nearest* obstacle anywhere inside the beam, not the
   obstacle along one ray (:func:`nearest_echo`): the exact distance to the nearest point
   of any solid square of the truth world that meets the beam.
-* **Noise** (§3.1, "false returns or fails to receive a return"): Gaussian range noise,
-  1 in quantisation, missed echoes and spurious returns (:func:`noisy_range`).
-* **Mounts** (§2.2): one sonar fixed forward, one panning ±90° in front of the vehicle, one
-  looking down for altitude (:class:`SonarArray`). All sonars sit at the vehicle centre.
+
+Noise and the three mounts are in ``sensing.array``.
 """
 
 from __future__ import annotations
@@ -23,9 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
-from sonarnav.geometry import Pose, wrap_angle
-from sonarnav.types import Reading
-from sonarnav.world.truth import Surface
+from sonarnav.world.surface import Surface
 
 _SLACK_M = 1e-9   # added to search radii so rounding never drops a square
 TOUCH_M = 1e-9    # a sensor this close to a solid square touches it (reads 0)
@@ -201,49 +197,58 @@ def nearest_echo(surface, x: float, y: float, heading: float, beam: Beam) -> flo
     if squares.solid_at(x, y, TOUCH_M):
         return 0.0
     shape = beam._shape
-    tan_a, half_w = shape.tan_a, shape.half_w
     c, s = math.cos(heading), math.sin(heading)
-    half = squares.half
-    diag = half * math.sqrt(2.0)
-    diag_cone = diag / shape.cos_a
-    tree, xs, ys = squares.tree, squares.xs, squares.ys
     best2 = math.inf    # squared distance of the nearest echo so far
     near = 0.0
     for end in shape.stretches:
-        mid = 0.5 * (near + end)
-        radius = math.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + _SLACK_M
-        pending = []
-        for i in tree.query_ball_point((x + mid * c, y + mid * s), radius,
-                                       return_sorted=False):
-            dx = xs[i] - x
-            dy = ys[i] - y
-            forward = dx * c + dy * s
-            if forward < -diag:
-                continue
-            lateral = dy * c - dx * s
-            if lateral < 0.0:
-                lateral = -lateral
-            if lateral > half_w + diag or lateral > forward * tan_a + diag_cone:
-                continue              # the centre is farther than diag from the beam
-            # nearest point of the square to the sensor
-            qx = dx - half if dx > half else (dx + half if dx < -half else 0.0)
-            qy = dy - half if dy > half else (dy + half if dy < -half else 0.0)
-            d2 = qx * qx + qy * qy
-            if d2 >= best2:
-                continue
-            q_lateral = qy * c - qx * s
-            if q_lateral < 0.0:
-                q_lateral = -q_lateral
-            if q_lateral <= (qx * c + qy * s) * tan_a and q_lateral <= half_w:
-                best2 = d2
-            else:
-                pending.append((d2, dx, dy))
+        best2, pending = _scan_stretch(squares, x, y, c, s, shape, near, end, best2)
         if pending:
-            best2 = _edge_echo(sorted(pending), half, c, s, shape, best2)
+            best2 = _edge_echo(sorted(pending), squares.half, c, s, shape, best2)
         if best2 <= end * end:
             break
         near = end
     return math.sqrt(best2) if best2 <= shape.far * shape.far else math.inf
+
+
+def _scan_stretch(squares: Surface, x: float, y: float, c: float, s: float,
+                  shape: _BeamShape, near: float, end: float,
+                  best2: float) -> tuple[float, list[tuple[float, float, float]]]:
+    """The squares near the stretch ``near``–``end`` (m) of the beam: the squared echo
+    distance so far (updated where a square's nearest point lies in the beam) and the
+    squares whose nearest point lies outside it, as ``(d², dx, dy)`` for ``_edge_echo``."""
+    tan_a, half_w, half = shape.tan_a, shape.half_w, squares.half
+    diag = half * math.sqrt(2.0)
+    diag_cone = diag / shape.cos_a
+    xs, ys = squares.xs, squares.ys
+    mid = 0.5 * (near + end)
+    radius = math.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + _SLACK_M
+    pending = []
+    for i in squares.tree.query_ball_point((x + mid * c, y + mid * s), radius,
+                                           return_sorted=False):
+        dx = xs[i] - x
+        dy = ys[i] - y
+        forward = dx * c + dy * s
+        if forward < -diag:
+            continue
+        lateral = dy * c - dx * s
+        if lateral < 0.0:
+            lateral = -lateral
+        if lateral > half_w + diag or lateral > forward * tan_a + diag_cone:
+            continue              # the centre is farther than diag from the beam
+        # nearest point of the square to the sensor
+        qx = dx - half if dx > half else (dx + half if dx < -half else 0.0)
+        qy = dy - half if dy > half else (dy + half if dy < -half else 0.0)
+        d2 = qx * qx + qy * qy
+        if d2 >= best2:
+            continue
+        q_lateral = qy * c - qx * s
+        if q_lateral < 0.0:
+            q_lateral = -q_lateral
+        if q_lateral <= (qx * c + qy * s) * tan_a and q_lateral <= half_w:
+            best2 = d2
+        else:
+            pending.append((d2, dx, dy))
+    return best2, pending
 
 
 def _edge_echo(pending: list[tuple[float, float, float]], half: float, c: float, s: float,
@@ -303,96 +308,3 @@ def _ray_entry(ox: float, oy: float, ux: float, uy: float, length: float,
         elif o < lo or o > hi:
             return math.inf
     return t0 if t0 <= t1 else math.inf
-
-
-def _quantise_clamp(r: float, config: SonarConfig) -> float:
-    r = round(r / config.quantum_m) * config.quantum_m
-    return min(max(r, config.min_range_m), config.max_range_m)
-
-
-def noisy_range(true_range_m: float, config: SonarConfig, rng: np.random.Generator) -> float:
-    """The range (m) a sonar reports for a noise-free nearest echo ``true_range_m`` (m).
-
-    Exactly four draws are taken from ``rng`` on every call, in this order, whatever the
-    outcome, so a seed gives the same stream of readings in any world:
-    ``u_miss, u_spurious, u_uniform = rng.random(3)`` then ``z = rng.standard_normal()``.
-
-    1. A real echo (``true_range_m`` finite) is missed if ``u_miss < p_miss`` (→ nan);
-       otherwise it reads ``true + z·noise_frac·true``. No echo in range reads nan.
-    2. If ``u_spurious < p_spurious`` a spurious return
-       ``min + u_uniform·(max − min)`` replaces whatever step 1 gave.
-    3. A return is quantised to ``quantum_m`` (1 in), then clamped to
-       ``[min_range_m, max_range_m]`` (an obstacle closer than 6 in reads 6 in).
-    """
-    u_miss, u_spurious, u_uniform = rng.random(3)
-    z = rng.standard_normal()
-    if u_spurious < config.p_spurious:
-        r = config.min_range_m + u_uniform * (config.max_range_m - config.min_range_m)
-    elif math.isfinite(true_range_m) and u_miss >= config.p_miss:
-        r = true_range_m * (1.0 + config.noise_frac * z)
-    else:
-        return math.nan
-    return _quantise_clamp(r, config)
-
-
-class SonarArray:
-    """The three sonars of the vehicle: forward, panning and downward (thesis §2.2).
-
-    The forward sonar looks along the body x axis; the panning sonar sweeps
-    ``±pan_limit_deg`` about it (:meth:`pan_angle`); the downward sonar measures
-    altitude (:meth:`read_altitude`). The forward and panning sonars read together every
-    ``period_s``.
-    """
-
-    def __init__(self, config: SonarConfig | None = None) -> None:
-        self.config = config or SonarConfig()
-        self.beam = Beam.from_config(self.config)
-
-    @property
-    def period_s(self) -> float:
-        """Time between readings of one sonar (s)."""
-        return self.config.period_s
-
-    @property
-    def sweep_s(self) -> float:
-        """Duration (s) of one sweep of the panning sonar from one limit to the other."""
-        return 2.0 * self.config.pan_limit_deg / self.config.pan_rate_deg_s
-
-    def pan_angle(self, t_s: float) -> float:
-        """Pan angle (rad) relative to the body x axis at time ``t_s`` (s).
-
-        A triangular sweep at ``pan_rate_deg_s``: ``−pan_limit`` (right) at t = 0,
-        0 after half a sweep, ``+pan_limit`` (left) after one sweep, then back.
-        """
-        limit = math.radians(self.config.pan_limit_deg)
-        if limit == 0.0:
-            return 0.0
-        phase = math.fmod(t_s / self.sweep_s, 2.0)
-        if phase < 0:
-            phase += 2.0
-        return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
-
-    def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
-        """Readings of the forward and the panning sonar (in that order) at ``pose``.
-
-        ``world`` needs only ``surface`` (``World.surface``, or anything
-        :func:`nearest_echo` accepts). Draws from ``rng`` as :func:`noisy_range` does,
-        forward first.
-        """
-        surface = world.surface
-        readings = []
-        for name, heading in (("forward", pose.yaw),
-                              ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s)))):
-            true = nearest_echo(surface, pose.x, pose.y, heading, self.beam)
-            readings.append(Reading(t_s, name, pose.x, pose.y, heading,
-                                    noisy_range(true, self.config, rng), true))
-        return readings
-
-    def read_altitude(self, altitude_m: float, rng: np.random.Generator) -> float:
-        """Downward sonar: ``altitude·(1 + noise_frac·z)`` (m), quantised and clamped.
-
-        One draw ``z = rng.standard_normal()``; no misses or spurious returns (a floor
-        is always a large, flat target).
-        """
-        z = rng.standard_normal()
-        return _quantise_clamp(altitude_m * (1.0 + self.config.noise_frac * z), self.config)

@@ -26,7 +26,7 @@ from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Observation, Planner
-from sonarnav.sensing.sonar import SonarArray
+from sonarnav.sensing.array import SonarArray
 from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
 from sonarnav.sim.recorders import DecisionRecord, Recorder, TraceRecorder

@@ -43,6 +43,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.world.surface import Surface, segment_square_distance
 
 KINDS = ("scenario", "course", "demo", "map")
 DEFAULT_RESOLUTION_M = 0.05
@@ -59,140 +60,6 @@ def point_xy(point) -> tuple[float, float]:
     if isinstance(point, Pose):
         return point.x, point.y
     return float(point[0]), float(point[1])
-
-
-class Surface:
-    """Closed axis-aligned solid squares, indexed for exact distance queries.
-
-    For a ``World`` (its ``surface``) these are the solid cells, ring included, that have
-    a free edge neighbour; the interior of the obstacles is not listed, so ``solid_at``
-    tells whether a point lies inside the solid at all.
-
-    Parameters
-    ----------
-    centres : array_like, shape (N, 2)
-        Square centres (m), ``map`` frame.
-    half : float
-        Half the side of every square (m), >= 0; 0 makes the squares points.
-    geometry : GridGeometry, optional
-        With ``occupied``: the grid the squares come from. Without it nothing is solid
-        but the squares themselves, and ``solid_at`` is always False.
-    occupied : ndarray of bool, shape (height, width), optional
-        ``occupied[iy, ix]`` of that grid.
-    tree : scipy.spatial.cKDTree, optional
-        A tree over exactly ``centres`` (built if not given).
-    """
-
-    def __init__(self, centres, half: float, *, geometry: GridGeometry | None = None,
-                 occupied: np.ndarray | None = None, tree: cKDTree | None = None) -> None:
-        points = np.array(centres, dtype=float).reshape(-1, 2)
-        if not (math.isfinite(half) and half >= 0):
-            raise ValueError(f"Surface: half must be a finite number >= 0 m, got {half!r}")
-        if (geometry is None) != (occupied is None):
-            raise ValueError("Surface: give geometry and occupied together, or neither")
-        points.setflags(write=False)
-        self.centres = points
-        self.half = float(half)
-        self.geometry = geometry
-        self.occupied = occupied
-        self.tree = tree if tree is not None else cKDTree(points)
-        # (x_min, x_max, y_min, y_max, resolution, width, height) for fast scalar checks
-        self._grid: tuple[float, float, float, float, float, int, int] | None = \
-            None if geometry is None else (
-            *geometry.extent, geometry.resolution, geometry.width, geometry.height)
-
-    def __len__(self) -> int:
-        return len(self.centres)
-
-    @cached_property
-    def xs(self) -> list[float]:
-        """x of the centres (m) as a Python list (fast scalar loops)."""
-        return self.centres[:, 0].tolist()
-
-    @cached_property
-    def ys(self) -> list[float]:
-        """y of the centres (m) as a Python list (fast scalar loops)."""
-        return self.centres[:, 1].tolist()
-
-    def solid_at(self, x: float, y: float, tolerance: float = 0.0) -> bool:
-        """True if the point (m) lies outside the map or in an occupied cell.
-
-        The cell of a point is the one ``GridGeometry.world_to_cell`` gives (a point on
-        the edge between two cells belongs to the one above / to the right). With a
-        ``tolerance`` (m, much less than a cell), also True within that distance of the
-        outside of the map or of an occupied cell. Always False for squares without a
-        grid.
-        """
-        occupied = self.occupied
-        if self._grid is None or occupied is None:
-            return False
-        x_min, x_max, y_min, y_max, res, width, height = self._grid
-        if not (x_min + tolerance <= x < x_max - tolerance
-                and y_min + tolerance <= y < y_max - tolerance):
-            return True
-        fx = (x - x_min) / res
-        fy = (y - y_min) / res
-        ix = min(int(fx), width - 1)
-        iy = min(int(fy), height - 1)
-        if occupied[iy, ix]:
-            return True
-        if tolerance <= 0.0:
-            return False
-        near = tolerance / res
-        steps_x = [0] + [d for d, close in ((-1, fx - ix < near), (1, ix + 1 - fx < near))
-                         if close and 0 <= ix + d < width]
-        steps_y = [0] + [d for d, close in ((-1, fy - iy < near), (1, iy + 1 - fy < near))
-                         if close and 0 <= iy + d < height]
-        return any(occupied[iy + dy, ix + dx] for dy in steps_y for dx in steps_x)
-
-
-def segment_square_distance(ax: float, ay: float, bx: float, by: float, cx, cy,
-                            half: float) -> np.ndarray:
-    """Distance (m) from the segment a → b to closed axis-aligned squares.
-
-    Parameters
-    ----------
-    ax, ay, bx, by : float
-        Segment ends (m).
-    cx, cy : ndarray, shape (N,)
-        Square centres (m).
-    half : float
-        Half side (m) of the squares.
-
-    Returns
-    -------
-    ndarray, shape (N,)
-        0 where the segment meets a square; otherwise the least of the distances from the
-        segment's ends to the square and from the square's corners to the segment (two
-        disjoint convex polygons are closest at a vertex of one of them).
-    """
-    cx = np.asarray(cx, dtype=float)
-    cy = np.asarray(cy, dtype=float)
-    vx, vy = bx - ax, by - ay
-    # Liang–Barsky: the parameter interval [t_lo, t_hi] of the segment inside each square
-    t_lo = np.zeros(cx.shape)
-    t_hi = np.ones(cx.shape)
-    for a, v, c in ((ax, vx, cx), (ay, vy, cy)):
-        if v != 0.0:
-            ta = (c - half - a) / v
-            tb = (c + half - a) / v
-            t_lo = np.maximum(t_lo, np.minimum(ta, tb))
-            t_hi = np.minimum(t_hi, np.maximum(ta, tb))
-        else:
-            t_hi = np.where(np.abs(a - c) > half, -1.0, t_hi)
-    hit = t_lo <= t_hi
-    dist = np.minimum(
-        np.hypot(np.maximum(np.abs(ax - cx) - half, 0.0), np.maximum(np.abs(ay - cy) - half, 0.0)),
-        np.hypot(np.maximum(np.abs(bx - cx) - half, 0.0), np.maximum(np.abs(by - cy) - half, 0.0)))
-    vv = vx * vx + vy * vy
-    for sx in (-half, half):
-        for sy in (-half, half):
-            qx = cx + sx - ax
-            qy = cy + sy - ay
-            t = np.clip((qx * vx + qy * vy) / vv, 0.0, 1.0) if vv > 0 else 0.0
-            np.minimum(dist, np.hypot(qx - t * vx, qy - t * vy), out=dist)
-    dist[hit] = 0.0
-    return dist
 
 
 class World:

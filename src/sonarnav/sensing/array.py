@@ -1,0 +1,113 @@
+"""Sonar model of the LV-MaxSonar-EZ4, readings: noise and the three mounts (§2.2, §3.1).
+
+* **Noise** (§3.1, "false returns or fails to receive a return"): Gaussian range noise,
+  1 in quantisation, missed echoes and spurious returns (:func:`noisy_range`).
+* **Mounts** (§2.2): one sonar fixed forward, one panning ±90° in front of the vehicle, one
+  looking down for altitude (:class:`SonarArray`). All sonars sit at the vehicle centre.
+
+The beam and the noise-free echo are in ``sensing.sonar``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sonarnav.config import SonarConfig
+from sonarnav.geometry import Pose, wrap_angle
+from sonarnav.sensing.sonar import Beam, nearest_echo
+from sonarnav.types import Reading
+
+
+def _quantise_clamp(r: float, config: SonarConfig) -> float:
+    r = round(r / config.quantum_m) * config.quantum_m
+    return min(max(r, config.min_range_m), config.max_range_m)
+
+
+def noisy_range(true_range_m: float, config: SonarConfig, rng: np.random.Generator) -> float:
+    """The range (m) a sonar reports for a noise-free nearest echo ``true_range_m`` (m).
+
+    Exactly four draws are taken from ``rng`` on every call, in this order, whatever the
+    outcome, so a seed gives the same stream of readings in any world:
+    ``u_miss, u_spurious, u_uniform = rng.random(3)`` then ``z = rng.standard_normal()``.
+
+    1. A real echo (``true_range_m`` finite) is missed if ``u_miss < p_miss`` (→ nan);
+       otherwise it reads ``true + z·noise_frac·true``. No echo in range reads nan.
+    2. If ``u_spurious < p_spurious`` a spurious return
+       ``min + u_uniform·(max − min)`` replaces whatever step 1 gave.
+    3. A return is quantised to ``quantum_m`` (1 in), then clamped to
+       ``[min_range_m, max_range_m]`` (an obstacle closer than 6 in reads 6 in).
+    """
+    u_miss, u_spurious, u_uniform = rng.random(3)
+    z = rng.standard_normal()
+    if u_spurious < config.p_spurious:
+        r = config.min_range_m + u_uniform * (config.max_range_m - config.min_range_m)
+    elif math.isfinite(true_range_m) and u_miss >= config.p_miss:
+        r = true_range_m * (1.0 + config.noise_frac * z)
+    else:
+        return math.nan
+    return _quantise_clamp(r, config)
+
+
+class SonarArray:
+    """The three sonars of the vehicle: forward, panning and downward (thesis §2.2).
+
+    The forward sonar looks along the body x axis; the panning sonar sweeps
+    ``±pan_limit_deg`` about it (:meth:`pan_angle`); the downward sonar measures
+    altitude (:meth:`read_altitude`). The forward and panning sonars read together every
+    ``period_s``.
+    """
+
+    def __init__(self, config: SonarConfig | None = None) -> None:
+        self.config = config or SonarConfig()
+        self.beam = Beam.from_config(self.config)
+
+    @property
+    def period_s(self) -> float:
+        """Time between readings of one sonar (s)."""
+        return self.config.period_s
+
+    @property
+    def sweep_s(self) -> float:
+        """Duration (s) of one sweep of the panning sonar from one limit to the other."""
+        return 2.0 * self.config.pan_limit_deg / self.config.pan_rate_deg_s
+
+    def pan_angle(self, t_s: float) -> float:
+        """Pan angle (rad) relative to the body x axis at time ``t_s`` (s).
+
+        A triangular sweep at ``pan_rate_deg_s``: ``−pan_limit`` (right) at t = 0,
+        0 after half a sweep, ``+pan_limit`` (left) after one sweep, then back.
+        """
+        limit = math.radians(self.config.pan_limit_deg)
+        if limit == 0.0:
+            return 0.0
+        phase = math.fmod(t_s / self.sweep_s, 2.0)
+        if phase < 0:
+            phase += 2.0
+        return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
+
+    def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
+        """Readings of the forward and the panning sonar (in that order) at ``pose``.
+
+        ``world`` needs only ``surface`` (``World.surface``, or anything
+        :func:`nearest_echo` accepts). Draws from ``rng`` as :func:`noisy_range` does,
+        forward first.
+        """
+        surface = world.surface
+        readings = []
+        for name, heading in (("forward", pose.yaw),
+                              ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s)))):
+            true = nearest_echo(surface, pose.x, pose.y, heading, self.beam)
+            readings.append(Reading(t_s, name, pose.x, pose.y, heading,
+                                    noisy_range(true, self.config, rng), true))
+        return readings
+
+    def read_altitude(self, altitude_m: float, rng: np.random.Generator) -> float:
+        """Downward sonar: ``altitude·(1 + noise_frac·z)`` (m), quantised and clamped.
+
+        One draw ``z = rng.standard_normal()``; no misses or spurious returns (a floor
+        is always a large, flat target).
+        """
+        z = rng.standard_normal()
+        return _quantise_clamp(altitude_m * (1.0 + self.config.noise_frac * z), self.config)
