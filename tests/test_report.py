@@ -93,3 +93,17 @@ def test_figures_draw_one_panel_per_planner_and_course(tmp_path):
                                                              "all courses"]
     assert len(ax.patches) == 6  # 3 groups x 2 planners
     assert save_figure(fig, tmp_path / "s.png").stat().st_size > 0
+
+
+def test_replay_commands_name_the_nearest_preset():
+    import json as _json
+
+    from sonarnav.config import preset
+    from sonarnav.evaluation.summary import _overrides
+
+    literal = preset("thesis-literal")
+    assert _overrides(_json.dumps(literal.to_dict())) == " --preset thesis-literal"
+    tuned = literal.with_overrides(["planner.mu1=6"])
+    assert _overrides(_json.dumps(tuned.to_dict())) == \
+        " --preset thesis-literal --set planner.mu1=6.0"
+    assert _overrides(_json.dumps(preset("default").to_dict())) == ""

@@ -26,7 +26,7 @@ from itertools import combinations
 import numpy as np
 from scipy.stats import binomtest
 
-from sonarnav.config import Config
+from sonarnav.config import PRESETS
 
 Z95 = 1.959963984540054  # two-sided 95 % standard normal quantile
 
@@ -253,13 +253,21 @@ def _reasons(summary: dict, planner: str, world: str | None) -> str:
 
 
 def _overrides(params_json: str | None) -> str:
-    """`` --set group.key=value …`` for every parameter that differs from the defaults."""
+    """`` --preset NAME --set group.key=value …``: the preset nearest to the parameters
+    (fewest differences; ``default`` is left out of the command) and every parameter
+    that differs from it."""
     if not params_json:
         return ""
-    defaults, params = Config().to_dict(), json.loads(params_json)
-    changed = [f"{g}.{k}={v}" for g, group in params.items() for k, v in group.items()
-               if defaults.get(g, {}).get(k) != v]
-    return " --set " + " ".join(changed) if changed else ""
+    params = json.loads(params_json)
+
+    def changes(base: dict) -> list[str]:
+        return [f"{g}.{k}={v}" for g, group in params.items() for k, v in group.items()
+                if base.get(g, {}).get(k) != v]
+
+    name, changed = min(((n, changes(c.to_dict())) for n, c in PRESETS.items()),
+                        key=lambda item: len(item[1]))
+    command = "" if name == "default" else f" --preset {name}"
+    return command + (" --set " + " ".join(changed) if changed else "")
 
 
 def _failures(rows: list[dict], limit: int) -> list[str]:
