@@ -1,11 +1,15 @@
-"""Small builders shared by the planner tests."""
+"""Small builders shared by the tests."""
 
 import math
+
+import numpy as np
+from hypothesis import strategies as st
 
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import Observation
 from sonarnav.types import VehicleState
+from sonarnav.world import World
 
 RES = 0.15                            # cell side (m) of the planner tests' grids
 CENTRE = 40                           # the vehicle's cell (CENTRE, CENTRE) of an 80 × 80 grid
@@ -23,8 +27,7 @@ def open_grid(cells: int = 80, resolution: float = RES) -> CertaintyGrid:
     """A ``cells × cells`` grid from (0, 0), explored and declared free everywhere (c = 0)."""
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, resolution, cells, cells))
     grid.counts[:] = 0
-    if hasattr(grid, "explored"):        # grids that track which cells a beam has covered
-        grid.explored[:] = True
+    grid.explored[:] = True
     return grid
 
 
@@ -32,3 +35,17 @@ def goal_at(bearing_deg: float, distance: float = 5.0, origin=(XY, XY)) -> tuple
     """The point ``distance`` (m) from ``origin`` in the map-frame direction ``bearing_deg``."""
     b = math.radians(bearing_deg)
     return origin[0] + distance * math.cos(b), origin[1] + distance * math.sin(b)
+
+
+@st.composite
+def small_worlds(draw, max_cells: int = 12, max_density: float = 0.6):
+    """Random truth worlds of up to ``max_cells`` × ``max_cells`` cells: random cell side,
+    origin and obstacle density (at most ``max_density``)."""
+    res = draw(st.sampled_from([0.05, 0.1, 0.25, 1.0]))
+    width = draw(st.integers(1, max_cells))
+    height = draw(st.integers(1, max_cells))
+    origin = draw(st.tuples(st.floats(-3, 3), st.floats(-3, 3)))
+    density = draw(st.floats(0.0, max_density))
+    seed = draw(st.integers(0, 2**32 - 1))
+    occupied = np.random.default_rng(seed).random((height, width)) < density
+    return World(occupied, GridGeometry(origin[0], origin[1], res, width, height))

@@ -15,25 +15,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from helpers import small_worlds
 from sonarnav.config import SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.sensing.sonar import Beam, nearest_echo
 from sonarnav.world import World, load_world
 
 BEAM = Beam.from_config(SonarConfig())
-
-
-@st.composite
-def small_worlds(draw):
-    """Up to 14 x 14 cells of random side, origin and obstacle density."""
-    res = draw(st.sampled_from([0.05, 0.1, 0.25, 1.0]))
-    width = draw(st.integers(1, 14))
-    height = draw(st.integers(1, 14))
-    origin = draw(st.tuples(st.floats(-3, 3), st.floats(-3, 3)))
-    density = draw(st.floats(0.0, 0.5))
-    seed = draw(st.integers(0, 2**32 - 1))
-    occupied = np.random.default_rng(seed).random((height, width)) < density
-    return World(occupied, GridGeometry(origin[0], origin[1], res, width, height))
 
 
 @st.composite
@@ -169,8 +157,8 @@ def test_oracle_agrees_with_dense_sampling_of_the_square_boundaries(seed):
 # --- properties ----------------------------------------------------------------------
 
 @settings(max_examples=200, deadline=None)
-@given(world=small_worlds(), data=st.data(), u=st.floats(-0.1, 1.1), v=st.floats(-0.1, 1.1),
-       heading=st.floats(-math.pi, math.pi))
+@given(world=small_worlds(max_cells=14, max_density=0.5), data=st.data(),
+       u=st.floats(-0.1, 1.1), v=st.floats(-0.1, 1.1), heading=st.floats(-math.pi, math.pi))
 def test_nearest_echo_equals_brute_force(world, data, u, v, heading):
     beam = data.draw(beams(max(world.size_m)))
     x_min, y_min, x_max, y_max = world.bounds

@@ -17,21 +17,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from helpers import small_worlds
 from sonarnav.geometry import GridGeometry
 from sonarnav.world import World, load_world
-
-
-@st.composite
-def small_worlds(draw):
-    """Up to 12 x 12 cells of random side, origin and obstacle density."""
-    res = draw(st.sampled_from([0.05, 0.1, 0.25, 1.0]))
-    width = draw(st.integers(1, 12))
-    height = draw(st.integers(1, 12))
-    origin = draw(st.tuples(st.floats(-3, 3), st.floats(-3, 3)))
-    density = draw(st.floats(0.0, 0.6))
-    seed = draw(st.integers(0, 2**32 - 1))
-    occupied = np.random.default_rng(seed).random((height, width)) < density
-    return World(occupied, GridGeometry(origin[0], origin[1], res, width, height))
 
 
 def solid_squares(world):
