@@ -65,7 +65,8 @@ def enumerate_branches(planner, observation,
             view = polar_view(grid, table, node, goal, 0.0, cfg, tau, hysteresis)
         for c in view.candidates:
             child, child_speed = project_step(node, sector_angle(c, K), d_s, v.max_speed_mps,
-                                              v.max_yaw_rate, speed, v.max_accel_mps2)
+                                              v.max_yaw_rate, speed, v.max_accel_mps2,
+                                              slow_off_nose=p.slow_off_nose)
             if depth == 0:
                 cost = float(initial_cost(c, view.target_sector, node.yaw, previous, p))
             else:
@@ -112,11 +113,13 @@ def chain_of(tree, path) -> tuple[float, ...]:
     return tuple(tree[i].sector for i in path[1:])
 
 
-@pytest.mark.parametrize("n_g", [2, 3])
+@pytest.mark.parametrize(("n_g", "slow_off_nose"), [(2, True), (3, True), (3, False)])
 @pytest.mark.parametrize("seed", SEEDS)
-def test_astar_returns_a_least_cost_branch_of_the_whole_tree(seed, n_g):
+def test_astar_returns_a_least_cost_branch_of_the_whole_tree(seed, n_g, slow_off_nose):
+    # slow_off_nose=False: the thesis's constant-speed step (project_arc) in the search
     grid, pose, speed, goal = random_scene(seed)
     cfg = Config.from_dict({"planner": {"always_search": True, "n_g": n_g,
+                                        "slow_off_nose": slow_off_nose,
                                         "max_expansions": 100_000}})
     planner = make_planner("vfh-star", cfg)
     planner.reset(np.random.default_rng(0))

@@ -128,6 +128,9 @@ def test_heuristic_is_admissible_in_real_search_trees(cells, yaw, bearing):
     cfg = Config.from_dict({"planner": {"always_search": True, "n_g": 3}})
     goal = (XY + 5 * math.cos(bearing), XY + 5 * math.sin(bearing))
     d = VFHStarPlanner(cfg).decide(observe(grid, Pose(XY, XY, yaw), goal))
+    if d.record.search is None:           # boxed in: no root candidate, so no search
+        assert d.trapped and d.record.candidates == []
+        return
     tree = d.record.search.tree
     for i, node in enumerate(tree):
         children = [n for n in tree if n.parent == i]
