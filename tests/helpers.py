@@ -49,3 +49,13 @@ def small_worlds(draw, max_cells: int = 12, max_density: float = 0.6):
     seed = draw(st.integers(0, 2**32 - 1))
     occupied = np.random.default_rng(seed).random((height, width)) < density
     return World(occupied, GridGeometry(origin[0], origin[1], res, width, height))
+
+
+def solid_squares(world):
+    """Centres (N, 2) of all occupied cells of ``world`` and of a one-cell ring around the
+    map: every solid square, for brute-force oracles."""
+    g = world.geometry
+    padded = np.pad(world.occupied, 1, constant_values=True)
+    iy, ix = np.nonzero(padded)
+    return np.column_stack([g.origin_x + (ix - 0.5) * g.resolution,
+                            g.origin_y + (iy - 0.5) * g.resolution])

@@ -17,18 +17,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from helpers import small_worlds
+from helpers import small_worlds, solid_squares
 from sonarnav.geometry import GridGeometry
 from sonarnav.world import World, load_world
-
-
-def solid_squares(world):
-    """Centres (N, 2) of all occupied cells and of a one-cell ring around the map."""
-    g = world.geometry
-    padded = np.pad(world.occupied, 1, constant_values=True)
-    iy, ix = np.nonzero(padded)
-    return np.column_stack([g.origin_x + (ix - 0.5) * g.resolution,
-                            g.origin_y + (iy - 0.5) * g.resolution])
 
 
 def inside_map(world, x, y):
