@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from sonarnav.planning.histogram import (
     thresholds,
 )
 from sonarnav.types import Command
+
+if TYPE_CHECKING:
+    from sonarnav.planning.vfh_star import SearchRecord
 
 
 def target_sector(pose: Pose, goal, n_sectors: int) -> float:
@@ -71,7 +75,7 @@ class Plan:
     chosen: float | None
     candidates: list[tuple[float, float]]
     histograms: Histograms
-    search: object | None = None
+    search: SearchRecord | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,7 +97,7 @@ class HistogramRecord:
     chosen_sector: float | None
     candidates: list[tuple[float, float]]
     histograms: Histograms
-    search: object | None = None
+    search: SearchRecord | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,6 +20,7 @@ is masked beyond the enlarged cells themselves — the quadrotor can yaw in plac
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -44,6 +45,9 @@ from sonarnav.planning.histogram_planner import (
     target_sector,
 )
 from sonarnav.planning.registry import register
+
+if TYPE_CHECKING:
+    from sonarnav.planning.vfh_star import SearchRecord
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,8 +145,8 @@ class VFHPlusPlanner(HistogramPlanner):
         chosen, search = self._choose(context, view, candidates)
         return Plan(chosen, candidates, view.histograms(context.thresholds), search)
 
-    def _choose(self, context: Context, view: PolarView,
-                candidates: list[tuple[float, float]]) -> tuple[float | None, object | None]:
+    def _choose(self, context: Context, view: PolarView, candidates: list[tuple[float, float]]
+                ) -> tuple[float | None, SearchRecord | None]:
         """VFH+ takes the least-cost candidate (None when there is none: trapped); no
         search record."""
         chosen = min(candidates, key=lambda item: item[1])[0] if candidates else None

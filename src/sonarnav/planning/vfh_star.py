@@ -334,8 +334,8 @@ class VFHStarPlanner(VFHPlusPlanner):
 
     name = "vfh-star"
 
-    def _choose(self, context: Context, view: PolarView,
-                candidates: list[tuple[float, float]]) -> tuple[float | None, object | None]:
+    def _choose(self, context: Context, view: PolarView, candidates: list[tuple[float, float]]
+                ) -> tuple[float | None, SearchRecord | None]:
         p = self.config.planner
         if not candidates or not (p.always_search
                                   or path_blocked(context.observation.grid, context.table,
