@@ -133,3 +133,14 @@ def test_fly_saves_the_certainty_map(capsys, tmp_path):
     grid = CertaintyGrid.load_ros_map(tmp_path / "map_room_vfh-star.yaml")
     assert grid.counts.max() >= grid.threshold           # walls were seen in 3 s
     assert (grid.counts < grid.config.initial).any()     # and free space declared
+
+
+def test_planners_lists_the_registry(capsys):
+    status, out, _ = run(capsys, "planners", "--json")
+    rows = {r["name"]: r for r in json.loads(out)}
+    assert status == 0 and set(rows) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert rows["vfh-star"]["aliases"] == ["vfh*"]
+    assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
+                                                  "from an A* look-ahead when the straight line")
+    status, out, _ = run(capsys, "planners")
+    assert status == 0 and "vfh-plus  VFH+: the least-cost" in out and "(also vfh+)" in out

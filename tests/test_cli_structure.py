@@ -12,7 +12,7 @@ import pytest
 import sonarnav.cli
 
 CLI = Path(sonarnav.cli.__file__).parent
-COMMAND_MODULES = ("flight", "worlds", "montecarlo", "bench")
+COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench")
 # imported inside functions on purpose: matplotlib, tqdm and scipy.stats cost start-up time
 LAZY = {"tqdm", "sonarnav.plotting", "sonarnav.plotting.report", "sonarnav.evaluation.summary"}
 
@@ -46,7 +46,7 @@ def _cli_modules(names: set[str]) -> set[str]:
 @pytest.mark.parametrize("module", COMMAND_MODULES)
 def test_command_modules_import_only_common_among_the_cli(module):
     top, inner = _imports(CLI / f"{module}.py")
-    assert _cli_modules(top) == {"common"}
+    assert _cli_modules(top) <= {"common"}
     assert not _cli_modules(inner)
 
 

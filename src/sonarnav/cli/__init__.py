@@ -1,7 +1,7 @@
 """The ``sonarnav`` command line (also ``python -m sonarnav``).
 
 Each command group lives in its own module (``flight``: fly, compare; ``worlds``: worlds,
-survey; ``bench``; ``montecarlo``: montecarlo, report, reproduce), which registers its
+survey; ``planners``; ``bench``; ``montecarlo``: montecarlo, report, reproduce), which registers its
 sub-parsers through ``add_commands``; what they share is in ``common``. Imports run one
 way: this package imports the command modules, and they import only ``common``.
 
@@ -11,10 +11,11 @@ Every sub-command turns bad input into one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from sonarnav import __version__
-from sonarnav.cli import bench, flight, montecarlo, worlds
+from sonarnav.cli import bench, flight, montecarlo, planners, worlds
 from sonarnav.cli.common import EXIT_USAGE
 
 
@@ -25,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "quadrotor: fly, inspect and evaluate.")
     parser.add_argument("--version", action="version", version=f"sonarnav {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for commands in (flight, worlds, bench, montecarlo):
+    for commands in (flight, worlds, planners, bench, montecarlo):
         commands.add_commands(sub)
     return parser
 
@@ -40,6 +41,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("sonarnav: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader of our output went away (e.g. `| head`): stop quietly, and keep
+        # Python from complaining again when it flushes stdout at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except (ValueError, OSError) as exc:
         message = str(exc) if isinstance(exc, ValueError) else f"{exc.filename}: {exc.strerror}"
         print(f"sonarnav: error: {message}", file=sys.stderr)

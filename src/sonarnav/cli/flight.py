@@ -31,8 +31,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                      help="built-in world name (see `sonarnav worlds`) or a map file: ROS "
                           "map YAML, world YAML or ASCII .txt (default: fig3-1)")
     fly.add_argument("--planner", default="vfh-star",
-                     help="vff, vfh, vfh-plus or vfh-star (aliases vfh+, vfh*); "
-                          "default vfh-star")
+                     help="a planner of `sonarnav planners` (default vfh-star)")
     add_task_options(fly)
     fly.add_argument("--out", default="out", metavar="DIR",
                      help="folder for the figures (default ./out)")

@@ -11,7 +11,9 @@ from sonarnav.planning.checker import PlannerCheckError, check_planner
 from sonarnav.planning.registry import (
     canonical_name,
     make_planner,
+    planner_aliases,
     planner_names,
+    planner_summary,
     register,
     unregister,
 )
@@ -22,4 +24,5 @@ from sonarnav.planning.vfh_star import VFHStarPlanner
 
 __all__ = ["Decision", "Observation", "Planner", "PlannerCheckError", "VFFPlanner", "VFHPlanner",
            "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "check_planner", "cruise_speed",
-           "make_planner", "planner_names", "register", "unregister"]
+           "make_planner", "planner_aliases", "planner_names", "planner_summary",
+           "register", "unregister"]

@@ -61,6 +61,18 @@ def planner_names() -> list[str]:
     return sorted(_FACTORIES)
 
 
+def planner_aliases(name: str) -> list[str]:
+    """The aliases registered for the planner ``name`` (canonical), sorted."""
+    return sorted(alias for alias, target in _ALIASES.items() if target == name)
+
+
+def planner_summary(name: str) -> str:
+    """The first paragraph of the registered planner class's docstring, on one line ('' if
+    it has none)."""
+    doc = (_FACTORIES[canonical_name(name)].__doc__ or "").strip()
+    return " ".join(doc.split("\n\n")[0].split())
+
+
 def make_planner(name: str, config: Config) -> Planner:
     """Build the planner called ``name`` (aliases such as ``vfh+`` and ``vfh*`` accepted)."""
     return _FACTORIES[canonical_name(name)](config)
