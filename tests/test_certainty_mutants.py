@@ -345,9 +345,6 @@ def test_map_quality_accepts_near_zero_and_small_distances():
     assert map_quality(grid, [[1.5, 1.5]], [[1.5, 1.5]], near_m=0.0).n_marked == 1
 
 
-@pytest.mark.xfail(strict=True, reason="bug: cKDTree's distance_upper_bound is strict, so "
-                   "a boundary cell exactly near_m from a sensor is left out although "
-                   "map_quality tests dist <= near_m")
 def test_map_quality_counts_a_boundary_cell_exactly_near_m_away():
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, 1.0, 4, 4))
     grid.counts[1, 1] = 12

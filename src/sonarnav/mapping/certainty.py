@@ -332,8 +332,8 @@ def map_quality(grid: CertaintyGrid, truth_points, sensor_xy, *,
     by, bx = np.nonzero(boundary)
     if len(sensor_xy) and len(by):
         cx, cy = g.cell_to_world(bx, by)
-        dist, _ = cKDTree(sensor_xy).query(np.column_stack([cx, cy]),
-                                           distance_upper_bound=near_m)
+        # no distance_upper_bound: the tree's bound is strict, and near_m is inclusive
+        dist, _ = cKDTree(sensor_xy).query(np.column_stack([cx, cy]))
         near = np.asarray(dist) <= near_m
     else:
         near = np.zeros(len(by), dtype=bool)
