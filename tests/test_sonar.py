@@ -146,7 +146,7 @@ def test_nearest_echo_sees_a_wall_face_inside_the_edge_of_the_beam():
     assert world.clearance(0.0, 0.0) == pytest.approx(0.30)
     assert nearest_echo(world.surface, 0.0, 0.0, 0.0, BEAM) == pytest.approx(0.6, abs=1e-9)
     # the cell centres alone (the old model) miss it and see the east border at 5 m
-    assert nearest_echo(world.obstacle_tree, 0.0, 0.0, 0.0, BEAM) > 5.0
+    assert nearest_echo(world.obstacle_points, 0.0, 0.0, 0.0, BEAM) > 5.0
     # a face 0.35 m to the side lies outside the 0.3048 m beam (the east border at 5 m is
     # seen); at 0.25 m the cone edge meets it at 0.25 / sin30° = 0.5 m
     assert nearest_echo(side_wall_world(0.35).surface, 0.0, 0.0, 0.0,
@@ -166,7 +166,7 @@ def test_nearest_echo_is_the_distance_to_the_face_not_to_cell_centres():
     occupied[:, 60:64] = True                                    # x ∈ [2.0, 2.2]
     world = World(occupied, geometry)
     assert nearest_echo(world.surface, 0.0, 0.0, 0.0, BEAM) == pytest.approx(2.0, abs=1e-9)
-    assert nearest_echo(world.obstacle_tree, 0.0, 0.0, 0.0, BEAM) == pytest.approx(
+    assert nearest_echo(world.obstacle_points, 0.0, 0.0, 0.0, BEAM) == pytest.approx(
         math.hypot(2.025, 0.025))                                # the centres: 2.5 cm long
     expected = math.hypot((2.0 - 0.3048 * 0.5) / math.cos(math.radians(30)), 0.3048)
     assert nearest_echo(world.surface, 0.0, 0.0, math.radians(30), BEAM) == pytest.approx(

@@ -107,8 +107,7 @@ def test_obstacle_points_are_boundary_cells_and_the_outside_ring():
     as_set = {tuple(p) for p in points}
     assert (-0.5, -0.5) in as_set and (5.5, 2.5) in as_set       # ring, corner included
     assert (1.5, 1.5) in as_set and (2.5, 2.5) not in as_set     # block edge, not centre
-    distance, _ = world.obstacle_tree.query([0.5, 0.5])
-    assert distance == pytest.approx(1.0)
+    assert np.hypot(*(points - [0.5, 0.5]).T).min() == pytest.approx(1.0)
 
 
 def test_surface_is_the_solid_cells_with_a_free_edge_neighbour():

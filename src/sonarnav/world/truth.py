@@ -25,7 +25,7 @@ Derived data, each built once on first use:
   squares near it against the radius;
 * *obstacle points*: centres of occupied cells that touch free space (8-neighbourhood),
   including the ring of solid cells just outside the map, so maps can be scored against
-  them; ``obstacle_tree`` is a ``scipy.spatial.cKDTree`` over them.
+  them.
 
 Shape worlds (YAML files of rectangles, circles, polygons and walls) are read by
 ``sonarnav.world.shapes``.
@@ -40,7 +40,6 @@ from itertools import chain
 
 import numpy as np
 from scipy import ndimage
-from scipy.spatial import cKDTree
 
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.world.surface import Surface, segment_square_distance
@@ -313,8 +312,3 @@ class World:
                                   g.origin_y + (iy - 0.5) * g.resolution])
         points.setflags(write=False)
         return points
-
-    @cached_property
-    def obstacle_tree(self) -> cKDTree:
-        """``cKDTree`` over ``obstacle_points`` (built on first use, then cached)."""
-        return cKDTree(self.obstacle_points)
