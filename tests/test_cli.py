@@ -144,3 +144,19 @@ def test_planners_lists_the_registry(capsys):
                                                   "from an A* look-ahead when the straight line")
     status, out, _ = run(capsys, "planners")
     assert status == 0 and "vfh-plus  VFH+: the least-cost" in out and "(also vfh+)" in out
+
+
+def test_preset_then_config_file_then_set(tmp_path):
+    # each layer overrides the one before: --preset, --config FILE, --set
+    from sonarnav.cli import build_parser
+    from sonarnav.cli.common import config_from_args
+
+    path = tmp_path / "c.yaml"
+    path.write_text("planner:\n  mu1: 7\n  brake_limit: true\n", encoding="utf-8")
+    args = build_parser().parse_args(["fly", "--preset", "thesis-literal", "--config",
+                                      str(path), "--set", "planner.mu1=8"])
+    config = config_from_args(args)
+    assert config.planner.mu1 == 8.0                        # --set over the file
+    assert config.planner.brake_limit                       # the file over the preset
+    assert not config.planner.slow_off_nose                 # the preset where nobody spoke
+    assert not config.grid.devote_on_miss
