@@ -74,6 +74,7 @@ class Simulator:
         self.plan_every = whole_ticks(config.sim.planner_period_s, dt, "sim.planner_period_s")
         self.sonars = SonarArray(config.sonar)
         self.outcome: str | None = None
+        self._started = False
 
     def reset(self, rng: np.random.Generator, start: Pose | None = None,
               goal=None) -> None:
@@ -101,6 +102,7 @@ class Simulator:
         self.searches = self.trapped_count = 0
         for condition in self.conditions:
             condition.reset(self.state, self.goal)
+        self._started = True
 
     @property
     def t_s(self) -> float:
@@ -109,6 +111,8 @@ class Simulator:
 
     def step(self) -> str | None:
         """One physics tick; the outcome if the episode ended with it, else None."""
+        if not self._started:
+            raise RuntimeError("no episode yet: call reset(rng, start, goal) first")
         if self.outcome is not None:
             raise RuntimeError("the episode has ended; call reset() first")
         t, dt = self.t_s, self.config.sim.physics_dt_s
