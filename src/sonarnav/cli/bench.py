@@ -1,4 +1,4 @@
-"""The ``bench`` sub-command: median timings of the kernels, planners and episodes."""
+"""The ``bench`` sub-command: medians, p95 and p99 of the planners, kernels and episodes."""
 
 from __future__ import annotations
 
@@ -6,16 +6,20 @@ import argparse
 import json
 from pathlib import Path
 
-from sonarnav.cli.common import CliError, add_config_options, config_from_args
-from sonarnav.evaluation.bench import format_report, run_benchmarks
+from sonarnav.cli.common import add_config_options, config_from_args
+from sonarnav.evaluation.bench import BenchPlan, format_report, run_benchmarks
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
     """Register ``bench`` on the ``sonarnav`` sub-parsers ``sub``."""
-    bench = sub.add_parser("bench", help="time the kernels, planners and episodes",
-                           description="Median timings of sensing, each planner's decision "
-                                       "and whole episodes, with ratios to the thesis.")
-    bench.add_argument("--repeat", type=int, default=20, help="repeats per timing (20)")
+    bench = sub.add_parser("bench", help="time the planners, kernels and episodes",
+                           description="Median, p95 and p99 timings of each planner's "
+                                       "decision and of the sensing kernels over a fixed "
+                                       "corpus of recorded decision states; whole episodes, "
+                                       "Monte Carlo throughput, cold start and the cost "
+                                       "against world size and grid cell size.")
+    bench.add_argument("--quick", action="store_true",
+                       help="smaller corpus and fewer repeats (under 2 minutes)")
     bench.add_argument("--json", action="store_true", help="print JSON")
     bench.add_argument("--out", metavar="FILE", help="also write the JSON to FILE")
     add_config_options(bench)
@@ -26,11 +30,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     # lazy: tqdm is needed only once the timings start, not for `sonarnav --help`
     from tqdm import tqdm
 
-    if args.repeat < 1:
-        raise CliError(f"--repeat must be at least 1, got {args.repeat}")
+    plan = BenchPlan.quick() if args.quick else BenchPlan()
     with tqdm(desc="bench", disable=True if args.json else None, leave=False,
               bar_format="{desc} {elapsed}") as bar:
-        report = run_benchmarks(args.repeat, config_from_args(args),
+        report = run_benchmarks(config_from_args(args), plan=plan,
                                 progress=lambda name: bar.set_description(f"bench: {name}"))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)

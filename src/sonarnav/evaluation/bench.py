@@ -1,169 +1,297 @@
-"""Micro and macro benchmarks behind ``sonarnav bench`` (medians and ratios).
+"""The benchmarks behind ``sonarnav bench``: medians, p95 and p99 over a fixed corpus.
 
-Targets, from the thesis (§5.3): one VFH* decision took 0.15 s in MATLAB (6.4 Hz) and the
-on-board goal is 5 Hz (0.2 s per decision). A Monte Carlo sweep of thousands of episodes
-on a laptop needs episodes that run many times faster than real time.
+Planner decisions and the sensing kernels are timed on the decision states and readings
+recorded from short VFH* flights (``bench_corpus``); whole episodes, a small Monte Carlo
+experiment on 1 and 2 workers, a cold start and the cost against world size and grid
+cell size are timed end to end. Targets, from the thesis (§5.3): one VFH* decision took
+0.15 s in MATLAB and the on-board goal is 5 Hz (0.2 s per decision).
 """
 
 from __future__ import annotations
 
-import math
-import statistics
+import copy
+import os
+import platform
+import subprocess
+import sys
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from sonarnav.config import Config
-from sonarnav.planning import Observation, make_planner, planner_names
+from sonarnav.evaluation.bench_corpus import (
+    Corpus,
+    build_corpus,
+    fly,
+    percentiles,
+    square_world,
+    warm,
+)
+from sonarnav.evaluation.experiment import open_executor, random_experiment, run_experiment
+from sonarnav.evaluation.store import ResultStore
+from sonarnav.planning import make_planner, planner_names
 from sonarnav.sensing.sonar import Beam, nearest_echo
-from sonarnav.sim import Episode, run_episode
-from sonarnav.types import Reading, VehicleState
-from sonarnav.world import World, load_world
+from sonarnav.world import load_world
 
 THESIS_DECISION_S = 0.15      # one VFH* iteration in MATLAB, thesis §5.3
 ONBOARD_BUDGET_S = 0.2        # 5 Hz on-board target, thesis §5.3
+DEPTHS = tuple(range(1, 8))   # planner.n_g of vfh_star_depth_ms
+EPISODE_WORLD = "course-a"
+
+COLD_START = """
+import numpy as np
+from sonarnav.config import Config
+from sonarnav.planning import make_planner
+from sonarnav.sim import run_episode
+from sonarnav.world import load_world
+c = Config().with_overrides(["sim.time_limit_s=2"])
+run_episode(load_world("course-a"), make_planner("vfh-star", c), c,
+            np.random.default_rng(0), record=False)
+"""
 
 
 @dataclass(frozen=True)
-class Measurement:
-    """Median (and spread) of repeated timings of one operation."""
+class BenchPlan:
+    """How much to measure: corpus size, repeats and the end-to-end runs."""
 
-    name: str
-    median_s: float
-    p90_s: float
-    repeats: int
-    note: str = ""
+    corpus_s: float = 30.0              # simulated seconds of each corpus flight
+    per_world: int = 100                # decision states kept per corpus flight (<= 150)
+    passes: int = 5                     # passes of every planner over the corpus
+    kernel_passes: int = 10             # passes of the kernels over the readings/states
+    episode_s: float = 120.0            # time limit of the whole-episode runs (s)
+    mc_tasks: int = 12                  # random tasks of the Monte Carlo experiment
+    mc_time_s: float = 30.0             # their time limit (s)
+    mc_workers: tuple[int, ...] = (1, 2)
+    cold_runs: int = 5
+    sizes_m: tuple[float, ...] = (10.0, 50.0, 100.0)
+    cells_m: tuple[float, ...] = (0.1, 0.15, 0.3)
+    size_flight_s: float = 20.0         # simulated seconds of each world-size flight
 
-    def as_dict(self) -> dict:
-        return {"name": self.name, "median_s": self.median_s, "p90_s": self.p90_s,
-                "repeats": self.repeats, "note": self.note}
+    @classmethod
+    def quick(cls) -> BenchPlan:
+        return cls(corpus_s=15.0, per_world=30, passes=2, kernel_passes=3, episode_s=30.0,
+                   mc_tasks=6, mc_time_s=20.0, cold_runs=2, size_flight_s=10.0)
+
+    @classmethod
+    def tiny(cls) -> BenchPlan:
+        """For the tests: every key, in a few seconds."""
+        return cls(corpus_s=1.0, per_world=2, passes=1, kernel_passes=1, episode_s=1.0,
+                   mc_tasks=1, mc_time_s=1.0, cold_runs=1, sizes_m=(10.0,),
+                   cells_m=(0.3,), size_flight_s=1.0)
 
 
-def measure(name: str, fn: Callable[[], object], repeats: int, note: str = "") -> Measurement:
-    """Time ``fn`` ``repeats`` times (after one warm-up call)."""
-    fn()
+def machine_info() -> dict:
+    """CPU model, core count, Python and NumPy versions."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count() or 1, "python": platform.python_version(),
+            "numpy": np.__version__}
+
+
+def decision_times(corpus: Corpus, name: str, config: Config, passes: int) -> list[float]:
+    """Wall time (s) of every decision of planner ``name`` over the corpus, each flight's
+    states in order after a reset (so kept state evolves as in flight)."""
+    planner = make_planner(name, config)
     times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    times.sort()
-    p90 = times[min(len(times) - 1, math.ceil(0.9 * len(times)) - 1)]
-    return Measurement(name, statistics.median(times), p90, repeats, note)
+    for _ in range(passes):
+        for group in corpus.by_world().values():
+            planner.reset(np.random.default_rng(0))
+            for s in group:
+                observation = s.observation(config)
+                started = time.perf_counter()
+                planner.decide(observation)
+                times.append(time.perf_counter() - started)
+    return times
 
 
-def _mapped_state(world_name: str, config: Config, seconds: float,
-                  seed: int) -> tuple[World, Episode, list[VehicleState]]:
-    """Fly VFH* for ``seconds`` to build a realistic certainty map; return the world, the
-    episode and the vehicle states at its decisions."""
-    world = load_world(world_name)
-    cfg = config.with_overrides([f"sim.time_limit_s={seconds}"])
-    episode = run_episode(world, make_planner("vfh-star", cfg), cfg,
-                          np.random.default_rng(seed), record=True)
-    if episode.trace is None:  # run_episode records a trace when asked to (record=True)
-        raise RuntimeError("run_episode(record=True) returned no trace")
-    trace = episode.trace
-    ticks = np.searchsorted(trace.t, [d.t_s for d in trace.decisions])
-    states = [VehicleState(trace.x[i], trace.y[i], trace.yaw[i], trace.speed[i])
-              for i in ticks]
-    return world, episode, states
+def _timed(calls: Sequence[Callable[[], object]], passes: int) -> list[float]:
+    """Wall time (s) of every call, ``passes`` times over (after one warm-up call)."""
+    if calls:
+        calls[0]()
+    times = []
+    for _ in range(passes):
+        for call in calls:
+            started = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - started)
+    return times
 
 
-def _episode_speeds(config: Config, step: Callable[[str], object]) -> dict[str, dict]:
-    """One whole episode of every planner on the perpendicular wall: outcome, simulated
-    and wall time (s) and their ratio."""
-    episodes = {}
-    for name in planner_names():
-        step(f"episode {name}")
-        scenario = load_world("perpendicular-wall")
-        started = time.perf_counter()
-        ep = run_episode(scenario, make_planner(name, config), config,
-                         np.random.default_rng(1), record=False)
-        wall = time.perf_counter() - started
-        episodes[name] = {"world": scenario.name, "outcome": ep.outcome,
-                          "sim_time_s": ep.time_s, "wall_time_s": wall,
-                          "real_time_factor": ep.time_s / wall if wall > 0 else math.inf}
-    return episodes
-
-
-def run_benchmarks(repeats: int = 20, config: Config | None = None,
-                   progress: Callable[[str], object] | None = None) -> dict:
-    """Run every benchmark; returns a JSON-friendly dict of medians and ratios."""
-    config = config or Config()
-    step = progress or (lambda _name: None)
-    results: list[Measurement] = []
-
-    world, episode, states = _mapped_state("long-wall", config, 20.0, seed=0)
-    grid = episode.grid
+def kernel_times(corpus: Corpus, config: Config, passes: int) -> dict[str, dict]:
+    """sonar_us (one beam's nearest echo), certainty_update_us (one reading voted) and
+    collision_check_us (one physics tick's swept-disc test at v_max), in µs."""
     beam = Beam.from_config(config.sonar)
-    pose = states[len(states) // 2].pose
-    reading = Reading(t_s=0.0, sonar="forward", x=pose.x, y=pose.y, heading=pose.yaw,
-                      range_m=5.5, true_range_m=5.5)
-    step("sensing")
-    results.append(measure("certainty update, 5.5 m return",
-                           lambda: grid.update(reading), repeats * 10))
-    results.append(measure("nearest echo in the beam",
-                           lambda: nearest_echo(world.surface, pose.x, pose.y,
-                                                pose.yaw, beam), repeats * 10))
-    goal = world.goal
-    if goal is None:
-        raise ValueError(f"benchmark world {world.name!r} has no default goal")
-    sample = states[:: max(1, len(states) // repeats)][:repeats]
-    sim = config.sim
+    sonar = [lambda w=corpus.worlds[n], r=r: nearest_echo(w.surface, r.x, r.y, r.heading, beam)
+             for n, r in corpus.readings]
+    scratch = {n: copy.deepcopy(g[0].grid) for n, g in corpus.by_world().items()}
+    update = [lambda g=scratch[n], r=r: g.update(r) for n, r in corpus.readings]
+    step_m = config.vehicle.max_speed_mps * config.sim.physics_dt_s
+    radius = config.vehicle.radius_m
+    collide = []
+    for s in corpus.states:
+        p0 = (s.state.x, s.state.y)
+        p1 = (s.state.x + step_m * np.cos(s.state.yaw), s.state.y + step_m * np.sin(s.state.yaw))
+        collide.append(lambda w=corpus.worlds[s.world], p0=p0, p1=p1: w.collides(p0, p1, radius))
+    return {"sonar_us": percentiles(_timed(sonar, passes), 1e6),
+            "certainty_update_us": percentiles(_timed(update, passes), 1e6),
+            "collision_check_us": percentiles(_timed(collide, passes), 1e6)}
+
+
+def episode_speeds(config: Config, seconds: float) -> dict[str, dict]:
+    """A whole episode of every planner on ``EPISODE_WORLD`` (time limit ``seconds``):
+    outcome, simulated and wall time (s) and their ratio."""
+    world = warm(load_world(EPISODE_WORLD))
+    out = {}
+    for name in planner_names():
+        started = time.perf_counter()
+        sim = fly(world, name, config, 1, seconds)
+        wall = time.perf_counter() - started
+        out[name] = {"world": world.name, "outcome": sim.outcome, "sim_s": sim.t_s,
+                     "wall_s": wall, "sim_s_per_s": sim.t_s / wall}
+    return out
+
+
+def montecarlo_rate(config: Config, plan: BenchPlan) -> dict[str, float]:
+    """Episodes per wall second of a small fixed random experiment (VFH+ and VFH* on
+    course-a) for each worker count, pool start-up included."""
+    cfg = config.with_overrides([f"sim.time_limit_s={plan.mc_time_s}"])
+    experiment = random_experiment(["course-a"], ["vfh-plus", "vfh-star"],
+                                   n_tasks=plan.mc_tasks, seed=0, config=cfg)
+    rates = {}
+    for workers in plan.mc_workers:
+        with (tempfile.TemporaryDirectory() as folder,
+              ResultStore(Path(folder) / "bench.db") as store):
+            started = time.perf_counter()
+            with open_executor(workers) as executor:
+                n = run_experiment(experiment, store, executor=executor)
+            rates[str(workers)] = n / (time.perf_counter() - started)
+    return rates
+
+
+def cold_start(runs: int) -> float:
+    """Median wall time (s) of a fresh interpreter importing sonarnav and flying 2 s."""
+    times = []
+    for _ in range(runs):
+        started = time.perf_counter()
+        subprocess.run([sys.executable, "-c", COLD_START], check=True, capture_output=True)
+        times.append(time.perf_counter() - started)
+    return float(np.median(times))
+
+
+def _size_row(world, config: Config, seconds: float) -> dict:
+    warm(world)
+    started = time.perf_counter()
+    sim = fly(world, "vfh-star", config, 0, seconds)
+    wall = time.perf_counter() - started
+    return {"decision_ms": percentiles(sim.decision_times, 1e3)["median"],
+            "sim_s_per_s": sim.t_s / wall, "grid_cells": int(sim.grid.counts.size)}
+
+
+def world_size(config: Config, plan: BenchPlan) -> dict[str, dict]:
+    """VFH* flights of ``plan.size_flight_s``: median decision (ms), simulated s per wall s
+    and certainty-grid cells against the side of a square world and the grid cell size
+    (course-a)."""
+    sizes = {f"{size:g}": _size_row(square_world(size), config, plan.size_flight_s)
+             for size in plan.sizes_m}
+    course = load_world("course-a")
+    cells = {f"{cell:g}": _size_row(course, config.with_overrides([f"grid.cell_m={cell}"]),
+                                    plan.size_flight_s)
+             for cell in plan.cells_m}
+    return {"size_m": sizes, "cell_m": cells}
+
+
+def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = None,
+                   progress: Callable[[str], object] | None = None) -> dict:
+    """Run every benchmark; returns the JSON-friendly report (see benchmarks/README.md)."""
+    config, plan = config or Config(), plan or BenchPlan()
+    step = progress or (lambda _name: None)
+    corpus = build_corpus(config, plan.corpus_s, plan.per_world, step)
+    decisions = {}
     for name in planner_names():
         step(f"decide {name}")
-        planner = make_planner(name, config.with_overrides(["planner.always_search=true"])
-                               if name == "vfh-star" else config)
-        planner.reset(np.random.default_rng(0))
-        index = iter(range(10**9))
+        decisions[name] = percentiles(decision_times(corpus, name, config, plan.passes), 1e3)
+    step("decide vfh-star, A* forced")
+    forced = config.with_overrides(["planner.always_search=true"])
+    depth = {}
+    for n_g in DEPTHS:
+        step(f"vfh-star n_g={n_g}")
+        depth[str(n_g)] = percentiles(decision_times(
+            corpus, "vfh-star", config.with_overrides([f"planner.n_g={n_g}"]), plan.passes), 1e3)
+    step("kernels")
+    kernels = kernel_times(corpus, config, plan.kernel_passes)
+    step("episodes")
+    episodes = episode_speeds(config, plan.episode_s)
+    step("montecarlo")
+    montecarlo = montecarlo_rate(config, plan)
+    step("cold start")
+    cold = cold_start(plan.cold_runs)
+    step("world size")
+    sizes = world_size(config, plan)
+    return {
+        "machine": machine_info(),
+        "corpus": {"flights": list(corpus.by_world()), "states": len(corpus.states),
+                   "readings": len(corpus.readings), "flight_s": plan.corpus_s},
+        "decision_ms": decisions,
+        "decision_forced_search_ms": {"vfh-star": percentiles(decision_times(
+            corpus, "vfh-star", forced, plan.passes), 1e3)},
+        "vfh_star_depth_ms": depth, **kernels,
+        "episode_sim_s_per_s": {n: e["sim_s_per_s"] for n, e in episodes.items()},
+        "episodes": episodes, "montecarlo_episodes_per_s": montecarlo,
+        "cold_start_s": cold, "world_size": sizes,
+        "ratios": {"vfh_star_speedup_vs_thesis_matlab":
+                   THESIS_DECISION_S * 1e3 / decisions["vfh-star"]["median"],
+                   "vfh_star_p99_share_of_5hz_budget":
+                   decisions["vfh-star"]["p99"] / (ONBOARD_BUDGET_S * 1e3)},
+    }
 
-        def decide(planner=planner, index=index):
-            state = sample[next(index) % len(sample)]
-            planner.decide(Observation(grid, state, goal, 0.0, sim.planner_period_s,
-                                       sim.goal_tolerance_m))
 
-        note = "A* forced on every decision" if name == "vfh-star" else ""
-        results.append(measure(f"decide {name}", decide, max(repeats, len(sample)), note))
-
-    episodes = _episode_speeds(config, step)
-    by_name = {m.name: m for m in results}
-    star = by_name.get("decide vfh-star")
-    ratios = {}
-    if star is not None:
-        ratios = {
-            "vfh_star_speedup_vs_thesis_matlab": THESIS_DECISION_S / star.median_s,
-            "vfh_star_share_of_5hz_budget": star.median_s / ONBOARD_BUDGET_S,
-        }
-    return {"measurements": [m.as_dict() for m in results], "episodes": episodes,
-            "ratios": ratios}
+def _row(label: str, stats: dict, unit: str) -> str:
+    return (f"{label:<32} {stats['median']:>10.3f} {stats['p95']:>10.3f} "
+            f"{stats['p99']:>10.3f}  {unit}")
 
 
 def format_report(report: dict) -> str:
-    """Human-readable table of a ``run_benchmarks`` result."""
-    lines = [f"{'operation':<34} {'median':>10} {'p90':>10}  repeats  note"]
-    for m in report["measurements"]:
-        lines.append(f"{m['name']:<34} {_fmt(m['median_s']):>10} {_fmt(m['p90_s']):>10}  "
-                     f"{m['repeats']:>7}  {m['note']}")
-    lines.append("")
-    lines.append(f"{'episode (perpendicular-wall)':<34} {'sim s':>8} {'wall s':>8} "
-                 f"{'x real time':>12}  outcome")
+    """Human-readable tables of a ``run_benchmarks`` result."""
+    m, c = report["machine"], report["corpus"]
+    lines = [f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, "
+             f"NumPy {m['numpy']}",
+             f"corpus: {c['states']} decision states and {c['readings']} readings from "
+             f"{c['flight_s']:g} s VFH* flights on {', '.join(c['flights'])}", "",
+             f"{'quantity':<32} {'median':>10} {'p95':>10} {'p99':>10}  unit"]
+    for name, stats in report["decision_ms"].items():
+        lines.append(_row(f"decision {name}", stats, "ms"))
+    lines.append(_row("decision vfh-star, A* forced",
+                      report["decision_forced_search_ms"]["vfh-star"], "ms"))
+    for n_g, stats in report["vfh_star_depth_ms"].items():
+        lines.append(_row(f"decision vfh-star n_g={n_g}", stats, "ms"))
+    for key in ("sonar_us", "certainty_update_us", "collision_check_us"):
+        lines.append(_row(key.removesuffix("_us").replace("_", " "), report[key], "µs"))
+    lines += ["", f"{'episode (' + EPISODE_WORLD + ')':<32} {'sim s':>8} {'wall s':>8} "
+                  f"{'sim s/s':>9}  outcome"]
     for name, e in report["episodes"].items():
-        lines.append(f"{name:<34} {e['sim_time_s']:>8.1f} {e['wall_time_s']:>8.2f} "
-                     f"{e['real_time_factor']:>12.1f}  {e['outcome']}")
-    if report["ratios"]:
-        r = report["ratios"]
-        lines.append("")
-        lines.append(f"VFH* decision vs the thesis's 0.15 s MATLAB iteration: "
-                     f"{r['vfh_star_speedup_vs_thesis_matlab']:.0f}x faster; "
-                     f"{100 * r['vfh_star_share_of_5hz_budget']:.1f} % of the 5 Hz budget")
+        lines.append(f"{name:<32} {e['sim_s']:>8.1f} {e['wall_s']:>8.2f} "
+                     f"{e['sim_s_per_s']:>9.1f}  {e['outcome']}")
+    lines.append("")
+    for workers, rate in report["montecarlo_episodes_per_s"].items():
+        lines.append(f"Monte Carlo, {workers} worker(s): {rate:.2f} episodes/s")
+    lines.append(f"cold start (import + 2 s episode): {report['cold_start_s']:.2f} s")
+    lines += ["", f"{'VFH* flight':<32} {'decision ms':>12} {'sim s/s':>9} {'grid cells':>11}"]
+    for group, unit in (("size_m", "m square"), ("cell_m", "m cells, course-a")):
+        for key, row in report["world_size"][group].items():
+            lines.append(f"{key + ' ' + unit:<32} {row['decision_ms']:>12.3f} "
+                         f"{row['sim_s_per_s']:>9.1f} {row['grid_cells']:>11}")
+    r = report["ratios"]
+    lines += ["", f"VFH* decision vs the thesis's 0.15 s MATLAB iteration: "
+                  f"{r['vfh_star_speedup_vs_thesis_matlab']:.0f}x faster (median); p99 is "
+                  f"{100 * r['vfh_star_p99_share_of_5hz_budget']:.1f} % of the 5 Hz budget"]
     return "\n".join(lines)
-
-
-def _fmt(seconds: float) -> str:
-    if seconds < 1e-3:
-        return f"{seconds * 1e6:.0f} µs"
-    if seconds < 1:
-        return f"{seconds * 1e3:.2f} ms"
-    return f"{seconds:.2f} s"
