@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from helpers import observe
+from helpers import CENTRE, XY, goal_at, observe
+from helpers import open_grid as make_grid
 from sonarnav.config import Config, ConfigError, PlannerConfig
-from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import (
     VFHPlanner,
@@ -21,23 +22,6 @@ from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
 from sonarnav.planning.vfh_plus import initial_cost
 from sonarnav.planning.vfh_star import projected_cost
 from sonarnav.types import Command
-
-RES = 0.15
-CENTRE = 40                           # the vehicle's cell (40, 40)
-XY = (CENTRE + 0.5) * RES             # its centre: 6.075 m
-
-
-def make_grid() -> CertaintyGrid:
-    """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
-    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
-    grid.counts[:] = 0
-    grid.explored[:] = True
-    return grid
-
-
-def goal_at(bearing_deg: float, distance: float = 5.0) -> tuple[float, float]:
-    b = math.radians(bearing_deg)
-    return XY + distance * math.cos(b), XY + distance * math.sin(b)
 
 
 def test_registry_names_and_aliases():

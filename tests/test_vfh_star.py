@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from helpers import observe
+from helpers import CENTRE, RES, XY, observe
+from helpers import open_grid as make_grid
 from sonarnav.config import Config, PlannerConfig
-from sonarnav.geometry import GridGeometry, Pose, angle_diff, sector_width
-from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.geometry import Pose, angle_diff, sector_width
 from sonarnav.planning import vfh_star
 from sonarnav.planning.vfh_plus import initial_cost
 from sonarnav.planning.vfh_star import (
@@ -23,18 +23,7 @@ from sonarnav.planning.vfh_star import (
     projected_cost,
 )
 
-RES = 0.15
-CENTRE = 40
-XY = (CENTRE + 0.5) * RES
 V, W = 1.524, math.radians(60.0)
-
-
-def make_grid() -> CertaintyGrid:
-    """An 80 × 80 grid explored and declared free everywhere (c = 0)."""
-    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, 80, 80))
-    grid.counts[:] = 0
-    grid.explored[:] = True
-    return grid
 
 
 def euler_step(pose: Pose, heading: float, d_s: float, dt: float = 1e-4):
