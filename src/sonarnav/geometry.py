@@ -22,7 +22,14 @@ TWO_PI = 2.0 * math.pi
 
 
 def wrap_angle(angle):
-    """Wrap an angle (rad, scalar or array) to the interval (-π, π]."""
+    """Wrap an angle (rad, scalar or array) to the interval (-π, π].
+
+    π − ((π − θ) mod 2π). A Python number takes plain float arithmetic, whose ``%`` is the
+    same operation as ``numpy.mod`` (fmod, then the divisor's sign), so both paths give
+    the same bits.
+    """
+    if isinstance(angle, float | int):
+        return float(math.pi - (math.pi - angle) % TWO_PI)
     wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), TWO_PI)
     if np.ndim(wrapped) == 0:
         return float(wrapped)
@@ -31,6 +38,8 @@ def wrap_angle(angle):
 
 def angle_diff(a, b):
     """Signed smallest rotation from ``b`` to ``a`` (rad), in (-π, π]."""
+    if isinstance(a, float | int) and isinstance(b, float | int):
+        return float(math.pi - (math.pi - (a - b)) % TWO_PI)
     return wrap_angle(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))
 
 
@@ -55,11 +64,13 @@ def sector_of(angle, n_sectors: int):
 def fractional_sector(angle: float, n_sectors: int) -> float:
     """The direction ``angle`` (rad) as a fractional sector index in [0, K): θ / α mod K
     (the thesis's θ/α of eq. 4.20; sector k is centred on k·α)."""
-    return float(np.mod(angle / sector_width(n_sectors), n_sectors))
+    return float(angle / sector_width(n_sectors)) % n_sectors
 
 
 def sector_angle(k, n_sectors: int):
     """Direction (rad, in (-π, π]) of the centre of sector ``k``."""
+    if isinstance(k, float | int):
+        return wrap_angle(float(k) * sector_width(n_sectors))
     return wrap_angle(np.asarray(k, dtype=float) * sector_width(n_sectors))
 
 
@@ -71,6 +82,9 @@ def sector_delta(c1, c2, n_sectors: int):
     the expression the distance around the circle), which is what is used here.
     Sector indices may be fractional (θ/α in eq. 4.20). Scalars or arrays.
     """
+    if isinstance(c1, float | int) and isinstance(c2, float | int):
+        d = float(c1 - c2) % n_sectors
+        return min(d, n_sectors - d)
     d = np.asarray(c1, dtype=float) - np.asarray(c2, dtype=float)
     d = np.mod(d, n_sectors)
     out = np.minimum(d, n_sectors - d)

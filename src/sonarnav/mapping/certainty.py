@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,7 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
+from sonarnav.mapping.kernels import vote_reading
 from sonarnav.sensing.sonar import Beam
 from sonarnav.world.mapio import read_ros_map, write_ros_map
 
@@ -180,6 +182,38 @@ class CertaintyGrid:
     def update(self, reading) -> None:
         """Vote and de-vote the cells of one sonar reading (§3.1–3.2, module docstring), and
         mark the cells its beam covered (out to the return, or to maximum range) explored.
+
+        ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
+        rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.types.Reading`.
+        The compiled kernel ``mapping.kernels.vote_reading``, cell for cell the same as
+        :meth:`update_reference`.
+        """
+        r = float(reading.range_m)
+        cfg = self.config
+        if math.isnan(r):
+            limit = self.beam.max_range_m
+            vote_down = cfg.vote_down if cfg.devote_on_miss else 0
+        elif math.isfinite(r) and r >= 0:
+            limit = r + 0.5 * self.geometry.resolution
+            vote_down = cfg.vote_down
+        else:
+            raise ValueError(f"reading.range_m must be a range >= 0 m or nan (no "
+                             f"return), got {reading.range_m!r}")
+        heading = reading.heading
+        vote_reading(self.counts, self.explored, self.echoed, self._grid_params,
+                     reading.x, reading.y, math.cos(heading), math.sin(heading),
+                     self.beam._shape.tan_a, self.beam.max_half_width_m, limit, r,
+                     cfg.vote_up, vote_down, cfg.c_max)
+
+    @cached_property
+    def _grid_params(self) -> np.ndarray:
+        """``(origin_x, origin_y, resolution, width, height)`` for the kernel."""
+        g = self.geometry
+        return np.array([g.origin_x, g.origin_y, g.resolution, g.width, g.height],
+                        dtype=float)
+
+    def update_reference(self, reading) -> None:
+        """:meth:`update` in NumPy, formula by formula: the oracle of the compiled kernel.
 
         ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
         rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.types.Reading`.

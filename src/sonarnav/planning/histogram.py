@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -169,13 +170,16 @@ class ActiveWindow:
             raise ValueError(f"resolution must be > 0 m and r_obs >= 0 m, got "
                              f"{resolution!r} and {r_obs!r}")
         ox, oy = window_offsets(size)
+        d2_cells = ox * ox + oy * oy              # whole numbers: exact in float64
         distance_cells = np.hypot(ox, oy)                              # eq. 4.7
         distance_m = distance_cells * resolution
         direction = np.arctan2(oy, ox)                                 # eq. 4.12
         d_max = d_max_cells(size)
         a, b = magnitude_constants(d_max)
-        inside = (distance_cells > 0) & (distance_cells <= d_max)
-        factor = np.where(inside, a - b * distance_cells**2, 0.0)      # eq. 4.4
+        inside = (d2_cells > 0) & (d2_cells <= d_max**2)
+        # a − b·d² from the integer d² (not hypot²): every magnitude c²·(a − b·d²) is then
+        # a whole number, so histogram sums are exact in any summation order
+        factor = np.where(inside, a - b * d2_cells, 0.0)               # eq. 4.4
         alpha = sector_width(n_sectors)
         sector = sector_of(direction, n_sectors)
         gamma = enlargement_angle(distance_m, r_obs)                   # eq. 4.9
@@ -187,6 +191,20 @@ class ActiveWindow:
         return cls(size, n_sectors, float(resolution), float(r_obs), ox * resolution,
                    oy * resolution, distance_cells, distance_m, direction, factor, sector,
                    gamma, covered.astype(float))
+
+    @cached_property
+    def incidence_mask(self) -> np.ndarray:
+        """``incidence`` as booleans (the compiled polar view takes it so)."""
+        mask = self.incidence.astype(bool)
+        mask.setflags(write=False)
+        return mask
+
+    @cached_property
+    def all_free(self) -> np.ndarray:
+        """A binary histogram with every sector free: H^b before the first decision."""
+        free = np.zeros(self.n_sectors, dtype=bool)
+        free.setflags(write=False)
+        return free
 
     @property
     def radius_m(self) -> float:
@@ -288,7 +306,10 @@ def turn_limits(obstacle_dx: np.ndarray, obstacle_dy: np.ndarray, heading: float
         return math.pi, math.pi
     (rx, ry), (lx, ly) = turning_centres(heading, r_t)
     reach = (r_t + r_obs) ** 2
-    beta = np.arctan2(dy, dx)
+    # math.atan2 (the C library's), element by element: NumPy's vectorised arctan2 can
+    # differ from it in the last bit, and the compiled polar view uses the C library's
+    beta = np.array([math.atan2(b, a) for a, b in zip(dx.tolist(), dy.tolist(),
+                                                       strict=True)])
     ccw = np.atleast_1d(angle_diff(beta, heading))      # in (−π, π]; behind gives +π
     cw = np.atleast_1d(angle_diff(heading, beta))
     left = (ccw >= 0) & ((lx - dx) ** 2 + (ly - dy) ** 2 < reach)         # eq. 4.16
@@ -322,19 +343,25 @@ def openings(free: np.ndarray) -> list[tuple[int, int]]:
     A run crossing sector 0 is one opening (e.g. sectors 70, 71, 0, 1 of 72 give
     ``(70, 4)``). All free gives one opening ``(0, K)``; none free gives ``[]``.
     """
-    f = np.asarray(free, bool)
-    n = f.size
-    if f.all():
+    f = np.asarray(free, bool).tolist()
+    n = len(f)
+    if all(f):
         return [(0, n)]
-    if not f.any():
+    if not any(f):
         return []
-    first_blocked = int(np.argmin(f))
-    rolled = np.roll(f, -first_blocked)                 # rolled[0] is blocked
-    edges = np.diff(rolled.astype(int), append=int(rolled[0]))
-    starts = np.flatnonzero(edges == 1) + 1
-    ends = np.flatnonzero(edges == -1) + 1
-    return [(int((s + first_blocked) % n), int(e - s)) for s, e in zip(starts, ends,
-                                                                         strict=True)]
+    first_blocked = f.index(False)
+    runs: list[tuple[int, int]] = []
+    start, length = -1, 0
+    for step in range(1, n + 1):            # once round, ending on first_blocked
+        k = (first_blocked + step) % n
+        if f[k]:
+            if start < 0:
+                start, length = k, 0
+            length += 1
+        elif start >= 0:
+            runs.append((start, length))
+            start = -1
+    return runs
 
 
 def candidate_directions(free: np.ndarray, target_sector: float, s_max: int) -> list[float]:
@@ -353,7 +380,7 @@ def candidate_directions(free: np.ndarray, target_sector: float, s_max: int) -> 
     """
     f = np.asarray(free, bool)
     n = f.size
-    kt = float(np.mod(target_sector, n))
+    kt = float(target_sector) % n
     out: list[float] = []
     for start, length in openings(f):
         last = start + length - 1
@@ -361,12 +388,12 @@ def candidate_directions(free: np.ndarray, target_sector: float, s_max: int) -> 
             out.append(kt)
             continue
         if length < s_max:
-            out.append(float(np.mod(start + (length - 1) / 2, n)))
+            out.append((start + (length - 1) / 2) % n)
             continue
-        out.append(float(np.mod(start - 0.5 + s_max / 2, n)))   # c_r
-        out.append(float(np.mod(last + 0.5 - s_max / 2, n)))    # c_l
+        out.append((start - 0.5 + s_max / 2) % n)   # c_r
+        out.append((last + 0.5 - s_max / 2) % n)    # c_l
         # target inside [start − ½, last + ½] (the opening's angular extent), circularly
-        if np.mod(kt - (start - 0.5), n) <= length:
+        if (kt - (start - 0.5)) % n <= length:
             out.append(kt)
     unique: list[float] = []
     for c in out:

@@ -44,6 +44,7 @@ from sonarnav.planning.histogram_planner import (
     Plan,
     target_sector,
 )
+from sonarnav.planning.kernels import polar_view_kernel
 from sonarnav.planning.registry import register
 
 if TYPE_CHECKING:
@@ -84,7 +85,26 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     the thresholds ``tau``.
 
     ``previous_binary`` is the hysteresis state H^b_{n−1} of eq. 4.13 (None = all free).
+    Steps 1–4 run in the compiled ``planning.kernels.polar_view_kernel``; the result is
+    the same, bit for bit, as :func:`polar_view_reference`'s.
     """
+    p = config.planner
+    r_t = config.vehicle.turn_radius_m(speed)
+    previous = table.all_free if previous_binary is None else previous_binary
+    m, primary, binary, masked, left, right = polar_view_kernel(
+        grid.counts, grid._grid_params, pose.x, pose.y, pose.yaw, grid.threshold,
+        table.factor, table.incidence_mask, table.dx, table.dy, r_t,
+        (r_t + table.r_obs) ** 2, tau.low, tau.high, previous)
+    kt = target_sector(pose, goal, p.n_sectors)
+    candidates = tuple(candidate_directions(~masked, kt, p.s_max))
+    return PolarView(m, primary, binary, masked, left, right, r_t, kt, candidates)
+
+
+def polar_view_reference(grid, table: ActiveWindow, pose: Pose, goal, speed: float,
+                         config: Config, tau: Thresholds,
+                         previous_binary: np.ndarray | None) -> PolarView:
+    """:func:`polar_view` formula by formula with NumPy, one function per equation: the
+    oracle of the compiled kernel."""
     p = config.planner
     window = grid.window(pose.x, pose.y, p.window_cells)
     m = cell_magnitudes(window, grid.threshold, table)                   # eq. 4.4

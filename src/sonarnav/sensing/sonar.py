@@ -21,6 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from sonarnav.config import SonarConfig
+from sonarnav.sensing.kernels import nearest_echo2
 from sonarnav.world.surface import Surface
 
 _SLACK_M = 1e-9   # added to search radii so rounding never drops a square
@@ -60,6 +61,13 @@ class Beam:
     def _shape(self) -> _BeamShape:
         """Derived constants of the beam (computed once): see :class:`_BeamShape`."""
         return _BeamShape.of(self)
+
+    @cached_property
+    def _kernel_shape(self) -> tuple[np.ndarray, np.ndarray]:
+        """``_shape`` as the kernel takes it: ``(tan_a, cos_a, sin_a, half_w, shoulder,
+        cone, far, slack)`` and the stretches, float64 arrays."""
+        shape = self._shape
+        return np.array([*shape[:7], _SLACK_M]), np.array(shape.stretches)
 
     @classmethod
     def from_config(cls, config: SonarConfig) -> Beam:
@@ -156,6 +164,27 @@ class _BeamShape(NamedTuple):
 
 def nearest_echo(surface, x: float, y: float, heading: float, beam: Beam) -> float:
     """Distance (m) to the nearest point of an obstacle anywhere inside the beam (exact).
+
+    The compiled kernel ``sensing.kernels.nearest_echo2``, which gives the same bits as
+    the formula-by-formula :func:`nearest_echo_reference` (what this function computes
+    is described there).
+    """
+    squares = _as_surface(surface)
+    if squares.solid_at(x, y, TOUCH_M):
+        return 0.0
+    constants, stretches = beam._kernel_shape
+    b = squares.buckets
+    best2 = nearest_echo2(x, y, math.cos(heading), math.sin(heading), constants, stretches,
+                          squares.half, b.params, b.start, b.xs, b.ys)
+    far = beam.max_range_m
+    return math.sqrt(best2) if best2 <= far * far else math.inf
+
+
+def nearest_echo_reference(surface, x: float, y: float, heading: float,
+                           beam: Beam) -> float:
+    """Distance (m) to the nearest point of an obstacle anywhere inside the beam (exact):
+    the reference implementation (k-d tree queries and Python loops), the oracle of
+    :func:`nearest_echo`.
 
     Parameters
     ----------
@@ -270,7 +299,8 @@ def _edge_echo(pending: list[tuple[float, float, float]], half: float, c: float,
             if t < math.inf:
                 # along a cone edge the distance is t; along a straight edge from the
                 # shoulder it is hypot(shoulder + t, half_w)
-                r2 = t * t if offset == 0.0 else (offset + t) ** 2 + half_w * half_w
+                along = offset + t
+                r2 = t * t if offset == 0.0 else along * along + half_w * half_w
                 if r2 < best2:
                     best2 = r2
     return best2

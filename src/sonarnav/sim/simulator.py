@@ -15,7 +15,6 @@ bit. The planner is given the true pose (perfect localisation, as in the thesis)
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -126,7 +125,8 @@ class Simulator:
         moved = step_planar(before, self.command, dt, self.config.vehicle)
         altitude = step_altitude(before.altitude, self.measured_altitude, dt,
                                  self.config.vehicle, self.rng)
-        self.state = dataclasses.replace(moved, altitude=altitude)
+        self.state = VehicleState(moved.x, moved.y, moved.yaw, moved.speed, altitude,
+                                  moved.yaw_rate)
         self.tick += 1
         step_m = math.hypot(self.state.x - before.x, self.state.y - before.y)
         self.path_length_m += step_m

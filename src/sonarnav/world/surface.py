@@ -6,6 +6,7 @@ queries are built on."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
@@ -67,6 +68,11 @@ class Surface:
         """y of the centres (m) as a Python list (fast scalar loops)."""
         return self.centres[:, 1].tolist()
 
+    @cached_property
+    def buckets(self) -> Buckets:
+        """The centres sorted into square buckets, for the compiled kernels."""
+        return Buckets.of(self.centres)
+
     def solid_at(self, x: float, y: float, tolerance: float = 0.0) -> bool:
         """True if the point (m) lies outside the map or in an occupied cell.
 
@@ -97,6 +103,57 @@ class Surface:
         steps_y = [0] + [d for d, close in ((-1, fy - iy < near), (1, iy + 1 - fy < near))
                          if close and 0 <= iy + d < height]
         return any(occupied[iy + dy, ix + dx] for dy in steps_y for dx in steps_x)
+
+
+BUCKET_M = 0.5   # side of a bucket of ``Buckets`` (m): a few cells of the truth grid
+
+
+@dataclass(frozen=True, eq=False)
+class Buckets:
+    """Points sorted into a uniform grid of square buckets: the spatial index the compiled
+    kernels walk (a k-d tree cannot be used from them).
+
+    Bucket ``(bx, by)`` holds the points with ``floor((x − x0) / size) = bx`` and
+    ``floor((y − y0) / size) = by``; its points are ``xs[start[b]:start[b + 1]]`` (and
+    ``ys``) with ``b = by·nx + bx``. Every point of a box ``[xa, xb] × [ya, yb]`` lies in
+    the buckets ``floor((xa − x0) / size) … floor((xb − x0) / size)`` (and likewise in
+    y): rounding is monotone, so no point is ever missed.
+    """
+
+    x0: float
+    y0: float
+    size: float
+    nx: int
+    ny: int
+    start: np.ndarray   # int64 (nx·ny + 1,)
+    xs: np.ndarray      # float64, the points' x (m), bucket by bucket
+    ys: np.ndarray      # float64, the points' y (m)
+
+    @cached_property
+    def params(self) -> np.ndarray:
+        """``(x0, y0, size, nx, ny)`` as one float64 array, as the kernels take them."""
+        return np.array([self.x0, self.y0, self.size, self.nx, self.ny], dtype=float)
+
+    @classmethod
+    def of(cls, points: np.ndarray, size: float = BUCKET_M) -> Buckets:
+        """Buckets of side ``size`` (m) over the ``(N, 2)`` points (m)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
+        if len(points) == 0:
+            empty = np.empty(0)
+            return cls(0.0, 0.0, size, 1, 1, np.zeros(2, dtype=np.int64), empty, empty)
+        x0, y0 = float(points[:, 0].min()), float(points[:, 1].min())
+        bx = np.floor((points[:, 0] - x0) / size).astype(np.int64)
+        by = np.floor((points[:, 1] - y0) / size).astype(np.int64)
+        nx, ny = int(bx.max()) + 1, int(by.max()) + 1
+        key = by * nx + bx
+        order = np.argsort(key, kind="stable")
+        start = np.zeros(nx * ny + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=nx * ny), out=start[1:])
+        xs = np.ascontiguousarray(points[order, 0])
+        ys = np.ascontiguousarray(points[order, 1])
+        for array in (start, xs, ys):
+            array.setflags(write=False)
+        return cls(x0, y0, float(size), nx, ny, start, xs, ys)
 
 
 def segment_square_distance(ax: float, ay: float, bx: float, by: float, cx, cy,

@@ -42,6 +42,7 @@ import numpy as np
 from scipy import ndimage
 
 from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.world.kernels import point_clearance
 from sonarnav.world.surface import Surface, segment_square_distance
 
 KINDS = ("scenario", "course", "demo", "map")
@@ -209,35 +210,22 @@ class World:
         return dist
 
     def _clearance_at(self, x: float, y: float) -> float:
-        """``clearance`` of one point (m), in plain Python floats."""
+        """``clearance`` of one point (m): the compiled kernel over the surface's buckets,
+        with the same search reach as the reference ``_clearance_many``."""
+        occupied, near_x, near_y, half, grid, buckets, start, xs, ys = self._point_tables
+        return point_clearance(x, y, grid, occupied, near_x, near_y, half, buckets, start,
+                               xs, ys)
+
+    @cached_property
+    def _point_tables(self) -> tuple:
+        """The arrays and constants ``point_clearance`` takes, gathered once."""
         surface = self.surface
-        if surface._grid is None:   # never: a world's surface has the world's grid
-            raise RuntimeError("World.surface has no grid")
-        x_min, x_max, y_min, y_max, res, width, height = surface._grid
-        if not (x_min <= x < x_max and y_min <= y < y_max):
-            return 0.0
-        ix = min(int((x - x_min) / res), width - 1)
-        iy = min(int((y - y_min) / res), height - 1)
-        if self.occupied[iy, ix]:
-            return 0.0
-        half = surface.half
+        g = self.geometry
         _, near_x, near_y = self._centre_nearest
-        # a solid point of the centre's nearest square bounds the clearance from above
-        reach = (math.hypot(x - float(near_x[iy, ix]), y - float(near_y[iy, ix]))
-                 + half * math.sqrt(2.0) + _SLACK_M)
-        xs, ys = surface.xs, surface.ys
-        best = math.inf
-        for i in surface.tree.query_ball_point((x, y), reach, return_sorted=False):
-            dx = abs(x - xs[i]) - half
-            dy = abs(y - ys[i]) - half
-            if dx < 0.0:
-                dx = 0.0
-            if dy < 0.0:
-                dy = 0.0
-            d2 = dx * dx + dy * dy
-            if d2 < best:
-                best = d2
-        return math.sqrt(best)
+        b = surface.buckets
+        grid = np.array([*g.extent, g.resolution, g.width, g.height, _SLACK_M])
+        return (self.occupied, near_x, near_y, surface.half, grid, b.params, b.start, b.xs,
+                b.ys)
 
     def _clearance_many(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """``clearance`` of flat arrays of points (m)."""

@@ -1,0 +1,57 @@
+"""Compiled kernel of the certainty grid (``sonarnav.jit``): one reading's votes and
+de-votes, cell by cell; the reference is ``CertaintyGrid.update_reference``."""
+
+from __future__ import annotations
+
+import math
+
+from sonarnav.jit import kernel
+
+
+@kernel
+def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s: float,
+                 tan_a: float, half_w: float, limit: float, r: float, vote_up: int,
+                 vote_down: int, c_max: int) -> None:
+    """Apply one reading in place (``CertaintyGrid.update``, §3.1–3.2).
+
+    ``grid`` = (origin_x, origin_y, resolution, width, height); the sensor at ``(x, y)``
+    (m) looks along ``(c, s)``; the beam (``tan_a``, full-width half ``half_w`` m) is cut
+    at ``limit`` (m). A return at ``r`` (m) votes ``vote_up`` on the arc
+    ``rho >= r − h/2`` and de-votes ``vote_down`` in front of it; ``r`` = nan (no return)
+    de-votes every beam cell by ``vote_down`` (0: marks them explored only). Counts are
+    clamped to ``[0, c_max]``. The cells, their centres and the beam test are those of
+    ``CertaintyGrid._beam_block`` and ``Beam.contains``, in the same arithmetic.
+    """
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    x_lo = x + min(0.0, limit * c) - half_w * abs(s)
+    x_hi = x + max(0.0, limit * c) + half_w * abs(s)
+    y_lo = y + min(0.0, limit * s) - half_w * abs(c)
+    y_hi = y + max(0.0, limit * s) + half_w * abs(c)
+    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
+    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
+    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
+    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
+    hit = not math.isnan(r)
+    arc_from = r - 0.5 * res
+    for iy in range(iy0, iy1 + 1):
+        dy = oy + (iy + 0.5) * res - y
+        for ix in range(ix0, ix1 + 1):
+            dx = ox + (ix + 0.5) * res - x
+            forward = dx * c + dy * s
+            if not forward > 0:
+                continue
+            lateral = dy * c - dx * s
+            if not abs(lateral) <= min(forward * tan_a, half_w):
+                continue
+            rho = math.hypot(dx, dy)
+            if not rho <= limit:
+                continue
+            explored[iy, ix] = True
+            if hit and rho >= arc_from:
+                echoed[iy, ix] = True
+                delta = vote_up
+            else:
+                delta = -vote_down
+            value = counts[iy, ix] + delta
+            counts[iy, ix] = min(max(value, 0), c_max)
