@@ -25,14 +25,17 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.csgraph import dijkstra
 
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.jit import kernel
 from sonarnav.world import World
 
 TASK_COLUMNS = ("world", "start_x", "start_y", "start_yaw", "goal_x", "goal_y")
@@ -91,6 +94,9 @@ def _shifted(mask: np.ndarray, dx: int, dy: int) -> np.ndarray:
     return out
 
 
+CLEARANCE_CAP_M = 2.0   # FreeSpace.clearance is exact below this distance (m)
+
+
 class FreeSpace:
     """Where the vehicle disc fits on the truth map, as a 16-connected grid graph.
 
@@ -98,7 +104,10 @@ class FreeSpace:
     occupancy inflated by the vehicle radius). Cells connect to their 8 neighbours and to
     the 8 knight-move cells (the latter only when both cells the move crosses are free),
     so grid path lengths exceed the true shortest path by at most ~3 % (16-connected
-    grid), plus up to one cell at each end.
+    grid), plus up to one cell at each end. A knight move's cells are also joined through
+    the two cells it crosses, so the connected components are those of the 8-neighbour
+    grid (``scipy.ndimage.label``); the graph itself is built only when a shortest path
+    is asked for.
 
     Parameters
     ----------
@@ -108,6 +117,10 @@ class FreeSpace:
         Vehicle radius r_quadrotor (m).
     resolution_m : float, optional
         Cell side (m); default ``max(world resolution, 0.1 m)`` to keep searches cheap.
+    cap_m : float
+        ``clearance`` is exact below this distance (m) and ``cap_m`` above it (far from
+        obstacles the exact value costs more and no test needs it); at least
+        ``radius_m``.
 
     Attributes
     ----------
@@ -116,29 +129,31 @@ class FreeSpace:
     xc, yc : ndarray, shape (H·W,)
         Cell centres (m), flat in ``iy * W + ix`` order.
     clearance : ndarray, shape (H, W)
-        Truth clearance (m) at each cell centre.
+        ``min(truth clearance, cap_m)`` (m) at each cell centre.
     free : ndarray of bool, shape (H, W)
         ``clearance > radius_m``.
-    graph : scipy.sparse.csr_matrix, shape (H·W, H·W)
-        Edge lengths (m) between free cells.
     component : ndarray of int, shape (H·W,)
-        Connected-component label of each cell.
+        Connected-component label of each free cell (0 for cells that are not free).
     """
 
-    def __init__(self, world: World, radius_m: float, resolution_m: float | None = None):
+    def __init__(self, world: World, radius_m: float, resolution_m: float | None = None,
+                 cap_m: float = CLEARANCE_CAP_M):
         res = resolution_m or max(world.geometry.resolution, 0.1)
         self.radius_m = float(radius_m)
+        self.cap_m = max(float(cap_m), self.radius_m)
         self.geometry = GridGeometry.covering(*world.bounds, res)
         h, w = self.geometry.shape
-        iy, ix = np.mgrid[0:h, 0:w]
-        self.xc, self.yc = self.geometry.cell_to_world(ix.ravel(), iy.ravel())
-        self.clearance = np.asarray(world.clearance(self.xc, self.yc),
+        iy, ix = np.divmod(np.arange(h * w), w)
+        self.xc, self.yc = self.geometry.cell_to_world(ix, iy)
+        self.clearance = np.asarray(world.clearance_below(self.xc, self.yc, self.cap_m),
                                     dtype=float).reshape(h, w)
         self.free = self.clearance > self.radius_m
-        self.graph = self._graph()
-        _, self.component = connected_components(self.graph, directed=False)
+        labels, _ = ndimage.label(self.free, structure=np.ones((3, 3), dtype=bool))
+        self.component = labels.ravel()
 
-    def _graph(self) -> csr_matrix:
+    @cached_property
+    def graph(self) -> csr_matrix:
+        """Edge lengths (m) between free cells, shape (H·W, H·W) (built on first use)."""
         free, (h, w), res = self.free, self.geometry.shape, self.geometry.resolution
         index = np.arange(h * w).reshape(h, w)
         rows, cols, weights = [], [], []
@@ -186,6 +201,22 @@ class FreeSpace:
 
 # --------------------------------------------------------------------------- sampling
 
+@kernel
+def goal_choices(component, xc, yc, s: int, separation: float):
+    """Indices ``i`` (ascending) with ``component[i] == component[s]`` and
+    ``hypot(xc[i] − xc[s], yc[i] − yc[s]) >= separation`` (m): the goals a start ``s`` may
+    take, in one pass over the candidates (what the NumPy expression of the same test
+    gives, without its full-size temporaries)."""
+    out = np.empty(component.size, dtype=np.int64)
+    n = 0
+    for i in range(component.size):
+        if (component[i] == component[s]
+                and math.hypot(xc[i] - xc[s], yc[i] - yc[s]) >= separation):
+            out[n] = i
+            n += 1
+    return out[:n]
+
+
 def sample_tasks(world: World, n: int, rng: np.random.Generator, config: Config, *,
                  source: str | None = None, margin_m: float = 0.5,
                  min_separation_m: float | None = None, free: FreeSpace | None = None,
@@ -216,11 +247,17 @@ def sample_tasks(world: World, n: int, rng: np.random.Generator, config: Config,
     if n < 1:
         raise TaskError(f"number of tasks must be >= 1, got {n!r}")
     source = source or world.name
-    free = free or FreeSpace(world, config.vehicle.radius_m)
     r_obs = config.vehicle.radius_m + config.planner.r_buffer_m
+    needed = r_obs + margin_m
+    free = free or FreeSpace(world, config.vehicle.radius_m,
+                             cap_m=max(CLEARANCE_CAP_M, needed))
+    if free.cap_m < needed:
+        raise TaskError(f"sample_tasks: the free space given is exact only below "
+                        f"{free.cap_m:g} m of clearance; these tasks need {needed:g} m "
+                        f"(build it with FreeSpace(..., cap_m={needed:g}))")
     separation = (0.5 * min(world.size_m) if min_separation_m is None
                   else float(min_separation_m))
-    candidates = np.flatnonzero(free.clearance.ravel() >= r_obs + margin_m)
+    candidates = np.flatnonzero(free.clearance.ravel() >= needed)
     if candidates.size < 2:
         raise TaskError(f"world {world.name!r} has no free space with clearance >= "
                         f"{r_obs + margin_m:.2f} m for random tasks")
@@ -230,9 +267,9 @@ def sample_tasks(world: World, n: int, rng: np.random.Generator, config: Config,
     for i in range(n):
         for _ in range(max_attempts):
             s = int(rng.integers(candidates.size))
-            ok = (comp == comp[s]) & (np.hypot(xc - xc[s], yc - yc[s]) >= separation)
-            if ok.any():
-                g = int(rng.choice(np.flatnonzero(ok)))
+            ok = goal_choices(comp, xc, yc, s, separation)
+            if ok.size:
+                g = int(rng.choice(ok))
                 yaw = math.radians(round(float(rng.uniform(-180.0, 180.0)), 1))
                 tasks.append(Task(source, Pose(round(xc[s], 3), round(yc[s], 3), yaw),
                                   (round(float(xc[g]), 3), round(float(yc[g]), 3)),

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from sonarnav.jit import kernel
 
 
@@ -48,11 +50,12 @@ def nearest_square_distance(x: float, y: float, reach: float, half: float, x0: f
 
 
 @kernel
-def point_clearance(x: float, y: float, grid, occupied, near_x, near_y, half: float,
-                    buckets, start, xs, ys) -> float:
+def point_clearance(x: float, y: float, grid, occupied, half: float, buckets, bound, start,
+                    xs, ys) -> float:
     """``World.clearance`` of one point (m), whole: 0 outside the map and in occupied cells,
-    else ``nearest_square_distance`` within the reach ``|p − q| + half·√2 + slack``, ``q``
-    the nearest solid point of the cell's centre.
+    else ``nearest_square_distance`` within the reach ``bound + half·√2`` of the point's
+    bucket (``Buckets.bound`` caps the distance to the nearest square's centre, and the
+    nearest square's centre lies within half·√2 of the nearest square).
 
     ``grid`` = (x_min, x_max, y_min, y_max, resolution, width, height, slack) and
     ``buckets`` = (x0, y0, size, nx, ny), float64 arrays.
@@ -64,6 +67,93 @@ def point_clearance(x: float, y: float, grid, occupied, near_x, near_y, half: fl
     iy = min(int((y - y_min) / res), int(grid[6]) - 1)
     if occupied[iy, ix]:
         return 0.0
-    reach = math.hypot(x - near_x[iy, ix], y - near_y[iy, ix]) + half * math.sqrt(2.0) + grid[7]
-    return nearest_square_distance(x, y, reach, half, buckets[0], buckets[1], buckets[2],
-                                   int(buckets[3]), int(buckets[4]), start, xs, ys)
+    size, nx, ny = buckets[2], int(buckets[3]), int(buckets[4])
+    bx = min(max(math.floor((x - buckets[0]) / size), 0), nx - 1)
+    by = min(max(math.floor((y - buckets[1]) / size), 0), ny - 1)
+    reach = bound[by, bx] + half * math.sqrt(2.0) + grid[7]
+    return nearest_square_distance(x, y, reach, half, buckets[0], buckets[1], size, nx, ny,
+                                   start, xs, ys)
+
+
+@kernel
+def many_clearance(px, py, cap: float, grid, occupied, half: float, buckets, bound, start,
+                   xs, ys):
+    """``min(point_clearance, cap)`` (m) of every point of the flat arrays ``px``, ``py``.
+
+    With a finite ``cap`` (m) only the squares within ``cap + half·√2`` are searched, and
+    none where the buckets show that every square is farther than ``cap``: exact below
+    the cap, ``cap`` above it (what a threshold test at a distance below the cap needs);
+    ``math.inf`` gives the exact clearance everywhere.
+    """
+    out = np.empty(px.size)
+    size, nx, ny = buckets[2], int(buckets[3]), int(buckets[4])
+    diag = half * math.sqrt(2.0)
+    for k in range(px.size):
+        x, y = px[k], py[k]
+        if cap < math.inf:
+            bx = min(max(math.floor((x - buckets[0]) / size), 0), nx - 1)
+            by = min(max(math.floor((y - buckets[1]) / size), 0), ny - 1)
+            # bound = (D + √2)·size; every square centre is >= (D − √2)·size away
+            if bound[by, bx] - 2.0 * math.sqrt(2.0) * size - diag >= cap:
+                out[k] = cap
+                continue
+        out[k] = min(point_clearance(x, y, grid, occupied, half, buckets, bound, start,
+                                     xs, ys), cap)
+    return out
+
+
+@kernel
+def segment_square_distance1(ax: float, ay: float, bx: float, by: float, cx: float,
+                             cy: float, half: float) -> float:
+    """``surface.segment_square_distance`` for one square, in the same arithmetic: 0 where
+    the segment a → b (m) meets the closed square of half side ``half`` centred ``(cx, cy)``
+    (Liang–Barsky), else the least of the ends' distances to the square and the corners'
+    distances to the segment."""
+    vx, vy = bx - ax, by - ay
+    t_lo, t_hi = 0.0, 1.0
+    if vx != 0.0:
+        ta = (cx - half - ax) / vx
+        tb = (cx + half - ax) / vx
+        t_lo = max(t_lo, min(ta, tb))
+        t_hi = min(t_hi, max(ta, tb))
+    elif abs(ax - cx) > half:
+        t_hi = -1.0
+    if vy != 0.0:
+        ta = (cy - half - ay) / vy
+        tb = (cy + half - ay) / vy
+        t_lo = max(t_lo, min(ta, tb))
+        t_hi = min(t_hi, max(ta, tb))
+    elif abs(ay - cy) > half:
+        t_hi = -1.0
+    if t_lo <= t_hi:
+        return 0.0
+    dist = min(math.hypot(max(abs(ax - cx) - half, 0.0), max(abs(ay - cy) - half, 0.0)),
+               math.hypot(max(abs(bx - cx) - half, 0.0), max(abs(by - cy) - half, 0.0)))
+    vv = vx * vx + vy * vy
+    for sx in (-half, half):
+        for sy in (-half, half):
+            qx = cx + sx - ax
+            qy = cy + sy - ay
+            t = min(max((qx * vx + qy * vy) / vv, 0.0), 1.0) if vv > 0 else 0.0
+            dist = min(dist, math.hypot(qx - t * vx, qy - t * vy))
+    return dist
+
+
+@kernel
+def segment_touches(ax: float, ay: float, bx: float, by: float, radius: float,
+                    reach: float, half: float, buckets, start, xs, ys) -> bool:
+    """True if a disc of ``radius`` (m) swept along a → b touches one of the bucketed
+    squares whose centres lie within ``reach`` (m) of the segment's midpoint (and possibly
+    a few more): a distance below ``radius``, or 0 (``World.collides``)."""
+    mx, my = 0.5 * (ax + bx), 0.5 * (ay + by)
+    nx, ny = int(buckets[3]), int(buckets[4])
+    bx0, bx1 = bucket_range(mx - reach, mx + reach, buckets[0], buckets[2], nx)
+    by0, by1 = bucket_range(my - reach, my + reach, buckets[1], buckets[2], ny)
+    for row in range(by0, by1 + 1):
+        for col in range(bx0, bx1 + 1):
+            b = row * nx + col
+            for i in range(start[b], start[b + 1]):
+                dist = segment_square_distance1(ax, ay, bx, by, xs[i], ys[i], half)
+                if dist < radius or dist <= 0.0:
+                    return True
+    return False

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from sonarnav.geometry import GridGeometry
@@ -111,7 +112,8 @@ BUCKET_M = 0.5   # side of a bucket of ``Buckets`` (m): a few cells of the truth
 @dataclass(frozen=True, eq=False)
 class Buckets:
     """Points sorted into a uniform grid of square buckets: the spatial index the compiled
-    kernels walk (a k-d tree cannot be used from them).
+    kernels walk (a k-d tree cannot be used from them), with ``bound[by, bx]``, an upper
+    bound (m) on the distance from any point of a bucket to the nearest point.
 
     Bucket ``(bx, by)`` holds the points with ``floor((x − x0) / size) = bx`` and
     ``floor((y − y0) / size) = by``; its points are ``xs[start[b]:start[b + 1]]`` (and
@@ -128,6 +130,7 @@ class Buckets:
     start: np.ndarray   # int64 (nx·ny + 1,)
     xs: np.ndarray      # float64, the points' x (m), bucket by bucket
     ys: np.ndarray      # float64, the points' y (m)
+    bound: np.ndarray   # float64 (ny, nx): see ``of``
 
     @cached_property
     def params(self) -> np.ndarray:
@@ -140,7 +143,8 @@ class Buckets:
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         if len(points) == 0:
             empty = np.empty(0)
-            return cls(0.0, 0.0, size, 1, 1, np.zeros(2, dtype=np.int64), empty, empty)
+            return cls(0.0, 0.0, size, 1, 1, np.zeros(2, dtype=np.int64), empty, empty,
+                       np.full((1, 1), np.inf))
         x0, y0 = float(points[:, 0].min()), float(points[:, 1].min())
         bx = np.floor((points[:, 0] - x0) / size).astype(np.int64)
         by = np.floor((points[:, 1] - y0) / size).astype(np.int64)
@@ -151,9 +155,15 @@ class Buckets:
         np.cumsum(np.bincount(key, minlength=nx * ny), out=start[1:])
         xs = np.ascontiguousarray(points[order, 0])
         ys = np.ascontiguousarray(points[order, 1])
-        for array in (start, xs, ys):
+        # A point in bucket b lies within size·√2/2 of b's centre, the nearest non-empty
+        # bucket's centre lies D·size from it (D from a distance transform over buckets),
+        # and its points within size·√2/2 of that: bound = (D + √2)·size (m) caps the
+        # distance from anywhere in b to the nearest point.
+        empty = (np.diff(start) == 0).reshape(ny, nx)
+        bound = (ndimage.distance_transform_edt(empty) + math.sqrt(2.0)) * size
+        for array in (start, xs, ys, bound):
             array.setflags(write=False)
-        return cls(x0, y0, float(size), nx, ny, start, xs, ys)
+        return cls(x0, y0, float(size), nx, ny, start, xs, ys, bound)
 
 
 def segment_square_distance(ax: float, ay: float, bx: float, by: float, cx, cy,

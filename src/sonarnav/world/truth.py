@@ -42,7 +42,7 @@ import numpy as np
 from scipy import ndimage
 
 from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.world.kernels import point_clearance
+from sonarnav.world.kernels import many_clearance, point_clearance, segment_touches
 from sonarnav.world.surface import Surface, segment_square_distance
 
 KINDS = ("scenario", "course", "demo", "map")
@@ -202,33 +202,37 @@ class World:
             upper or right edge of the map counts as outside, ``contains_point``).
         """
         if isinstance(x, float | int) and isinstance(y, float | int):
-            return self._clearance_at(float(x), float(y))
+            return point_clearance(float(x), float(y), *self._point_tables)
+        return self.clearance_below(x, y, math.inf)
+
+    def clearance_below(self, x, y, cap_m: float):
+        """``min(clearance, cap_m)`` (m) of the point(s): exact where the clearance is below
+        ``cap_m``, ``cap_m`` elsewhere; cheaper than ``clearance`` far from obstacles, and
+        all a threshold test at a distance below ``cap_m`` needs."""
         xs, ys = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        dist = self._clearance_many(xs.ravel(), ys.ravel()).reshape(xs.shape)
+        dist = many_clearance(np.ascontiguousarray(xs.ravel()),
+                              np.ascontiguousarray(ys.ravel()), float(cap_m),
+                              *self._point_tables).reshape(xs.shape)
         if dist.ndim == 0:
             return float(dist)
         return dist
 
-    def _clearance_at(self, x: float, y: float) -> float:
-        """``clearance`` of one point (m): the compiled kernel over the surface's buckets,
-        with the same search reach as the reference ``_clearance_many``."""
-        occupied, near_x, near_y, half, grid, buckets, start, xs, ys = self._point_tables
-        return point_clearance(x, y, grid, occupied, near_x, near_y, half, buckets, start,
-                               xs, ys)
-
     @cached_property
     def _point_tables(self) -> tuple:
-        """The arrays and constants ``point_clearance`` takes, gathered once."""
+        """The arrays and constants the clearance kernels take after the point, gathered
+        once: ``(grid, occupied, half, buckets, bound, start, xs, ys)``."""
         surface = self.surface
         g = self.geometry
-        _, near_x, near_y = self._centre_nearest
         b = surface.buckets
         grid = np.array([*g.extent, g.resolution, g.width, g.height, _SLACK_M])
-        return (self.occupied, near_x, near_y, surface.half, grid, b.params, b.start, b.xs,
-                b.ys)
+        return (grid, self.occupied, surface.half, b.params, b.bound, b.start, b.xs, b.ys)
 
-    def _clearance_many(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-        """``clearance`` of flat arrays of points (m)."""
+    def clearance_reference(self, x, y) -> np.ndarray:
+        """:meth:`clearance` of the points (m; flattened) with a k-d tree query and NumPy,
+        the search reach from the nearest solid point of each cell centre (the distance
+        transform behind ``clearance_field``): the oracle of the compiled kernels."""
+        xs = np.asarray(x, dtype=float).ravel()
+        ys = np.asarray(y, dtype=float).ravel()
         g = self.geometry
         out = np.zeros(xs.shape)
         where = np.flatnonzero(g.contains_point(xs, ys))
@@ -278,6 +282,18 @@ class World:
             return True
         # Both ends are free, so the segment's nearest solid point (or its first contact)
         # lies on a surface square whose centre is within radius + res/√2 of the segment.
+        reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
+        b = surface.buckets
+        return segment_touches(x0, y0, x1, y1, radius, reach + _SLACK_M, surface.half,
+                               b.params, b.start, b.xs, b.ys)
+
+    def collides_reference(self, p0, p1, radius: float) -> bool:
+        """:meth:`collides` with a k-d tree query and NumPy (the oracle of the kernel)."""
+        x0, y0 = point_xy(p0)
+        x1, y1 = point_xy(p1)
+        surface = self.surface
+        if surface.solid_at(x0, y0) or surface.solid_at(x1, y1):
+            return True
         reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
         index = surface.tree.query_ball_point((0.5 * (x0 + x1), 0.5 * (y0 + y1)),
                                               reach + _SLACK_M, return_sorted=False)
