@@ -7,16 +7,9 @@ import math
 
 import numpy as np
 
-from sonarnav.jit import kernel
+from sonarnav.jit import TWO_PI, angle_diff, kernel
 
-TWO_PI = 2.0 * math.pi
 MASK_EPS = 1e-9   # tolerance (rad) of the turn limits in the masked histogram (4.18)
-
-
-@kernel
-def angle_diff(a: float, b: float) -> float:
-    """``geometry.angle_diff`` for floats: π − ((π − (a − b)) mod 2π), in (−π, π]."""
-    return math.pi - (math.pi - (a - b)) % TWO_PI
 
 
 @kernel
@@ -90,3 +83,61 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
                      or (cw >= 0 and cw <= right_span + MASK_EPS))
         masked[k] = binary[k] or not reachable                          # eq. 4.18
     return magnitudes, primary, binary, masked, left_span, right_span
+
+
+@kernel
+def candidate_sectors(free, target_sector: float, s_max: int):
+    """``histogram.candidate_directions`` compiled: the candidate directions (float
+    sectors, in [0, K)) of the openings of ``free`` (bool (K,)), in the same order and
+    arithmetic, duplicates within 1e-9 sector dropped."""
+    n = free.size
+    kt = target_sector % n
+    out = np.empty(3 * n + 1)
+    count = 0
+    n_free = 0
+    first_blocked = -1
+    for k in range(n):
+        if free[k]:
+            n_free += 1
+        elif first_blocked < 0:
+            first_blocked = k
+    if n_free == n:
+        out[0] = kt
+        count = 1
+    elif n_free > 0:
+        start, length = -1, 0
+        for step in range(1, n + 1):        # once round, ending on first_blocked
+            k = (first_blocked + step) % n
+            if free[k]:
+                if start < 0:
+                    start, length = k, 0
+                length += 1
+                continue
+            if start < 0:
+                continue
+            last = start + length - 1
+            if length < s_max:
+                out[count] = (start + (length - 1) / 2) % n
+                count += 1
+            else:
+                out[count] = (start - 0.5 + s_max / 2) % n          # c_r
+                out[count + 1] = (last + 0.5 - s_max / 2) % n       # c_l
+                count += 2
+                if (kt - (start - 0.5)) % n <= length:
+                    out[count] = kt
+                    count += 1
+            start = -1
+    unique = np.empty(count)
+    kept = 0
+    for a in range(count):
+        c = out[a]
+        fresh = True
+        for b in range(kept):
+            d = (c - unique[b]) % n
+            if min(d, n - d) <= 1e-9:
+                fresh = False
+                break
+        if fresh:
+            unique[kept] = c
+            kept += 1
+    return unique[:kept]

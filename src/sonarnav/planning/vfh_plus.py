@@ -44,7 +44,7 @@ from sonarnav.planning.histogram_planner import (
     Plan,
     target_sector,
 )
-from sonarnav.planning.kernels import polar_view_kernel
+from sonarnav.planning.kernels import candidate_sectors, polar_view_kernel
 from sonarnav.planning.registry import register
 
 if TYPE_CHECKING:
@@ -96,7 +96,7 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
         table.factor, table.incidence_mask, table.dx, table.dy, r_t,
         (r_t + table.r_obs) ** 2, tau.low, tau.high, previous)
     kt = target_sector(pose, goal, p.n_sectors)
-    candidates = tuple(candidate_directions(~masked, kt, p.s_max))
+    candidates = tuple(candidate_sectors(~masked, kt, p.s_max).tolist())
     return PolarView(m, primary, binary, masked, left, right, r_t, kt, candidates)
 
 

@@ -15,7 +15,9 @@ import math
 import numpy as np
 
 from sonarnav.config import VehicleConfig
-from sonarnav.geometry import angle_diff, wrap_angle
+from sonarnav.geometry import angle_diff as angle_diff_py
+from sonarnav.geometry import wrap_angle
+from sonarnav.jit import TWO_PI, angle_diff, kernel
 from sonarnav.types import Command, VehicleState
 
 
@@ -29,8 +31,40 @@ def step_planar(state: VehicleState, command: Command, dt: float,
     dv/dt and across-track v·ω — stays within a_max: |ω| ≤ a_max / v, and the speed
     moves towards ``clip(command.speed, 0, v_max)`` by at most √(a_max² − (v·ω)²)·dt.
     The position advances along the mean yaw of the step at the mean speed of the step.
+    Compiled (``planar_step``); the same bits as :func:`step_planar_reference`.
     """
-    e = angle_diff(command.heading, state.yaw)
+    x, y, yaw, speed, w = planar_step(
+        state.x, state.y, state.yaw, state.speed, state.yaw_rate, float(command.heading),
+        float(command.speed), dt, config.max_yaw_rate, config.max_yaw_accel,
+        config.max_accel_mps2, config.max_speed_mps)
+    return VehicleState(x=x, y=y, yaw=yaw, speed=speed, altitude=state.altitude, yaw_rate=w)
+
+
+@kernel
+def planar_step(x: float, y: float, yaw: float, speed: float, yaw_rate: float,
+                heading: float, speed_command: float, dt: float, max_yaw_rate: float,
+                alpha: float, a_max: float, v_max: float) -> tuple[float, float, float,
+                                                                   float, float]:
+    """:func:`step_planar` on plain floats: the new ``(x, y, yaw, speed, yaw_rate)``."""
+    e = angle_diff(heading, yaw)
+    w_goal = math.copysign(min(max_yaw_rate, math.sqrt(2.0 * alpha * abs(e)), abs(e) / dt), e)
+    w = yaw_rate + min(max(w_goal - yaw_rate, -alpha * dt), alpha * dt)
+    if abs(w) * speed > a_max:
+        w = math.copysign(a_max / speed, w)
+    new_yaw = math.pi - (math.pi - (yaw + w * dt)) % TWO_PI
+    along = math.sqrt(max(a_max * a_max - (speed * w) * (speed * w), 0.0))
+    target_speed = min(max(speed_command, 0.0), v_max)
+    new_speed = speed + min(max(target_speed - speed, -along * dt), along * dt)
+    mean_yaw = yaw + 0.5 * angle_diff(new_yaw, yaw)
+    distance = 0.5 * (speed + new_speed) * dt
+    return (x + distance * math.cos(mean_yaw), y + distance * math.sin(mean_yaw), new_yaw,
+            new_speed, w)
+
+
+def step_planar_reference(state: VehicleState, command: Command, dt: float,
+                          config: VehicleConfig) -> VehicleState:
+    """:func:`step_planar` in plain Python, line by line: the oracle of ``planar_step``."""
+    e = angle_diff_py(command.heading, state.yaw)
     alpha, a_max = config.max_yaw_accel, config.max_accel_mps2
     w_goal = math.copysign(min(config.max_yaw_rate, math.sqrt(2.0 * alpha * abs(e)),
                                abs(e) / dt), e)
@@ -41,7 +75,7 @@ def step_planar(state: VehicleState, command: Command, dt: float,
     along = math.sqrt(max(a_max**2 - (state.speed * w) ** 2, 0.0))
     target_speed = min(max(command.speed, 0.0), config.max_speed_mps)
     speed = state.speed + min(max(target_speed - state.speed, -along * dt), along * dt)
-    mean_yaw = state.yaw + 0.5 * angle_diff(yaw, state.yaw)
+    mean_yaw = state.yaw + 0.5 * angle_diff_py(yaw, state.yaw)
     distance = 0.5 * (state.speed + speed) * dt
     return VehicleState(
         x=state.x + distance * math.cos(mean_yaw),

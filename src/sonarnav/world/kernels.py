@@ -50,13 +50,16 @@ def nearest_square_distance(x: float, y: float, reach: float, half: float, x0: f
 
 
 @kernel
-def point_clearance(x: float, y: float, grid, occupied, half: float, buckets, bound, start,
-                    xs, ys) -> float:
-    """``World.clearance`` of one point (m), whole: 0 outside the map and in occupied cells,
-    else ``nearest_square_distance`` within the reach ``bound + half·√2`` of the point's
-    bucket (``Buckets.bound`` caps the distance to the nearest square's centre, and the
-    nearest square's centre lies within half·√2 of the nearest square).
+def point_clearance(x: float, y: float, cap: float, grid, occupied, half: float, buckets,
+                    bound, start, xs, ys) -> float:
+    """``min(World.clearance, cap)`` of one point (m): 0 outside the map and in occupied
+    cells, else ``nearest_square_distance`` within the reach ``bound + half·√2`` of the
+    point's bucket (``Buckets.bound`` caps the distance to the nearest square's centre,
+    and the nearest square's centre lies within half·√2 of the nearest square).
 
+    With a finite ``cap`` (m) only the squares within ``cap + half·√2`` are searched, and
+    none where the buckets show that every square is farther than ``cap``: exact below
+    the cap, ``cap`` above it; ``math.inf`` gives the exact clearance.
     ``grid`` = (x_min, x_max, y_min, y_max, resolution, width, height, slack) and
     ``buckets`` = (x0, y0, size, nx, ny), float64 arrays.
     """
@@ -70,35 +73,23 @@ def point_clearance(x: float, y: float, grid, occupied, half: float, buckets, bo
     size, nx, ny = buckets[2], int(buckets[3]), int(buckets[4])
     bx = min(max(math.floor((x - buckets[0]) / size), 0), nx - 1)
     by = min(max(math.floor((y - buckets[1]) / size), 0), ny - 1)
-    reach = bound[by, bx] + half * math.sqrt(2.0) + grid[7]
-    return nearest_square_distance(x, y, reach, half, buckets[0], buckets[1], size, nx, ny,
-                                   start, xs, ys)
+    diag = half * math.sqrt(2.0)
+    # bound = (D + √2)·size, so every square centre is at least (D − √2)·size away
+    if bound[by, bx] - 2.0 * math.sqrt(2.0) * size - diag >= cap:
+        return cap
+    reach = min(bound[by, bx], cap) + diag + grid[7]
+    return min(nearest_square_distance(x, y, reach, half, buckets[0], buckets[1], size, nx,
+                                       ny, start, xs, ys), cap)
 
 
 @kernel
 def many_clearance(px, py, cap: float, grid, occupied, half: float, buckets, bound, start,
                    xs, ys):
-    """``min(point_clearance, cap)`` (m) of every point of the flat arrays ``px``, ``py``.
-
-    With a finite ``cap`` (m) only the squares within ``cap + half·√2`` are searched, and
-    none where the buckets show that every square is farther than ``cap``: exact below
-    the cap, ``cap`` above it (what a threshold test at a distance below the cap needs);
-    ``math.inf`` gives the exact clearance everywhere.
-    """
+    """``point_clearance`` of every point of the flat arrays ``px``, ``py`` (m)."""
     out = np.empty(px.size)
-    size, nx, ny = buckets[2], int(buckets[3]), int(buckets[4])
-    diag = half * math.sqrt(2.0)
     for k in range(px.size):
-        x, y = px[k], py[k]
-        if cap < math.inf:
-            bx = min(max(math.floor((x - buckets[0]) / size), 0), nx - 1)
-            by = min(max(math.floor((y - buckets[1]) / size), 0), ny - 1)
-            # bound = (D + √2)·size; every square centre is >= (D − √2)·size away
-            if bound[by, bx] - 2.0 * math.sqrt(2.0) * size - diag >= cap:
-                out[k] = cap
-                continue
-        out[k] = min(point_clearance(x, y, grid, occupied, half, buckets, bound, start,
-                                     xs, ys), cap)
+        out[k] = point_clearance(px[k], py[k], cap, grid, occupied, half, buckets, bound,
+                                 start, xs, ys)
     return out
 
 

@@ -202,7 +202,7 @@ class World:
             upper or right edge of the map counts as outside, ``contains_point``).
         """
         if isinstance(x, float | int) and isinstance(y, float | int):
-            return point_clearance(float(x), float(y), *self._point_tables)
+            return point_clearance(float(x), float(y), math.inf, *self._point_tables)
         return self.clearance_below(x, y, math.inf)
 
     def clearance_below(self, x, y, cap_m: float):
