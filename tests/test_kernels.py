@@ -7,6 +7,7 @@ vehicle's step, the task sampler's goal choice, and whole VFH* decisions (search
 and chosen directions) with every polar view computed by the reference instead.
 """
 
+import copy
 import math
 
 import numpy as np
@@ -26,6 +27,7 @@ from sonarnav.geometry import (
 )
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import make_planner, vfh_plus, vfh_star
+from sonarnav.planning.clearance import window_free_distance, window_free_distance_reference
 from sonarnav.planning.histogram import ActiveWindow, candidate_directions, thresholds
 from sonarnav.planning.kernels import candidate_sectors
 from sonarnav.sensing.sonar import Beam, nearest_echo, nearest_echo_reference
@@ -312,3 +314,25 @@ def test_posts_world_clearance_kernel_equals_the_reference():
     rng = np.random.default_rng(13)
     xs, ys = random_points(world, 3000, rng)
     assert np.array_equal(world.clearance(xs, ys), world.clearance_reference(xs, ys))
+
+
+def test_window_free_distance_kernel_equals_the_reference(corpus):
+    """The brake's and the VFH* trigger's free distance, unknown cells blocking or not."""
+    table = ActiveWindow.build(CONFIG.planner.window_cells, CONFIG.planner.n_sectors, 0.1,
+                               CONFIG.r_obs_m)
+    rng = np.random.default_rng(14)
+    finite = 0
+    states = list(recorded_states(corpus)) + list(random_states(300, seed=15))
+    for shared, pose, _, _, _ in states:
+        grid = copy.deepcopy(shared)
+        if rng.random() < 0.5:
+            grid.explored[:] = rng.random(grid.explored.shape) < 0.9
+            grid.echoed[:] = rng.random(grid.echoed.shape) < 0.1
+        for unknown in (False, True):
+            heading = float(rng.uniform(-4, 4))
+            radius = float(rng.choice([0.3, CONFIG.r_obs_m]))
+            args = (grid, table, pose, heading, radius)
+            fast = window_free_distance(*args, unknown_blocks=unknown)
+            assert fast == window_free_distance_reference(*args, unknown_blocks=unknown)
+            finite += fast < math.inf
+    assert finite > 100

@@ -1,6 +1,7 @@
 """Where the mapped obstacles are, seen from the vehicle: the occupied cells' offsets
-(``obstacle_offsets``) and the free distance along a direction (``free_distance``). The
-turning mask (4.15), the brake and the VFH* search trigger use them.
+(``obstacle_offsets``) and the free distance along a direction (``free_distance``, and
+over the active window, ``window_free_distance``). The turning mask (4.15), the brake and
+the VFH* search trigger use them.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import math
 import numpy as np
 
 from sonarnav.geometry import Pose
+from sonarnav.planning import kernels
 from sonarnav.planning.histogram import ActiveWindow
 
 
@@ -52,3 +54,26 @@ def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float)
     if not crossing.any():
         return math.inf
     return float(np.min(along[crossing] - np.sqrt(radius**2 - across[crossing] ** 2)))
+
+
+def window_free_distance(grid, table: ActiveWindow, pose: Pose, heading: float,
+                         radius: float, *, unknown_blocks: bool = False) -> float:
+    """``free_distance`` along ``heading`` (rad) over the occupied cells of the active
+    window around ``pose`` (and, with ``unknown_blocks``, the cells not yet declared
+    free), from the vehicle's true position; compiled, the same bits as
+    :func:`window_free_distance_reference`."""
+    undeclared_from = max(grid.config.initial, 1) if unknown_blocks else -1
+    return kernels.window_free_distance(
+        grid.counts, grid.explored, grid.echoed, grid._grid_params, pose.x, pose.y,
+        table.size, grid.threshold, undeclared_from, heading, radius, radius**2, table.dx,
+        table.dy)
+
+
+def window_free_distance_reference(grid, table: ActiveWindow, pose: Pose, heading: float,
+                                   radius: float, *, unknown_blocks: bool = False) -> float:
+    """:func:`window_free_distance` from the window arrays with NumPy (the oracle)."""
+    blocking = grid.window(pose.x, pose.y, table.size) >= grid.threshold
+    if unknown_blocks:
+        blocking |= grid.undeclared_window(pose.x, pose.y, table.size)
+    dx, dy = cell_offsets(blocking, table, pose, grid.geometry)
+    return free_distance(dx, dy, heading, radius)

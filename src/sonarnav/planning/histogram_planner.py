@@ -26,7 +26,7 @@ from sonarnav.geometry import (
     wrap_angle,
 )
 from sonarnav.planning.base import Decision, Observation, nominal_speed
-from sonarnav.planning.clearance import cell_offsets, free_distance
+from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram import (
     ActiveWindow,
     Thresholds,
@@ -261,15 +261,11 @@ class HistogramPlanner:
                                                            pose.yaw),
                                                 v.max_yaw_rate))
         if p.brake_limit:
-            size = context.table.size
-            blocking = grid.window(pose.x, pose.y, size) >= grid.threshold
-            if p.brake_unknown:
-                # the vehicle may plan through unexplored space (§3.2) but must be able to
-                # stop before it: cells not yet declared free count as obstacles here
-                blocking |= grid.undeclared_window(pose.x, pose.y, size)
-            dx, dy = cell_offsets(blocking, context.table, pose, grid.geometry)
+            # the vehicle may plan through unexplored space (§3.2) but must be able to
+            # stop before it: with brake_unknown, cells not yet declared free count too
             reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
-            ahead = free_distance(dx, dy, heading, reach)
+            ahead = window_free_distance(grid, context.table, pose, heading, reach,
+                                         unknown_blocks=p.brake_unknown)
             speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,
                                               context.observation.period_s))
         return speed

@@ -141,3 +141,47 @@ def candidate_sectors(free, target_sector: float, s_max: int):
             unique[kept] = c
             kept += 1
     return unique[:kept]
+
+
+@kernel
+def window_free_distance(counts, explored, echoed, grid, x: float, y: float, size: int,
+                         threshold: int, undeclared_from: int, heading: float,
+                         radius: float, radius2: float, table_dx, table_dy) -> float:
+    """``clearance.free_distance`` along ``heading`` (rad) over the blocking cells of the
+    ``size × size`` window around ``(x, y)`` (m), the vehicle's own cell excepted.
+
+    A cell blocks when its count is at or above ``threshold``; with ``undeclared_from``
+    >= 0 also when it is not yet declared free (``CertaintyGrid.undeclared_window``: not
+    explored, or echoed with a count >= ``undeclared_from``). Cells beyond the grid read
+    0 and are explored. ``radius2`` = radius² (m², as the caller computes it); the
+    offsets and arithmetic are those of ``cell_offsets`` and ``free_distance``.
+    """
+    half = size // 2
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    ix = math.floor((x - ox) / res)
+    iy = math.floor((y - oy) / res)
+    shift_x = (ox + (ix + 0.5) * res) - x
+    shift_y = (oy + (iy + 0.5) * res) - y
+    ux, uy = math.cos(heading), math.sin(heading)
+    best = math.inf
+    for j in range(size):
+        gy = iy - half + j
+        for i in range(size):
+            if j == half and i == half:
+                continue
+            gx = ix - half + i
+            inside = 0 <= gy < height and 0 <= gx < width
+            c = counts[gy, gx] if inside else 0
+            block = c >= threshold
+            if not block and undeclared_from >= 0 and inside:
+                block = (not explored[gy, gx]) or (echoed[gy, gx] and c >= undeclared_from)
+            if not block:
+                continue
+            dx = table_dx[j, i] + shift_x
+            dy = table_dy[j, i] + shift_y
+            along = dx * ux + dy * uy
+            across = abs(dy * ux - dx * uy)
+            if along > 0 and across < radius:
+                best = min(best, along - math.sqrt(radius2 - across * across))
+    return best

@@ -47,7 +47,7 @@ from sonarnav.geometry import (
     sector_delta,
     sector_width,
 )
-from sonarnav.planning.clearance import free_distance, obstacle_offsets
+from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram import ActiveWindow
 from sonarnav.planning.histogram_planner import Context, target_sector
 from sonarnav.planning.registry import register
@@ -144,7 +144,10 @@ def projected_cost(c, target: float, effective: float, yaw: float, previous: flo
     """
     k = p.n_sectors
     heading = yaw / sector_width(k)
-    deviation = np.maximum(sector_delta(c, target, k), sector_delta(effective, target, k))
+    if isinstance(c, float | int):      # one candidate: plain floats, the same values
+        deviation = max(sector_delta(c, target, k), sector_delta(effective, target, k))
+    else:
+        deviation = np.maximum(sector_delta(c, target, k), sector_delta(effective, target, k))
     return p.discount**depth * (p.mu1_proj * deviation
                                 + p.mu2_proj * sector_delta(c, heading, k)
                                 + p.mu3_proj * sector_delta(c, previous, k))
@@ -173,9 +176,8 @@ def path_blocked(grid, table: ActiveWindow, pose: Pose, goal, r_obs: float) -> b
     "Between": ahead along the line to the goal, no farther than the goal, and nearer to
     the line than r_obs, i.e. its enlarged disc crosses the straight path (m).
     """
-    window = grid.window(pose.x, pose.y, table.size)
-    dx, dy = obstacle_offsets(window, grid.threshold, table, pose, grid.geometry)
-    return free_distance(dx, dy, pose.bearing_to(goal), r_obs) <= pose.distance_to(goal)
+    return window_free_distance(grid, table, pose, pose.bearing_to(goal),
+                                r_obs) <= pose.distance_to(goal)
 
 
 @dataclass
