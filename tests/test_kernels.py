@@ -223,6 +223,14 @@ def test_candidate_kernel_equals_the_reference():
             candidate_directions(free, target, s_max)
 
 
+def use_references(monkeypatch) -> None:
+    """Every polar view and every search node's children from the NumPy / Python
+    references instead of the compiled kernels."""
+    monkeypatch.setattr(vfh_plus, "polar_view", vfh_plus.polar_view_reference)
+    monkeypatch.setattr(vfh_star, "polar_view", vfh_plus.polar_view_reference)
+    monkeypatch.setattr(vfh_star, "_children", vfh_star._children_reference)
+
+
 def _decisions(planner, observations):
     planner.reset(np.random.default_rng(0))
     return [planner.decide(o) for o in observations]
@@ -235,18 +243,20 @@ def _decision_key(d):
             r.histograms.primary.tolist(), r.histograms.masked.tolist(), search)
 
 
-@pytest.mark.parametrize("always_search", [False, True])
+@pytest.mark.parametrize(("always_search", "slow_off_nose"), [(False, True), (True, True),
+                                                             (True, False)])
 def test_vfh_star_decisions_and_search_trees_equal_the_reference(corpus, monkeypatch,
-                                                                  always_search):
+                                                                  always_search,
+                                                                  slow_off_nose):
     """Whole VFH* decisions along the recorded flights (hysteresis and previous direction
-    evolving) with every polar view compiled, then with every one from the reference."""
-    config = CONFIG.with_overrides([f"planner.always_search={always_search}"])
+    evolving) with the compiled kernels, then with the references."""
+    config = CONFIG.with_overrides([f"planner.always_search={always_search}",
+                                    f"planner.slow_off_nose={slow_off_nose}"])
     groups = corpus.by_world()
     observations = {w: [s.observation(config) for s in group] for w, group in groups.items()}
     fast = {w: _decisions(make_planner("vfh-star", config), obs)
             for w, obs in observations.items()}
-    monkeypatch.setattr(vfh_plus, "polar_view", vfh_plus.polar_view_reference)
-    monkeypatch.setattr(vfh_star, "polar_view", vfh_plus.polar_view_reference)
+    use_references(monkeypatch)
     slow = {w: _decisions(make_planner("vfh-star", config), obs)
             for w, obs in observations.items()}
     searched = 0
@@ -263,8 +273,7 @@ def test_vfh_star_decisions_equal_the_reference_on_random_states(monkeypatch):
     observations = [observe(grid, pose, goal, speed=speed)
                     for grid, pose, goal, speed, _ in states]
     fast = [make_planner("vfh-star", config).decide(o) for o in observations]
-    monkeypatch.setattr(vfh_plus, "polar_view", vfh_plus.polar_view_reference)
-    monkeypatch.setattr(vfh_star, "polar_view", vfh_plus.polar_view_reference)
+    use_references(monkeypatch)
     slow = [make_planner("vfh-star", config).decide(o) for o in observations]
     assert [_decision_key(d) for d in fast] == [_decision_key(d) for d in slow]
 
@@ -336,3 +345,16 @@ def test_window_free_distance_kernel_equals_the_reference(corpus):
             assert fast == window_free_distance_reference(*args, unknown_blocks=unknown)
             finite += fast < math.inf
     assert finite > 100
+
+
+@pytest.mark.parametrize("size", [3, 9, 33, 41])
+@pytest.mark.parametrize("n_sectors", [8, 36, 72, 90])
+@pytest.mark.parametrize("r_obs", [0.0, 0.2, 0.42, 1.5])
+def test_incidence_runs_rebuild_the_incidence_table(size, n_sectors, r_obs):
+    """The compiled polar view adds each cell's magnitude over one run of sectors."""
+    table = ActiveWindow.build(size, n_sectors, 0.1, r_obs)
+    first, count = table.incidence_runs        # raises if a row is not one run
+    rebuilt = np.zeros_like(table.incidence, dtype=bool)
+    for i in range(size * size):
+        rebuilt[i, (first[i] + np.arange(count[i])) % n_sectors] = True
+    assert np.array_equal(rebuilt, table.incidence.astype(bool))

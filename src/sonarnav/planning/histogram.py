@@ -193,11 +193,31 @@ class ActiveWindow:
                    gamma, covered.astype(float))
 
     @cached_property
-    def incidence_mask(self) -> np.ndarray:
-        """``incidence`` as booleans (the compiled polar view takes it so)."""
-        mask = self.incidence.astype(bool)
-        mask.setflags(write=False)
-        return mask
+    def incidence_runs(self) -> tuple[np.ndarray, np.ndarray]:
+        """``incidence`` as circular runs: per cell (``ravel`` order) the first covered
+        sector and the number covered, so that row i of ``incidence`` is 1 exactly at the
+        sectors ``(first[i] + t) mod K``, 0 <= t < ``count[i]``.
+
+        The sectors within γ of β form one circular run, and the cell's own sector —
+        the one nearest β — belongs to it whenever it is not empty, so every row is one
+        run (checked here against the matrix itself).
+        """
+        covered = self.incidence.astype(bool)
+        k = self.n_sectors
+        count = covered.sum(axis=1)
+        # the first covered sector of a run: covered, with its clockwise neighbour not
+        starts = covered & ~np.roll(covered, 1, axis=1)
+        first = np.where(count == k, 0, np.argmax(starts, axis=1))
+        rebuilt = np.zeros_like(covered)
+        for i in np.flatnonzero(count):
+            rebuilt[i, (first[i] + np.arange(count[i])) % k] = True
+        if not np.array_equal(rebuilt, covered):
+            raise RuntimeError("ActiveWindow: an enlarged cell covers more than one run "
+                               "of sectors")
+        runs = (first.astype(np.int64), count.astype(np.int64))
+        for array in runs:
+            array.setflags(write=False)
+        return runs
 
     @cached_property
     def all_free(self) -> np.ndarray:

@@ -14,12 +14,14 @@ MASK_EPS = 1e-9   # tolerance (rad) of the turn limits in the masked histogram (
 
 @kernel
 def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: int,
-                      factor, incidence, table_dx, table_dy, r_t: float, reach: float,
-                      tau_low: float, tau_high: float, previous):
+                      factor, run_first, run_count, table_dx, table_dy, r_t: float,
+                      reach: float, tau_low: float, tau_high: float, previous):
     """The VFH+ histograms at ``(x, y, yaw)`` (m, rad) on the certainty ``counts``.
 
-    ``grid`` = (origin_x, origin_y, resolution, width, height); ``factor``, ``incidence``
-    (as bool), ``table_dx``/``table_dy`` come from ``ActiveWindow``; ``r_t`` (m) is the
+    ``grid`` = (origin_x, origin_y, resolution, width, height); ``factor``,
+    ``run_first``/``run_count`` (the incidence table as runs of sectors,
+    ``ActiveWindow.incidence_runs``), ``table_dx``/``table_dy`` come from
+    ``ActiveWindow``; ``r_t`` (m) is the
     turn radius, ``reach`` = (r_t + r_obs)² (m², computed by the caller as the reference
     does); ``previous`` the binary histogram H^b_{n−1} (bool (K,)).
 
@@ -29,7 +31,7 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
     for β) and 4.18, as the reference computes them.
     """
     size = factor.shape[0]
-    n_sectors = incidence.shape[1]
+    n_sectors = previous.size
     half = size // 2
     ox, oy, res = grid[0], grid[1], grid[2]
     width, height = int(grid[3]), int(grid[4])
@@ -56,9 +58,9 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
             magnitudes[j, i] = m
             if m != 0.0:
                 cell = j * size + i
-                for k in range(n_sectors):                              # eq. 4.10–4.11
-                    if incidence[cell, k]:
-                        primary[k] += m
+                first = run_first[cell]
+                for t in range(run_count[cell]):                        # eq. 4.10–4.11
+                    primary[(first + t) % n_sectors] += m
             if j == half and i == half:
                 continue
             dx = table_dx[j, i] + shift_x                               # from the vehicle
@@ -185,3 +187,87 @@ def window_free_distance(counts, explored, echoed, grid, x: float, y: float, siz
             if along > 0 and across < radius:
                 best = min(best, along - math.sqrt(radius2 - across * across))
     return best
+
+
+@kernel
+def sector_delta(c1: float, c2: float, n_sectors: int) -> float:
+    """Eq. 4.21 for two float sectors (``geometry.sector_delta``), compiled."""
+    d = (c1 - c2) % n_sectors
+    return min(d, n_sectors - d)
+
+
+@kernel
+def search_children(x: float, y: float, yaw: float, speed: float, node_sector: float,
+                    depth: int, candidates, target: float, previous: float,
+                    goal_x: float, goal_y: float, weights, discounts, motion):
+    """The children of one VFH* search node (``vfh_star._children_reference``, compiled).
+
+    For each candidate sector ``c`` of the node's view: the step projected towards it
+    (``project_step``, or ``project_arc`` when ``motion[5]`` is 0), its effective
+    direction k_e (4.23), its edge cost — eq. 4.20 from the root (``node_sector`` nan,
+    ``previous`` = k_{d,n−1}) or 4.22 from a node at ``depth`` >= 1 — and the heuristic
+    4.24 at the child. ``weights`` = (μ1, μ2, μ3, μ1', μ2', μ3'), ``discounts[i]`` = λ^i
+    (computed by the caller as the reference does), ``motion`` = (d_s, v_max, ω_max,
+    a_max, R, slow_off_nose, K). Returns an array with one row per candidate:
+    (x, y, yaw (wrapped), speed, k_e, cost, h).
+    """
+    d_s, v_max, a_max, r = motion[0], motion[1], motion[3], motion[4]
+    slow_off_nose = motion[5] != 0.0
+    k = int(motion[6])
+    alpha = TWO_PI / k
+    out = np.empty((candidates.size, 7))
+    for n in range(candidates.size):
+        c = candidates[n]
+        heading = math.pi - (math.pi - c * alpha) % TWO_PI          # sector_angle
+        e0 = angle_diff(heading, yaw)
+        s = 1.0 if e0 >= 0 else -1.0
+        if slow_off_nose:                                           # project_step
+            u_a = min(abs(e0), math.pi / 2)
+            turn_path = r * math.sin(u_a)
+            if turn_path >= d_s:
+                u_b = math.asin(max(math.sin(u_a) - d_s / r, 0.0))
+                straight = 0.0
+            else:
+                u_b = 0.0
+                straight = d_s - turn_path
+            dx = 0.5 * r * ((u_a - u_b) * math.cos(heading)
+                            + (math.sin(heading - 2 * s * u_b)
+                               - math.sin(heading - 2 * s * u_a)) / (2 * s))
+            dy = 0.5 * r * ((u_a - u_b) * math.sin(heading)
+                            + (math.cos(heading - 2 * s * u_a)
+                               - math.cos(heading - 2 * s * u_b)) / (2 * s))
+            dx += straight * math.cos(heading)
+            dy += straight * math.sin(heading)
+            end_speed = v_max * math.cos(u_b)
+            child_yaw = heading - s * u_b
+        else:                                                       # project_arc
+            phi = min(abs(e0), d_s / r)
+            dx = s * r * (math.sin(yaw + s * phi) - math.sin(yaw))
+            dy = s * r * (math.cos(yaw) - math.cos(yaw + s * phi))
+            if phi >= abs(e0):
+                straight = d_s - r * phi
+                dx += straight * math.cos(heading)
+                dy += straight * math.sin(heading)
+            end_speed = v_max
+            child_yaw = yaw + s * phi
+        end_speed = min(end_speed, math.sqrt(speed * speed + 2 * a_max * d_s))
+        cx, cy = x + dx, y + dy
+        child_yaw = math.pi - (math.pi - child_yaw) % TWO_PI       # Pose wraps its yaw
+        ke = (math.atan2(cy - y, cx - x) / alpha) % k               # eq. 4.23
+        node_heading = yaw / alpha
+        if math.isnan(node_sector):                                 # eq. 4.20 (root)
+            cost = (weights[0] * sector_delta(c, target, k)
+                    + weights[1] * sector_delta(c, node_heading, k)
+                    + weights[2] * sector_delta(c, previous, k))
+        else:                                                       # eq. 4.22
+            deviation = max(sector_delta(c, target, k), sector_delta(ke, target, k))
+            cost = discounts[depth] * (weights[3] * deviation
+                                       + weights[4] * sector_delta(c, node_heading, k)
+                                       + weights[5] * sector_delta(c, node_sector, k))
+        child_target = (math.atan2(goal_y - cy, goal_x - cx) / alpha) % k
+        child_heading = child_yaw / alpha                           # eq. 4.24
+        h = discounts[depth + 1] * (weights[4] * sector_delta(child_target, child_heading, k)
+                                    + weights[5] * sector_delta(child_target, c, k))
+        out[n, 0], out[n, 1], out[n, 2], out[n, 3] = cx, cy, child_yaw, end_speed
+        out[n, 4], out[n, 5], out[n, 6] = ke, cost, h
+    return out

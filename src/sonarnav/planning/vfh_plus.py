@@ -93,7 +93,7 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     previous = table.all_free if previous_binary is None else previous_binary
     m, primary, binary, masked, left, right = polar_view_kernel(
         grid.counts, grid._grid_params, pose.x, pose.y, pose.yaw, grid.threshold,
-        table.factor, table.incidence_mask, table.dx, table.dy, r_t,
+        table.factor, *table.incidence_runs, table.dx, table.dy, r_t,
         (r_t + table.r_obs) ** 2, tau.low, tau.high, previous)
     kt = target_sector(pose, goal, p.n_sectors)
     candidates = tuple(candidate_sectors(~masked, kt, p.s_max).tolist())

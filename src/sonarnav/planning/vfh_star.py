@@ -50,6 +50,7 @@ from sonarnav.geometry import (
 from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram import ActiveWindow
 from sonarnav.planning.histogram_planner import Context, target_sector
+from sonarnav.planning.kernels import search_children
 from sonarnav.planning.registry import register
 from sonarnav.planning.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
 
@@ -100,7 +101,7 @@ def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
     dy += straight * math.sin(c)
     end_speed = max_speed * math.cos(u_b)
     if speed is not None:
-        end_speed = min(end_speed, math.sqrt(speed**2 + 2 * max_accel * d_s))
+        end_speed = min(end_speed, math.sqrt(speed * speed + 2 * max_accel * d_s))
     return Pose(pose.x + dx, pose.y + dy, c - s * u_b), end_speed
 
 
@@ -125,7 +126,7 @@ def project_arc(pose: Pose, heading: float, d_s: float, max_speed: float,
         dy += straight * math.sin(heading)
     end_speed = max_speed
     if speed is not None:
-        end_speed = min(end_speed, math.sqrt(speed**2 + 2 * max_accel * d_s))
+        end_speed = min(end_speed, math.sqrt(speed * speed + 2 * max_accel * d_s))
     return Pose(pose.x + dx, pose.y + dy, psi0 + s * phi), end_speed
 
 
@@ -246,16 +247,20 @@ class SearchResult:
     truncated: bool
 
 
+Child = tuple[Pose, float, float, float, float]   # pose, speed, k_e, edge cost, h
+
+
 def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult:
     """Steps 3–4: A* to depth n_g from the root view (candidates already known).
 
     The context gives the pose, goal and goal tolerance, k_{d,n−1} (``previous``,
     sector) and the speed (m/s). At most ``planner.max_expansions`` nodes are expanded;
-    when the cap is hit, the open node of least f stands in for the goal.
+    when the cap is hit, the open node of least f stands in for the goal. A node's
+    children come from ``_children`` (compiled; ``_children_reference`` is the same,
+    formula by formula).
     """
-    p, v = config.planner, config.vehicle
+    p = config.planner
     pose, goal, previous = context.pose, context.goal, context.previous
-    k = p.n_sectors
     d_s = step_length(p, context.table)
     goal_radius = max(context.observation.goal_tolerance_m, d_s)
     tree = [Node(pose, 0, 0.0, heuristic(root.target_sector, pose.yaw, previous, 0, p),
@@ -273,22 +278,12 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
         expansions += 1
         node.expanded = True
         view = root if index == 0 else _node_view(context, node, config)
-        kt = view.target_sector
-        for c in view.candidates:
-            child_pose, child_speed = project_step(node.pose, sector_angle(c, k), d_s,
-                                                   v.max_speed_mps, v.max_yaw_rate,
-                                                   node.speed, v.max_accel_mps2,
-                                                   slow_off_nose=p.slow_off_nose)
-            ke = fractional_sector(effective_direction(node.pose, child_pose), k)
-            if node.sector is None:                                            # the root
-                cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
-            else:
-                cost = float(projected_cost(c, kt, ke, node.pose.yaw, node.sector,
-                                            node.depth, p))                    # 4.22
-            depth = node.depth + 1
+        depth = node.depth + 1
+        children = _children(node, view, previous, goal, d_s, config)
+        for c, (child_pose, child_speed, ke, cost, h) in zip(view.candidates, children,
+                                                              strict=True):
             is_goal = depth >= p.n_g or child_pose.distance_to(goal) <= goal_radius
-            h = 0.0 if is_goal else heuristic(target_sector(child_pose, goal, k),
-                                              child_pose.yaw, c, depth, p)     # 4.24
+            h = 0.0 if is_goal else h
             tree.append(Node(child_pose, depth, node.g + cost, h, index, c, ke,
                              child_speed, view.binary, is_goal))
             heapq.heappush(heap, (node.g + cost + h, len(tree) - 1))           # 4.19
@@ -296,6 +291,63 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
         return SearchResult(None, tree, [], False)
     index = min(heap)[1]
     return SearchResult(_first_step(tree, index), tree, _branch(tree, index), True)
+
+
+def _children_reference(node: Node, view: PolarView, previous: float, goal, d_s: float,
+                        config: Config) -> list[Child]:
+    """For each candidate of the node's view: the projected step (3b), its effective
+    direction k_e (4.23, sector), its edge cost (4.20 from the root, 4.22 below it) and
+    the heuristic at the child (4.24, used unless the child is a goal node)."""
+    p, v = config.planner, config.vehicle
+    k, kt = p.n_sectors, view.target_sector
+    out = []
+    for c in view.candidates:
+        child_pose, child_speed = project_step(node.pose, sector_angle(c, k), d_s,
+                                               v.max_speed_mps, v.max_yaw_rate,
+                                               node.speed, v.max_accel_mps2,
+                                               slow_off_nose=p.slow_off_nose)
+        ke = fractional_sector(effective_direction(node.pose, child_pose), k)
+        if node.sector is None:                                            # the root
+            cost = float(initial_cost(c, kt, node.pose.yaw, previous, p))   # 4.20
+        else:
+            cost = float(projected_cost(c, kt, ke, node.pose.yaw, node.sector,
+                                        node.depth, p))                    # 4.22
+        h = heuristic(target_sector(child_pose, goal, k), child_pose.yaw, c,
+                      node.depth + 1, p)                                   # 4.24
+        out.append((child_pose, child_speed, ke, cost, h))
+    return out
+
+
+def _children(node: Node, view: PolarView, previous: float, goal, d_s: float,
+              config: Config) -> list[Child]:
+    """:func:`_children_reference` by the compiled ``planning.kernels.search_children``."""
+    if not view.candidates:
+        return []
+    p, v = config.planner, config.vehicle
+    node_sector = math.nan if node.sector is None else node.sector
+    rows = search_children(node.pose.x, node.pose.y, node.pose.yaw, node.speed,
+                           node_sector, node.depth, np.array(view.candidates),
+                           view.target_sector, previous, float(goal[0]), float(goal[1]),
+                           _weights(p), _discounts(p), _motion(p, v, d_s)).tolist()
+    return [(Pose(x, y, yaw), speed, ke, cost, h) for x, y, yaw, speed, ke, cost, h in rows]
+
+
+def _weights(p: PlannerConfig) -> np.ndarray:
+    """(μ1, μ2, μ3, μ1', μ2', μ3') of eq. 4.20 and 4.22."""
+    return np.array([p.mu1, p.mu2, p.mu3, p.mu1_proj, p.mu2_proj, p.mu3_proj])
+
+
+def _discounts(p: PlannerConfig) -> np.ndarray:
+    """λ^i for i = 0 … n_g + 1, each as ``p.discount**i`` (as eq. 4.22 and 4.24 do)."""
+    return np.array([p.discount**i for i in range(p.n_g + 2)])
+
+
+def _motion(p: PlannerConfig, v, d_s: float) -> np.ndarray:
+    """(d_s, v_max, ω_max, a_max, R, slow_off_nose, K) for ``search_children``; R as
+    ``project_step`` computes it."""
+    r = max(v.max_speed_mps / v.max_yaw_rate, v.max_speed_mps**2 / v.max_accel_mps2)
+    return np.array([d_s, v.max_speed_mps, v.max_yaw_rate, v.max_accel_mps2, r,
+                     float(p.slow_off_nose), p.n_sectors])
 
 
 def _node_view(context: Context, node: Node, config: Config) -> PolarView:
