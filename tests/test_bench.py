@@ -40,6 +40,10 @@ def test_report_has_every_key_with_its_type(report):
     assert set(report["montecarlo_episodes_per_s"]) == {"1", "2"}
     assert all(v > 0 for v in report["montecarlo_episodes_per_s"].values())
     assert isinstance(report["cold_start_s"], float) and report["cold_start_s"] > 0
+    assert isinstance(report["cold_start_compiled_s"], float)
+    assert report["cold_start_compiled_s"] > 0
+    assert set(report["world_prep"]) == {"size_m", "tasks", "seconds", "peak_gb"}
+    assert report["world_prep"]["seconds"] > 0 and report["world_prep"]["peak_gb"] > 0
     sizes = report["world_size"]
     assert set(sizes) == {"size_m", "cell_m"}
     for row in (*sizes["size_m"].values(), *sizes["cell_m"].values()):

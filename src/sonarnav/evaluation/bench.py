@@ -10,6 +10,7 @@ cell size are timed end to end. Targets, from the thesis (§5.3): one VFH* decis
 from __future__ import annotations
 
 import copy
+import math
 import os
 import platform
 import subprocess
@@ -18,6 +19,7 @@ import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +37,8 @@ from sonarnav.evaluation.experiment import open_executor, random_experiment, run
 from sonarnav.evaluation.store import ResultStore
 from sonarnav.planning import make_planner, planner_names
 from sonarnav.sensing.sonar import Beam, nearest_echo
+from sonarnav.sim.conditions import Collision, Tick
+from sonarnav.types import VehicleState
 from sonarnav.world import load_world
 
 THESIS_DECISION_S = 0.15      # one VFH* iteration in MATLAB, thesis §5.3
@@ -53,6 +57,18 @@ run_episode(load_world("course-a"), make_planner("vfh-star", c), c,
             np.random.default_rng(0), record=False)
 """
 
+WORLD_PREP = """
+import resource, sys, time
+import numpy as np
+started = time.perf_counter()
+from sonarnav.config import Config
+from sonarnav.evaluation.bench_corpus import square_world
+from sonarnav.evaluation.tasks import sample_tasks
+world = square_world(float(sys.argv[1]), 0.05)
+sample_tasks(world, int(sys.argv[2]), np.random.default_rng(0), Config())
+print(time.perf_counter() - started, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
 
 @dataclass(frozen=True)
 class BenchPlan:
@@ -67,21 +83,23 @@ class BenchPlan:
     mc_time_s: float = 30.0             # their time limit (s)
     mc_workers: tuple[int, ...] = (1, 2)
     cold_runs: int = 5
-    sizes_m: tuple[float, ...] = (10.0, 50.0, 100.0)
+    sizes_m: tuple[float, ...] = (10.0, 50.0, 100.0, 200.0)
+    prep_size_m: float = 200.0          # side of the world of world_prep (m)
+    prep_tasks: int = 25                # random tasks it samples
     cells_m: tuple[float, ...] = (0.1, 0.15, 0.3)
     size_flight_s: float = 20.0         # simulated seconds of each world-size flight
 
     @classmethod
     def quick(cls) -> BenchPlan:
         return cls(corpus_s=15.0, per_world=30, passes=2, kernel_passes=3, episode_s=30.0,
-                   mc_tasks=6, mc_time_s=20.0, cold_runs=2, size_flight_s=10.0)
+                   mc_tasks=6, mc_time_s=20.0, cold_runs=1, size_flight_s=10.0)
 
     @classmethod
     def tiny(cls) -> BenchPlan:
         """For the tests: every key, in a few seconds."""
         return cls(corpus_s=1.0, per_world=2, passes=1, kernel_passes=1, episode_s=1.0,
                    mc_tasks=1, mc_time_s=1.0, cold_runs=1, sizes_m=(10.0,),
-                   cells_m=(0.3,), size_flight_s=1.0)
+                   cells_m=(0.3,), size_flight_s=1.0, prep_size_m=10.0, prep_tasks=2)
 
 
 def machine_info() -> dict:
@@ -136,15 +154,24 @@ def kernel_times(corpus: Corpus, config: Config, passes: int) -> dict[str, dict]
     scratch = {n: copy.deepcopy(g[0].grid) for n, g in corpus.by_world().items()}
     update = [lambda g=scratch[n], r=r: g.update(r) for n, r in corpus.readings]
     step_m = config.vehicle.max_speed_mps * config.sim.physics_dt_s
-    radius = config.vehicle.radius_m
-    collide = []
+    collision = {n: Collision(w, config.vehicle.radius_m) for n, w in corpus.worlds.items()}
+    ticks = []
     for s in corpus.states:
-        p0 = (s.state.x, s.state.y)
-        p1 = (s.state.x + step_m * np.cos(s.state.yaw), s.state.y + step_m * np.sin(s.state.yaw))
-        collide.append(lambda w=corpus.worlds[s.world], p0=p0, p1=p1: w.collides(p0, p1, radius))
+        after = VehicleState(s.state.x + step_m * math.cos(s.state.yaw),
+                             s.state.y + step_m * math.sin(s.state.yaw), s.state.yaw)
+        ticks.append(partial(collision_tick, corpus.worlds[s.world], collision[s.world],
+                             s.state, after, step_m, config.vehicle.radius_m))
     return {"sonar_us": percentiles(_timed(sonar, passes), 1e6),
             "certainty_update_us": percentiles(_timed(update, passes), 1e6),
-            "collision_check_us": percentiles(_timed(collide, passes), 1e6)}
+            "collision_check_us": percentiles(_timed(ticks, passes), 1e6)}
+
+
+def collision_tick(world, collision: Collision, before: VehicleState, after: VehicleState,
+                   step_m: float, radius_m: float) -> bool:
+    """What a physics tick does to detect a collision, as the ``Simulator`` does it: the
+    clearance at the new position, then the swept-disc test when that is within a step."""
+    clearance = world.clearance(after.x, after.y) - radius_m
+    return collision.check(Tick(1, 0.0, before, after, step_m, clearance, (0.0, 0.0)))
 
 
 def episode_speeds(config: Config, seconds: float) -> dict[str, dict]:
@@ -178,14 +205,30 @@ def montecarlo_rate(config: Config, plan: BenchPlan) -> dict[str, float]:
     return rates
 
 
-def cold_start(runs: int) -> float:
-    """Median wall time (s) of a fresh interpreter importing sonarnav and flying 2 s."""
+def cold_start(runs: int, *, compiled: bool = False) -> float:
+    """Median wall time (s) of a fresh interpreter importing sonarnav and flying 2 s: the
+    first run after an install (the compiled kernels built into an empty cache), or with
+    ``compiled`` the kernels already in the on-disk cache of this installation."""
     times = []
     for _ in range(runs):
-        started = time.perf_counter()
-        subprocess.run([sys.executable, "-c", COLD_START], check=True, capture_output=True)
-        times.append(time.perf_counter() - started)
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ)
+            if not compiled:
+                env["NUMBA_CACHE_DIR"] = cache
+            started = time.perf_counter()
+            subprocess.run([sys.executable, "-c", COLD_START], check=True,
+                           capture_output=True, env=env)
+            times.append(time.perf_counter() - started)
     return float(np.median(times))
+
+
+def world_prep(size_m: float, n_tasks: int) -> dict[str, float]:
+    """A fresh interpreter building a ``size_m`` square world (0.05 m truth cells) and
+    sampling ``n_tasks`` random tasks: wall seconds (imports included) and peak memory."""
+    out = subprocess.run([sys.executable, "-c", WORLD_PREP, str(size_m), str(n_tasks)],
+                         check=True, capture_output=True, text=True).stdout.split()
+    return {"size_m": size_m, "tasks": n_tasks, "seconds": float(out[0]),
+            "peak_gb": int(out[1]) * 1024 / 1e9}
 
 
 def _size_row(world, config: Config, seconds: float) -> dict:
@@ -235,6 +278,9 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
     montecarlo = montecarlo_rate(config, plan)
     step("cold start")
     cold = cold_start(plan.cold_runs)
+    cold_compiled = cold_start(plan.cold_runs, compiled=True)
+    step("world preparation")
+    prep = world_prep(plan.prep_size_m, plan.prep_tasks)
     step("world size")
     sizes = world_size(config, plan)
     return {
@@ -247,7 +293,8 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
         "vfh_star_depth_ms": depth, **kernels,
         "episode_sim_s_per_s": {n: e["sim_s_per_s"] for n, e in episodes.items()},
         "episodes": episodes, "montecarlo_episodes_per_s": montecarlo,
-        "cold_start_s": cold, "world_size": sizes,
+        "cold_start_s": cold, "cold_start_compiled_s": cold_compiled, "world_prep": prep,
+        "world_size": sizes,
         "ratios": {"vfh_star_speedup_vs_thesis_matlab":
                    THESIS_DECISION_S * 1e3 / decisions["vfh-star"]["median"],
                    "vfh_star_p99_share_of_5hz_budget":
@@ -284,7 +331,11 @@ def format_report(report: dict) -> str:
     lines.append("")
     for workers, rate in report["montecarlo_episodes_per_s"].items():
         lines.append(f"Monte Carlo, {workers} worker(s): {rate:.2f} episodes/s")
-    lines.append(f"cold start (import + 2 s episode): {report['cold_start_s']:.2f} s")
+    lines.append(f"cold start (import + 2 s episode): {report['cold_start_s']:.2f} s first "
+                 f"run (kernels compiled), {report['cold_start_compiled_s']:.2f} s after")
+    prep = report["world_prep"]
+    lines.append(f"{prep['size_m']:g} m world, load + {prep['tasks']} random tasks: "
+                 f"{prep['seconds']:.2f} s, {prep['peak_gb']:.2f} GB peak")
     lines += ["", f"{'VFH* flight':<32} {'decision ms':>12} {'sim s/s':>9} {'grid cells':>11}"]
     for group, unit in (("size_m", "m square"), ("cell_m", "m cells, course-a")):
         for key, row in report["world_size"][group].items():

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -188,9 +188,18 @@ class ActiveWindow:
         covered = offset <= gamma.reshape(-1, 1) + 1e-12               # eq. 4.11
         covered[np.arange(size * size), sector.ravel()] = True
         covered &= inside.reshape(-1, 1)
-        return cls(size, n_sectors, float(resolution), float(r_obs), ox * resolution,
-                   oy * resolution, distance_cells, distance_m, direction, factor, sector,
-                   gamma, covered.astype(float))
+        arrays = [ox * resolution, oy * resolution, distance_cells, distance_m, direction,
+                  factor, sector, gamma, covered.astype(float)]
+        for array in arrays:       # shared by every planner with these parameters
+            array.setflags(write=False)
+        return cls(size, n_sectors, float(resolution), float(r_obs), *arrays)
+
+    @classmethod
+    @lru_cache(maxsize=16)
+    def cached(cls, size: int, n_sectors: int, resolution: float,
+               r_obs: float) -> ActiveWindow:
+        """``build``, once per parameter set in a process (the tables are read-only)."""
+        return cls.build(size, n_sectors, resolution, r_obs)
 
     @cached_property
     def incidence_runs(self) -> tuple[np.ndarray, np.ndarray]:

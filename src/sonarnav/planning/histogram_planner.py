@@ -233,8 +233,8 @@ class HistogramPlanner:
         p = self.config.planner
         if self._table is None or not self._table.matches(p.window_cells, p.n_sectors,
                                                           resolution, self.r_obs):
-            self._table = ActiveWindow.build(p.window_cells, p.n_sectors, resolution,
-                                             self.r_obs)
+            self._table = ActiveWindow.cached(p.window_cells, p.n_sectors, resolution,
+                                              self.r_obs)
         return self._table
 
     def thresholds(self, period_s: float) -> Thresholds:

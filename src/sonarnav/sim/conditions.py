@@ -16,9 +16,11 @@ from typing import Protocol
 from sonarnav.types import VehicleState
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Tick:
-    """One physics tick that has just been taken.
+    """One physics tick that has just been taken (a slotted record, not frozen: one is
+    made every tick, and a frozen dataclass costs five times as much to build; conditions
+    read it and never change it).
 
     ``index`` the tick number after the step (1 for the first); ``t_s`` the time after
     it (s); ``before`` and ``after`` the vehicle states; ``step_m`` the distance flown

@@ -122,11 +122,9 @@ class Simulator:
         if self.tick % self.plan_every == 0:
             self._decide(t)
         before = self.state
-        moved = step_planar(before, self.command, dt, self.config.vehicle)
         altitude = step_altitude(before.altitude, self.measured_altitude, dt,
                                  self.config.vehicle, self.rng)
-        self.state = VehicleState(moved.x, moved.y, moved.yaw, moved.speed, altitude,
-                                  moved.yaw_rate)
+        self.state = step_planar(before, self.command, dt, self.config.vehicle, altitude)
         self.tick += 1
         step_m = math.hypot(self.state.x - before.x, self.state.y - before.y)
         self.path_length_m += step_m

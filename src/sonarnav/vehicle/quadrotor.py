@@ -21,9 +21,10 @@ from sonarnav.jit import TWO_PI, angle_diff, kernel
 from sonarnav.types import Command, VehicleState
 
 
-def step_planar(state: VehicleState, command: Command, dt: float,
-                config: VehicleConfig) -> VehicleState:
-    """Advance the planar motion by ``dt`` seconds under ``command``.
+def step_planar(state: VehicleState, command: Command, dt: float, config: VehicleConfig,
+                altitude: float | None = None) -> VehicleState:
+    """Advance the planar motion by ``dt`` seconds under ``command``; the new state has
+    ``altitude`` (m), or the old one's.
 
     Yaw: the rate ω moves by at most α_max·dt towards the fastest rate that can still
     stop at ``command.heading`` without overshoot, sign(e)·min(ω_max, √(2·α_max·|e|),
@@ -37,7 +38,7 @@ def step_planar(state: VehicleState, command: Command, dt: float,
         state.x, state.y, state.yaw, state.speed, state.yaw_rate, float(command.heading),
         float(command.speed), dt, config.max_yaw_rate, config.max_yaw_accel,
         config.max_accel_mps2, config.max_speed_mps)
-    return VehicleState(x=x, y=y, yaw=yaw, speed=speed, altitude=state.altitude, yaw_rate=w)
+    return VehicleState(x, y, yaw, speed, state.altitude if altitude is None else altitude, w)
 
 
 @kernel
