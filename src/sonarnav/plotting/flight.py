@@ -93,9 +93,7 @@ def draw_vehicle(ax, pose: Pose, radius_m: float):
 def beam_outline(reading, beam, n: int = 24) -> np.ndarray:
     """Outline ``(n·2, 2)`` of the beam of ``reading`` out to its range (or max range)."""
     reach = reading.range_m if np.isfinite(reading.range_m) else beam.max_range_m
-    f = np.linspace(0.0, reach, n)
-    w = np.array([beam.half_width(v) for v in f])
-    local = np.concatenate([np.stack([f, w], 1), np.stack([f[::-1], -w[::-1]], 1)])
+    local = beam.outline(reach, n)
     c, s = np.cos(reading.heading), np.sin(reading.heading)
     return np.stack([reading.x + c * local[:, 0] - s * local[:, 1],
                      reading.y + s * local[:, 0] + c * local[:, 1]], 1)

@@ -83,6 +83,14 @@ class Beam:
             return float(out)
         return out
 
+    def outline(self, reach_m: float, n: int = 24) -> np.ndarray:
+        """Outline of the beam out to ``reach_m`` (m), shape ``(2·n, 2)``, in the sensor's
+        frame (x along the beam axis, y to its left, m): the left edge outwards, then the
+        right edge back to the sensor (a closed polygon)."""
+        f = np.linspace(0.0, reach_m, n)
+        w = self.half_width(f)
+        return np.concatenate([np.stack([f, w], 1), np.stack([f[::-1], -w[::-1]], 1)])
+
     def contains(self, dx, dy, heading: float, max_range: float | None = None):
         """Which points lie inside the beam, and how far they are.
 

@@ -188,15 +188,18 @@ class Simulator:
 
 def run_episode(world, planner: Planner, config: Config, rng: np.random.Generator, *,
                 start: Pose | None = None, goal=None, record: bool = True,
-                progress: Callable[[float], None] | None = None) -> Episode:
+                progress: Callable[[float], None] | None = None,
+                recorders: Sequence[Recorder] = ()) -> Episode:
     """Fly one episode of ``planner`` in ``world`` from ``start`` to ``goal``.
 
     ``start``/``goal`` default to the world's own; ``rng`` is the only source of
     randomness; ``record`` keeps a full ``Trace`` (poses every tick, readings, decisions,
     map snapshots every ``sim.snapshot_interval_s``); ``progress`` is called with the
-    simulated time (s) about once per simulated second.
+    simulated time (s) about once per simulated second; ``recorders`` (e.g. an
+    ``McapRecorder``) are told of the episode as well. Recorders only watch: the flight
+    is the same with or without them.
     """
-    simulator = Simulator(world, planner, config)
+    simulator = Simulator(world, planner, config, recorders=recorders)
     simulator.reset(rng, start, goal)
     recorder = None
     if record:
