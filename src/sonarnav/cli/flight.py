@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from sonarnav.cli.common import (
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.planning import Planner, make_planner
-from sonarnav.sim import Episode, run_episode
+from sonarnav.sim import Episode, Recorder, run_episode
 from sonarnav.world import World, load_world
 
 
@@ -40,6 +41,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     fly.add_argument("--save-map", action="store_true",
                      help="also write the certainty map: a PNG (black occupied, white "
                           "free, grey unexplored) and a raw-mode ROS map with exact counts")
+    fly.add_argument("--record", metavar="FILE.mcap",
+                     help="also write the flight as an MCAP recording (simulated time) to "
+                          "open in Foxglove (needs sonarnav[record])")
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     add_config_options(fly)
     fly.set_defaults(func=cmd_fly)
@@ -66,15 +70,26 @@ def cmd_fly(args: argparse.Namespace) -> int:
     planner = make_planner(args.planner, config)
     start, goal = start_goal(args, world)
     out = Path(args.out)
+    recorders = []
+    if args.record is not None:
+        if Path(args.record).suffix.lower() != ".mcap":
+            raise CliError(f"--record writes an MCAP file: give a name ending .mcap, got "
+                           f"{args.record!r}")
+        # lazy: the mcap package is an optional extra
+        from sonarnav.sim.mcap_recorder import McapRecorder
+
+        recorders.append(McapRecorder(args.record, world, goal, config,
+                                      metadata={"planner": planner.name,
+                                                "seed": str(args.seed)}))
     episode = _fly_with_progress(world, planner, config, start, goal, seed=args.seed,
-                                 quiet=args.json)
+                                 quiet=args.json, recorders=recorders)
 
     # lazy: sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
     from sonarnav.plotting import flight_figure, save_figure
 
     figure = out / f"flight_{world.name}_{planner.name}.png"
     save_figure(flight_figure(episode, config, planner_name=planner.name), figure)
-    written = [figure]
+    written = [figure, *(Path(p) for p in (args.record,) if p is not None)]
     if args.save_map:
         stem = out / f"map_{world.name}_{planner.name}"
         written += [episode.grid.save_png(stem.with_suffix(".png")),
@@ -99,8 +114,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
 
 def _fly_with_progress(world: World, planner: Planner, config: Config, start: Pose,
-                       goal: tuple[float, float], *, seed: int, quiet: bool) -> Episode:
-    """Fly one recorded episode with a progress bar in simulated seconds."""
+                       goal: tuple[float, float], *, seed: int, quiet: bool,
+                       recorders: Sequence[Recorder] = ()) -> Episode:
+    """Fly one recorded episode with a progress bar in simulated seconds, telling
+    ``recorders`` as well."""
     # lazy: tqdm is needed only once a flight starts, not for `sonarnav --help`
     from tqdm import tqdm
 
@@ -113,7 +130,8 @@ def _fly_with_progress(world: World, planner: Planner, config: Config, start: Po
             bar.update(round(t_s, 1) - bar.n)
 
         return run_episode(world, planner, config, np.random.default_rng(seed),
-                           start=start, goal=goal, record=True, progress=progress)
+                           start=start, goal=goal, record=True, progress=progress,
+                           recorders=recorders)
 
 
 def _inspect(episode: Episode, step: int, out: Path, world_name: str,

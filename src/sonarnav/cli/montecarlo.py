@@ -97,6 +97,9 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
     mc.add_argument("--resume", action="store_true",
                     help="continue an experiment already in the DB, skipping finished "
                          "episodes")
+    mc.add_argument("--record-failures", metavar="DIR",
+                    help="fly every failed episode (collision, trapped, timeout) again and "
+                         "write it as an MCAP recording into DIR (needs sonarnav[record])")
     mc.add_argument("--json", action="store_true", help="print the JSON summary")
     add_config_options(mc)
     mc.set_defaults(func=cmd_montecarlo)
@@ -182,16 +185,29 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
                                      runs=args.runs or 1, seed=args.seed, config=config,
                                      description=f"tasks file {args.tasks}")
     db = Path(args.db)
+    if args.record_failures is not None:
+        # lazy: the mcap package is an optional extra; fail before the run, not after it
+        from sonarnav.evaluation.replay import record_failures
+        from sonarnav.sim.mcap_recorder import require_mcap
+
+        require_mcap("--record-failures")
     _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
          quiet=args.json)
     with ResultStore(db, create=False) as store:
-        summary = summarize(store.episodes(experiment.experiment_id))
+        rows = store.episodes(experiment.experiment_id)
+    summary = summarize(rows)
+    recorded = ([] if args.record_failures is None
+                else record_failures(rows, config, args.record_failures))
     if args.json:
+        if args.record_failures is not None:
+            summary = summary | {"recordings": [str(p) for p in recorded]}
         print(_summary_json(summary, experiment.experiment_id, db))
     else:
         print("\n".join(success_table(summary)))
         print(f"experiment {experiment.experiment_id} in {db}; `sonarnav report {db} --out "
               "DIR` writes the full report and figures")
+        for path in recorded:
+            print(f"wrote {path}")
     return 0
 
 
