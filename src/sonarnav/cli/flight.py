@@ -44,6 +44,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     fly.add_argument("--record", metavar="FILE.mcap",
                      help="also write the flight as an MCAP recording (simulated time) to "
                           "open in Foxglove (needs sonarnav[record])")
+    fly.add_argument("--animate", metavar="FILE.gif|FILE.mp4",
+                     help="also write an animation of the flight: beams, the certainty map "
+                          "filling in and the polar histogram (MP4 needs sonarnav[video])")
     fly.add_argument("--json", action="store_true", help="print one JSON object")
     add_config_options(fly)
     fly.set_defaults(func=cmd_fly)
@@ -81,6 +84,12 @@ def cmd_fly(args: argparse.Namespace) -> int:
         recorders.append(McapRecorder(args.record, world, goal, config,
                                       metadata={"planner": planner.name,
                                                 "seed": str(args.seed)}))
+    if args.animate is not None:
+        # lazy: sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
+        from sonarnav.plotting.animation import FlightAnimator
+
+        recorders.append(FlightAnimator(args.animate, world, goal, config,
+                                        planner_name=planner.name, progress=not args.json))
     episode = _fly_with_progress(world, planner, config, start, goal, seed=args.seed,
                                  quiet=args.json, recorders=recorders)
 
@@ -89,7 +98,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
     figure = out / f"flight_{world.name}_{planner.name}.png"
     save_figure(flight_figure(episode, config, planner_name=planner.name), figure)
-    written = [figure, *(Path(p) for p in (args.record,) if p is not None)]
+    written = [figure, *(Path(p) for p in (args.record, args.animate) if p is not None)]
     if args.save_map:
         stem = out / f"map_{world.name}_{planner.name}"
         written += [episode.grid.save_png(stem.with_suffix(".png")),

@@ -43,13 +43,20 @@ def draw_world(ax, world):
     return [image, border]
 
 
+def certainty_shade(counts: np.ndarray, grid_config) -> np.ndarray:
+    """Grey level (0 black … 1 white) of each cell of a certainty map: 0 occupied
+    (c ≥ threshold), 0.55 unexplored, lighter the fewer votes below the initial value."""
+    c = counts.astype(float)
+    return np.where(c >= grid_config.threshold, 0.0,
+                    np.where(c < grid_config.initial,
+                             1.0 - 0.35 * c / max(grid_config.initial, 1), 0.55))
+
+
 def draw_certainty(ax, counts: np.ndarray, geometry, grid_config, *, title="certainty map"):
     """Certainty map as in fig. 3.2: black occupied (c ≥ threshold), white declared free
-    (c below the initial value), grey unexplored, with shades for the counts between."""
-    c = counts.astype(float)
-    shade = np.where(c >= grid_config.threshold, 0.0,
-                     np.where(c < grid_config.initial,
-                              1.0 - 0.35 * c / max(grid_config.initial, 1), 0.55))
+    (c below the initial value), grey unexplored, with shades for the counts between
+    (``certainty_shade``)."""
+    shade = certainty_shade(counts, grid_config)
     image = ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower",
                       extent=geometry.extent, interpolation="nearest")
     _frame(ax, geometry.extent, title)
