@@ -73,7 +73,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     planner = make_planner(args.planner, config)
     start, goal = start_goal(args, world)
     out = Path(args.out)
-    recorders = []
+    recorders: list[Recorder] = []
     if args.record is not None:
         if Path(args.record).suffix.lower() != ".mcap":
             raise CliError(f"--record writes an MCAP file: give a name ending .mcap, got "

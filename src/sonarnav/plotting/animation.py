@@ -299,7 +299,7 @@ class _Scene:
         north up), radius h_k / (4·highest threshold), clipped at 1."""
         record = None if frame.decision is None else frame.decision.decision.record
         histograms = getattr(record, "histograms", None)
-        if histograms is None:   # before the first decision, or a planner without one
+        if record is None or histograms is None:   # no decision yet, or no histogram
             self.rose.set_verts([])
             self.polar_title.set_text("polar histogram: no decision yet")
             return
@@ -314,7 +314,7 @@ class _Scene:
         wedges = np.concatenate([np.zeros((values.size, 1, 2)), np.stack(
             [radius[:, None] * np.cos(theta), radius[:, None] * np.sin(theta)], -1)], 1)
         self.rose.set_verts(list(wedges))
-        self.rose.set_facecolors(np.where(binary, BLOCKED, np.where(masked, MASKED, FREE)))
+        self.rose.set_facecolor(np.where(binary, BLOCKED, np.where(masked, MASKED, FREE)))
         for line, value in zip(self.threshold_lines, (*histograms.thresholds, None),
                                strict=False):
             line.set_visible(value is not None)
