@@ -314,7 +314,8 @@ class _Scene:
         wedges = np.concatenate([np.zeros((values.size, 1, 2)), np.stack(
             [radius[:, None] * np.cos(theta), radius[:, None] * np.sin(theta)], -1)], 1)
         self.rose.set_verts(list(wedges))
-        self.rose.set_facecolor(np.where(binary, BLOCKED, np.where(masked, MASKED, FREE)))
+        self.rose.set_facecolor([BLOCKED if b else MASKED if m else FREE
+                                 for b, m in zip(binary, masked, strict=True)])
         for line, value in zip(self.threshold_lines, (*histograms.thresholds, None),
                                strict=False):
             line.set_visible(value is not None)
