@@ -15,21 +15,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from sonarnav.config import Config, VehicleConfig
 from sonarnav.evaluation.tasks import sample_tasks
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Decision, Observation, Planner
-from sonarnav.plotting.flight import (
-    draw_beams,
-    draw_certainty,
-    draw_goal,
-    draw_vehicle,
-    draw_world,
-)
 from sonarnav.sensing.sonar import Beam
 from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.sim.simulator import Simulator
@@ -257,6 +248,18 @@ class SonarNavEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
+        # lazy: matplotlib only when frames are rendered
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        from sonarnav.plotting.flight import (
+            draw_beams,
+            draw_certainty,
+            draw_goal,
+            draw_vehicle,
+            draw_world,
+        )
+
         fig = Figure(figsize=(8.0, 4.0), dpi=80, layout="constrained")
         truth, certainty = fig.subplots(1, 2)
         draw_world(truth, self.world)
