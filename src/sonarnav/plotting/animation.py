@@ -253,7 +253,7 @@ class _Scene:
         self.unit_circle = np.stack([np.cos(circle), np.sin(circle)], 1)
         self.threshold_lines = [ax.plot([], [], color="red", lw=1.0, ls=style,
                                         label=label)[0]
-                                for style, label in (("-", "threshold"), ("--", "τ_high"))]
+                                for style, label in (("-", "τ_low (VFH: τ)"), ("--", "τ_high"))]
         (self.target,) = ax.plot([], [], color=TARGET, lw=1.5, ls="--", label="target")
         (self.chosen,) = ax.plot([], [], color=CHOSEN, lw=2.0, label="chosen")
         (self.yaw,) = ax.plot([], [], marker="^", color="black", ls="none",
