@@ -43,8 +43,9 @@ def _rgba(colour: dict) -> tuple[float, float, float, float]:
     return (colour["r"], colour["g"], colour["b"], colour["a"])
 
 
-def recording_figure(path: str | Path) -> Figure:
-    """The Foxglove-like figure of the recording at ``path``."""
+def _read(path: str | Path):
+    """The latest message of each topic, the latest beam of each sonar with the
+    transforms it was drawn in, and the commanded speed (m/s) and heading (deg) series."""
     latest: dict[str, dict] = {}
     transforms: dict[str, dict] = {}
     beams: dict[str, tuple[dict, dict, dict]] = {}
@@ -61,12 +62,10 @@ def recording_figure(path: str | Path) -> Figure:
             series["heading"].append(math.degrees(m.message["heading"]))
         if m.topic not in ("/tf", "/planner/command"):
             latest[m.topic] = m.message
-    metadata = recording_metadata(path)
+    return latest, beams, series
 
-    fig = Figure(figsize=(12.0, 5.6), layout="constrained", facecolor=BACKGROUND)
-    layout = fig.add_gridspec(2, 2, width_ratios=[1.35, 1.0])
-    ax = fig.add_subplot(layout[:, 0])
-    ax.set_facecolor(BACKGROUND)
+
+def _draw_grids_and_path(ax, latest: dict[str, dict]) -> None:
     occupancy, geometry = grid_from_message(latest["/map/certainty"], "occupancy")
     classes = np.where(occupancy == 100, 2, np.where(occupancy == 0, 1, 0))
     ax.imshow(classes, cmap=MAP_COLOURS, vmin=0, vmax=2, origin="lower",
@@ -77,6 +76,14 @@ def recording_figure(path: str | Path) -> Figure:
     poses = latest["/vehicle/path"]["poses"]
     ax.plot([p["position"]["x"] for p in poses], [p["position"]["y"] for p in poses],
             color="#4fc3f7", lw=1.6)
+    goal = latest["/goal"]["pose"]["position"]
+    ax.plot([goal["x"]], [goal["y"]], marker="*", ms=14, color="#ffd54f", ls="none")
+    x0, x1, y0, y1 = truth_geometry.extent
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+
+
+def _draw_beams(ax, beams: dict[str, tuple[dict, dict, dict]]) -> None:
     for update, base, sonar in beams.values():
         x, y, yaw = _compose(base, sonar)
         line = update["entities"][0]["lines"][0]
@@ -84,44 +91,52 @@ def recording_figure(path: str | Path) -> Figure:
         c, s = math.cos(yaw), math.sin(yaw)
         ax.fill(x + c * local[:, 0] - s * local[:, 1], y + s * local[:, 0] + c * local[:, 1],
                 color=_rgba(line["color"]), alpha=0.35, lw=0)
-    scene_update = latest.get("/planner/scene")
-    if scene_update is not None:
-        entity = scene_update["entities"][0]
-        for rose in entity["lines"]:
-            points = np.array([[p["x"], p["y"]] for p in rose["points"] + rose["points"][:1]])
-            colours = [_rgba(c) for c in rose["colors"] + rose["colors"][:1]]
-            for i in range(len(points) - 1):
-                ax.plot(points[i:i + 2, 0], points[i:i + 2, 1], color=colours[i], lw=1.2)
-        for arrow in entity["arrows"]:
-            start = arrow["pose"]["position"]
-            heading = _yaw(arrow["pose"]["orientation"])
-            length = arrow["shaft_length"] + arrow["head_length"]
-            ax.annotate("", (start["x"] + length * math.cos(heading),
-                             start["y"] + length * math.sin(heading)),
-                        (start["x"], start["y"]),
-                        arrowprops={"arrowstyle": "-|>", "color": _rgba(arrow["color"]),
-                                    "lw": 1.5})
-    goal = latest["/goal"]["pose"]["position"]
-    ax.plot([goal["x"]], [goal["y"]], marker="*", ms=14, color="#ffd54f", ls="none")
-    x0, x1, y0, y1 = truth_geometry.extent
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.tick_params(colors="0.7", labelsize=8)
-    ax.set_title(f"3D (top-down, frame map) · {metadata.get('world', '')} · "
-                 f"{metadata.get('planner', '')} · {metadata.get('outcome', '')}",
-                 color="0.85", fontsize=10, loc="left")
 
+
+def _draw_decision(ax, scene_update: dict) -> None:
+    entity = scene_update["entities"][0]
+    for rose in entity["lines"]:
+        points = np.array([[p["x"], p["y"]] for p in rose["points"] + rose["points"][:1]])
+        colours = [_rgba(c) for c in rose["colors"] + rose["colors"][:1]]
+        for i in range(len(points) - 1):
+            ax.plot(points[i:i + 2, 0], points[i:i + 2, 1], color=colours[i], lw=1.2)
+    for arrow in entity["arrows"]:
+        start = arrow["pose"]["position"]
+        heading = _yaw(arrow["pose"]["orientation"])
+        length = arrow["shaft_length"] + arrow["head_length"]
+        ax.annotate("", (start["x"] + length * math.cos(heading),
+                         start["y"] + length * math.sin(heading)), (start["x"], start["y"]),
+                    arrowprops={"arrowstyle": "-|>", "color": _rgba(arrow["color"]),
+                                "lw": 1.5})
+
+
+def _style(ax, title: str) -> None:
+    ax.set_facecolor(BACKGROUND)
+    ax.tick_params(colors="0.7", labelsize=8)
+    ax.set_title(title, color="0.85", fontsize=9, loc="left")
+
+
+def recording_figure(path: str | Path) -> Figure:
+    """The Foxglove-like figure of the recording at ``path``."""
+    latest, beams, series = _read(path)
+    metadata = recording_metadata(path)
+    fig = Figure(figsize=(12.0, 5.6), layout="constrained", facecolor=BACKGROUND)
+    layout = fig.add_gridspec(2, 2, width_ratios=[1.35, 1.0])
+    ax = fig.add_subplot(layout[:, 0])
+    _draw_grids_and_path(ax, latest)
+    _draw_beams(ax, beams)
+    if "/planner/scene" in latest:
+        _draw_decision(ax, latest["/planner/scene"])
+    ax.set_aspect("equal")
+    _style(ax, f"3D (top-down, frame map) · {metadata.get('world', '')} · "
+               f"{metadata.get('planner', '')} · {metadata.get('outcome', '')}")
     speed_ax = fig.add_subplot(layout[0, 1])
     heading_ax = fig.add_subplot(layout[1, 1], sharex=speed_ax)
-    for axis, key, label, colour in ((speed_ax, "speed", "/planner/command.speed (m/s)",
-                                      "#81c784"),
-                                     (heading_ax, "heading",
-                                      "/planner/command.heading (deg)", "#ffb74d")):
-        axis.set_facecolor(BACKGROUND)
+    for axis, key, label, colour in (
+            (speed_ax, "speed", "/planner/command.speed (m/s)", "#81c784"),
+            (heading_ax, "heading", "/planner/command.heading (deg)", "#ffb74d")):
         axis.plot(series["t"], series[key], color=colour, lw=1.2, drawstyle="steps-post")
-        axis.set_title(f"Plot · {label}", color="0.85", fontsize=9, loc="left")
-        axis.tick_params(colors="0.7", labelsize=8)
+        _style(axis, f"Plot · {label}")
         axis.grid(color="0.3", lw=0.5)
     heading_ax.set_xlabel("log time (s, simulated)", color="0.7", fontsize=8)
     return fig
