@@ -30,6 +30,11 @@ LINE_STRIP, LINE_LOOP = 0, 1
 LOG_INFO, LOG_WARNING = 2, 3
 
 
+# the SceneEntity primitive lists the recorder leaves empty (written, so that a reader
+# expecting every list finds one)
+UNUSED_PRIMITIVES = ("cubes", "spheres", "cylinders", "triangles", "texts", "models")
+
+
 def _object(title: str, **properties: dict[str, Any]) -> dict[str, Any]:
     return {"title": title, "type": "object", "properties": properties}
 
@@ -56,7 +61,8 @@ LINE = _object("foxglove.LinePrimitive", type=INTEGER, pose=POSE, thickness=NUMB
 ENTITY = _object("foxglove.SceneEntity", timestamp=TIME, frame_id=STRING, id=STRING,
                  lifetime=DURATION, frame_locked=BOOLEAN,
                  metadata=_array(_object("foxglove.KeyValuePair", key=STRING, value=STRING)),
-                 arrows=_array(ARROW), lines=_array(LINE))
+                 arrows=_array(ARROW), lines=_array(LINE),
+                 **{kind: _array({"type": "object"}) for kind in UNUSED_PRIMITIVES})
 
 SCHEMAS: dict[str, dict[str, Any]] = {
     "foxglove.FrameTransform": _object(
@@ -156,4 +162,5 @@ def entity(t_s: float, frame_id: str, entity_id: str, *, arrows=(), lines=(),
     """A ``foxglove.SceneEntity`` that stays until the next one with the same id."""
     return {"timestamp": stamp(t_s), "frame_id": frame_id, "id": entity_id,
             "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": frame_locked,
-            "metadata": [], "arrows": list(arrows), "lines": list(lines)}
+            "metadata": [], "arrows": list(arrows), "lines": list(lines),
+            **{kind: [] for kind in UNUSED_PRIMITIVES}}
