@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Regenerates every figure of the README into docs/images (run from the repository root
-# after `python -m pip install .`). The Table 5.1 run takes a few minutes on 2 cores.
+# after `python -m pip install '.[record]'`). The Table 5.1 run takes a few minutes on 2 cores.
 set -euo pipefail
 out=docs/images
 mkdir -p "$out"
-sonarnav fly --world fig3-1 --out "$out"
+sonarnav fly --world fig3-1 --out "$out" --record out/recording_fig3-1.mcap \
+    --animate "$out/flight_fig3-1_vfh-star.gif"          # needs sonarnav[record]
+python examples/read_mcap.py out/recording_fig3-1.mcap --out "$out"
 sonarnav compare --world long-wall --planners vfh vfh-star --out "$out"
 sonarnav fly --world perpendicular-wall --planner vfh-star --inspect 20 --out "$out"
 sonarnav survey --set sonar.p_spurious=0.05 --out "$out"
