@@ -14,7 +14,8 @@ import sonarnav.cli
 CLI = Path(sonarnav.cli.__file__).parent
 COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench")
 # imported inside functions on purpose: matplotlib, tqdm and scipy.stats cost start-up time
-LAZY = {"tqdm", "sonarnav.plotting", "sonarnav.plotting.report", "sonarnav.evaluation.summary"}
+LAZY = {"tqdm", "sonarnav.plotting", "sonarnav.plotting.report", "sonarnav.plotting.animation",
+        "sonarnav.evaluation.summary"}
 
 
 def _imports(path: Path) -> tuple[set[str], set[str]]:
@@ -63,11 +64,11 @@ def test_function_level_imports_are_only_the_lazy_ones(module):
     assert inner <= LAZY
 
 
-def test_help_loads_neither_matplotlib_nor_tqdm_nor_scipy_stats():
+def test_help_loads_neither_matplotlib_nor_tqdm_nor_scipy_stats_nor_an_extra():
     code = ("import sys, sonarnav.cli\n"
             "try:\n    sonarnav.cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
-            "print(sorted(m for m in ('matplotlib', 'tqdm', 'scipy.stats', 'dask') "
-            "if m in sys.modules))")
+            "print(sorted(m for m in ('matplotlib', 'tqdm', 'scipy.stats', 'dask', 'mcap', "
+            "'imageio_ffmpeg', 'gymnasium') if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert done.stdout.strip().splitlines()[-1] == "[]"

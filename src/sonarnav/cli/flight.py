@@ -20,6 +20,7 @@ from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.planning import Planner, make_planner
 from sonarnav.sim import Episode, Recorder, run_episode
+from sonarnav.sim.mcap_recorder import McapRecorder
 from sonarnav.world import World, load_world
 
 
@@ -78,9 +79,6 @@ def cmd_fly(args: argparse.Namespace) -> int:
         if Path(args.record).suffix.lower() != ".mcap":
             raise CliError(f"--record writes an MCAP file: give a name ending .mcap, got "
                            f"{args.record!r}")
-        # lazy: the mcap package is an optional extra
-        from sonarnav.sim.mcap_recorder import McapRecorder
-
         recorders.append(McapRecorder(args.record, world, goal, config,
                                       metadata={"planner": planner.name,
                                                 "seed": str(args.seed)}))

@@ -27,8 +27,10 @@ from sonarnav.evaluation.experiment import (
     random_experiment,
     run_experiment,
 )
+from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
+from sonarnav.sim.mcap_recorder import require_mcap
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")
@@ -185,11 +187,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
                                      runs=args.runs or 1, seed=args.seed, config=config,
                                      description=f"tasks file {args.tasks}")
     db = Path(args.db)
-    if args.record_failures is not None:
-        # lazy: the mcap package is an optional extra; fail before the run, not after it
-        from sonarnav.evaluation.replay import record_failures
-        from sonarnav.sim.mcap_recorder import require_mcap
-
+    if args.record_failures is not None:   # the optional extra: fail before the run
         require_mcap("--record-failures")
     _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
          quiet=args.json)
