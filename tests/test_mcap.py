@@ -44,7 +44,9 @@ def flight(tmp_path_factory):
                             pose_period_s=POSE_PERIOD_S, metadata={"planner": "vfh-star"})
     episode = run_episode(world, make_planner("vfh-star", config), config,
                           np.random.default_rng(4), recorders=[recorder])
-    return path, episode, world, config, list(read_recording(path))
+    messages = list(read_recording(path))
+    assert recorder.counts == collections.Counter(m.topic for m in messages)
+    return path, episode, world, config, messages
 
 
 def test_topics_and_schemas(flight):

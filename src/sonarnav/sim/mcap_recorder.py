@@ -132,10 +132,9 @@ class McapRecorder:
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._path_poses: list[dict[str, Any]] = []
-        self._state: VehicleState | None = None
         self._last: tuple[int, float, VehicleState, CertaintyGrid] | None = None
         self._written: set[tuple[str, int]] = set()
-        self.counts: dict[str, int] = {}
+        self.counts: dict[str, int] = {}      # messages written per topic
 
     # ------------------------------------------------------------------ writing
 
@@ -201,7 +200,6 @@ class McapRecorder:
                 grid: CertaintyGrid) -> None:
         if self._last is None:
             self._start(t_s)
-        self._state = state
         self._last = (tick, t_s, state, grid)
         if tick % self.pose_every == 0:
             self._pose(t_s, state)
@@ -211,9 +209,9 @@ class McapRecorder:
             self._written.add(("grid", tick))
 
     def on_reading(self, reading: Reading) -> None:
-        state = self._state
-        if state is None:
+        if self._last is None:
             raise RuntimeError("McapRecorder.on_reading before the first on_tick")
+        state = self._last[2]          # the readings of a tick follow its on_tick
         t, frame = reading.t_s, f"sonar_{reading.sonar}"
         self._write("/tf", "foxglove.FrameTransform", t, fx.frame_transform(
             t, "base_link", frame, 0.0, 0.0, 0.0, angle_diff(reading.heading, state.yaw)))
