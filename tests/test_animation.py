@@ -41,6 +41,17 @@ def test_gif_frames_are_bounded_and_show_the_map_filling_in(tmp_path):
                   - last[:, third:2 * third].astype(int)).sum() > 0
 
 
+def test_a_planner_without_histograms_is_animated(tmp_path):
+    config = Config().with_overrides(["sim.time_limit_s=1"])
+    world = load_world("room")
+    animator = FlightAnimator(tmp_path / "vff.gif", world, world.goal, config,
+                              planner_name="vff", max_frames=3, dpi=30, progress=False)
+    run_episode(world, make_planner("vff", config), config, np.random.default_rng(0),
+                record=False, recorders=[animator])
+    with Image.open(tmp_path / "vff.gif") as gif:
+        assert gif.n_frames == 3
+
+
 def test_mp4_is_written_with_the_video_extra(tmp_path):
     pytest.importorskip("imageio_ffmpeg")
     _fly(tmp_path, "f.mp4", 2, max_frames=5, dpi=40)

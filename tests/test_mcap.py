@@ -194,3 +194,15 @@ def test_cli_montecarlo_records_each_failure(tmp_path, capsys):
         (path,) = [p for p in folder.iterdir() if row["task_id"].replace("#", "_") in p.name]
         metadata = recording_metadata(path)
         assert metadata["outcome"] == row["outcome"] and metadata["seed"] == str(row["seed"])
+
+
+def test_cli_montecarlo_refuses_record_failures_without_the_extra(tmp_path, capsys,
+                                                                  monkeypatch):
+    monkeypatch.setitem(sys.modules, "mcap", None)
+    db = tmp_path / "r.db"
+    assert main(["montecarlo", "--worlds", "room", "--planners", "vfh", "--runs", "1",
+                 "--workers", "1", "--db", str(db), "--record-failures",
+                 str(tmp_path / "f")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--record-failures needs the optional MCAP extra" in err
+    assert not db.exists()                      # refused before anything ran

@@ -299,9 +299,10 @@ class _Scene:
         north up), radius h_k / (4·highest threshold), clipped at 1."""
         record = None if frame.decision is None else frame.decision.decision.record
         histograms = getattr(record, "histograms", None)
-        if record is None or histograms is None:   # no decision yet, or no histogram
+        if record is None or histograms is None:
             self.rose.set_verts([])
-            self.polar_title.set_text("polar histogram: no decision yet")
+            self.polar_title.set_text("polar histogram: no decision yet" if frame.decision
+                                      is None else "this planner keeps no polar histogram")
             return
         values = np.asarray(histograms.primary, float)
         binary = np.asarray(histograms.binary, bool)
