@@ -3,8 +3,9 @@
 A recorder has four methods, called in this order: ``on_tick`` before each physics tick
 and once more with the final state, ``on_reading`` for every sonar reading,
 ``on_decision`` for every planner decision, and ``close`` when the episode has ended.
-``TraceRecorder`` keeps everything in memory as a ``Trace``; other recorders (files,
-animations) follow the same interface. Plotting reads a ``Trace`` after the fact.
+``TraceRecorder`` keeps everything in memory as a ``Trace``; ``sim.mcap_recorder.McapRecorder``
+(MCAP files for Foxglove) and ``plotting.animation.FlightAnimator`` (GIF, MP4) follow the
+same interface. Plotting reads a ``Trace`` after the fact.
 """
 
 from __future__ import annotations
