@@ -110,6 +110,7 @@ def test_contents_match_the_flight(flight):
     np.testing.assert_array_equal(counts, episode.grid.counts)
     occupancy, _ = grid_from_message(final, "occupancy")
     np.testing.assert_array_equal(occupancy == 100, episode.grid.occupied)
+    np.testing.assert_array_equal(occupancy == 0, episode.grid.counts < Config().grid.initial)
     assert {-1, 0, 100} == set(np.unique(occupancy))
     last = by_topic["/vehicle/pose"][-1].message["pose"]["position"]
     assert (last["x"], last["y"]) == pytest.approx((trace.x[-1], trace.y[-1]))

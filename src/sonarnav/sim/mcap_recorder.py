@@ -23,7 +23,8 @@ topic                       schema                     when
 ``/map/certainty``          foxglove.Grid              every ``grid_period_s`` and at the
                                                        end (``certainty``: votes, uint8;
                                                        ``occupancy``: 100 occupied, 0
-                                                       declared free, −1 unexplored, int8)
+                                                       declared free (below the initial
+                                                       value), −1 unexplored, int8)
 ``/vehicle/pose``           foxglove.PoseInFrame       every ``pose_period_s`` and at the end
 ``/vehicle/path``           foxglove.PosesInFrame      with each certainty grid: the poses so
                                                        far
@@ -187,9 +188,10 @@ class McapRecorder:
         self._path_poses.append(pose)
 
     def _certainty(self, t_s: float, grid: CertaintyGrid) -> None:
+        # the three shades of the flight figure (fig. 3.2): occupied, below the initial
+        # value (declared free), still at or above it (unexplored)
         c = grid.counts
-        occupancy = np.where(grid.occupied, 100, np.where(
-            grid.explored & (c < max(grid.config.initial, 1)), 0, -1))
+        occupancy = np.where(grid.occupied, 100, np.where(c < grid.config.initial, 0, -1))
         self._write("/map/certainty", "foxglove.Grid", t_s, self._grid(
             t_s, grid.geometry,
             [("certainty", fx.UINT8, c), ("occupancy", fx.INT8, occupancy)]))
