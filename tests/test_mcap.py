@@ -207,3 +207,10 @@ def test_cli_montecarlo_refuses_record_failures_without_the_extra(tmp_path, caps
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--record-failures needs the optional MCAP extra" in err
     assert not db.exists()                      # refused before anything ran
+
+
+def test_a_file_that_is_not_mcap_is_a_one_line_error(tmp_path):
+    path = tmp_path / "bad.mcap"
+    path.write_text("not an MCAP file")
+    with pytest.raises(RecordingError, match="bad.mcap is not a readable MCAP file"):
+        list(read_recording(path))
