@@ -27,8 +27,10 @@ from sonarnav.evaluation.experiment import (
     random_experiment,
     run_experiment,
 )
+from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
+from sonarnav.sim.mcap_recorder import require_mcap
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")
@@ -97,6 +99,9 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
     mc.add_argument("--resume", action="store_true",
                     help="continue an experiment already in the DB, skipping finished "
                          "episodes")
+    mc.add_argument("--record-failures", metavar="DIR",
+                    help="fly every failed episode (collision, trapped, timeout) again and "
+                         "write it as an MCAP recording into DIR (needs sonarnav[record])")
     mc.add_argument("--json", action="store_true", help="print the JSON summary")
     add_config_options(mc)
     mc.set_defaults(func=cmd_montecarlo)
@@ -182,16 +187,25 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
                                      runs=args.runs or 1, seed=args.seed, config=config,
                                      description=f"tasks file {args.tasks}")
     db = Path(args.db)
+    if args.record_failures is not None:   # the optional extra: fail before the run
+        require_mcap("--record-failures")
     _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
          quiet=args.json)
     with ResultStore(db, create=False) as store:
-        summary = summarize(store.episodes(experiment.experiment_id))
+        rows = store.episodes(experiment.experiment_id)
+    summary = summarize(rows)
+    recorded = ([] if args.record_failures is None
+                else record_failures(rows, config, args.record_failures))
     if args.json:
+        if args.record_failures is not None:
+            summary = summary | {"recordings": [str(p) for p in recorded]}
         print(_summary_json(summary, experiment.experiment_id, db))
     else:
         print("\n".join(success_table(summary)))
         print(f"experiment {experiment.experiment_id} in {db}; `sonarnav report {db} --out "
               "DIR` writes the full report and figures")
+        for path in recorded:
+            print(f"wrote {path}")
     return 0
 
 
