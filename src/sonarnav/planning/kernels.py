@@ -58,20 +58,29 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
             magnitudes[j, i] = m
             if m != 0.0:
                 cell = j * size + i
-                first = run_first[cell]
-                for t in range(run_count[cell]):                        # eq. 4.10–4.11
-                    primary[(first + t) % n_sectors] += m
+                k = run_first[cell]
+                for _ in range(run_count[cell]):                        # eq. 4.10–4.11
+                    primary[k] += m
+                    k += 1
+                    if k == n_sectors:
+                        k = 0
             if j == half and i == half:
                 continue
             dx = table_dx[j, i] + shift_x                               # from the vehicle
             dy = table_dy[j, i] + shift_y
+            near_left = (lx - dx) * (lx - dx) + (ly - dy) * (ly - dy) < reach
+            near_right = (rx - dx) * (rx - dx) + (ry - dy) * (ry - dy) < reach
+            if not (near_left or near_right):
+                continue                         # on neither turning circle's reach
             beta = math.atan2(dy, dx)
-            ccw = angle_diff(beta, yaw)
-            cw = angle_diff(yaw, beta)
-            if ccw >= 0 and (lx - dx) * (lx - dx) + (ly - dy) * (ly - dy) < reach:
-                left_span = min(left_span, ccw)                         # eq. 4.16
-            if cw >= 0 and (rx - dx) * (rx - dx) + (ry - dy) * (ry - dy) < reach:
-                right_span = min(right_span, cw)                        # eq. 4.17
+            if near_left:
+                ccw = angle_diff(beta, yaw)
+                if ccw >= 0:
+                    left_span = min(left_span, ccw)                     # eq. 4.16
+            if near_right:
+                cw = angle_diff(yaw, beta)
+                if cw >= 0:
+                    right_span = min(right_span, cw)                    # eq. 4.17
     binary = np.empty(n_sectors, dtype=np.bool_)
     masked = np.empty(n_sectors, dtype=np.bool_)
     alpha = TWO_PI / n_sectors
