@@ -202,6 +202,9 @@ class PlannerConfig:
     brake_unknown: bool = True        # the brake also stops short of cells not yet
     #                                   declared free (unexplored, or echoed and not yet
     #                                   de-voted below grid.initial), not only occupied ones
+    brake_travel: bool = False        # the brake also looks along the direction of travel
+    #                                   (the nose), not only the commanded heading (the
+    #                                   narrow-passage mode of vfh-star-global sets it)
     slow_off_nose: bool = True        # speed v_max·cos(heading error), hover beyond 90°;
     #                                   the thesis flies at v_max unless trapped (§4.2)
     goal_approach_limit: bool = True  # slow so the goal never lies inside a turning
@@ -270,12 +273,49 @@ class SimConfig:
                f"{self.time_limit_s!r} / {self.physics_dt_s!r}")
 
 
+@dataclass(frozen=True)
+class RouteConfig:
+    """The global layer of ``vfh-star-global`` (``planning.route``): a shortest path on the
+    vehicle's own certainty grid and the sub-goal handed to the local planner; and its
+    narrow-passage mode. Not used by the thesis's planners."""
+
+    replan_s: float = 1.0             # replan at least this often (s), and at once when
+    #                                   the local planner is trapped or the sub-goal is lost
+    carrot_m: float = 3.0             # sub-goal: farthest seen path point within this (m)
+    carrot_min_m: float = 2.0         # a nearer sub-goal is pushed out to this distance
+    #                                   along its bearing (VFH* slows for a near goal)
+    final_m: float = 1.0              # within this of the goal, in sight: fly straight at
+    #                                   it, slowly (the enlargement may hide a goal by a wall)
+    soft_m: float = 0.6               # soft cost band beyond the blocked cells (m)
+    soft_weight: float = 4.0          # extra cost at the edge of the blocked band
+    unknown_cost: float = 1.0         # extra cost of a cell not yet declared free
+    hysteresis: float = 0.7           # cost factor near the previous path (< 1 keeps it)
+    visit_cost: float = 0.2           # extra cost per visit of a cell (memory)
+    narrow_ahead_m: float = 2.5       # look this far along the path for a narrow gap (m)
+    narrow_buffer_m: float = 0.03     # r_buffer in a gap narrower than 2·r_obs (m)
+    narrow_speed_mps: float = 0.5     # speed limit through such a gap (m/s)
+
+    def __post_init__(self) -> None:
+        for name in ("replan_s", "carrot_m", "carrot_min_m", "final_m", "soft_m",
+                     "narrow_ahead_m", "narrow_speed_mps"):
+            value = getattr(self, name)
+            _check(math.isfinite(value) and value > 0,
+                   f"route.{name} must be a positive number, got {value!r}")
+        for name in ("soft_weight", "unknown_cost", "visit_cost", "narrow_buffer_m"):
+            value = getattr(self, name)
+            _check(math.isfinite(value) and value >= 0,
+                   f"route.{name} must be a number >= 0, got {value!r}")
+        _check(math.isfinite(self.hysteresis) and 0 < self.hysteresis <= 1,
+               f"route.hysteresis must be in (0, 1], got {self.hysteresis!r}")
+
+
 GROUPS: dict[str, type] = {
     "vehicle": VehicleConfig,
     "sonar": SonarConfig,
     "grid": GridConfig,
     "planner": PlannerConfig,
     "sim": SimConfig,
+    "route": RouteConfig,
 }
 
 
@@ -335,6 +375,7 @@ class Config:
     grid: GridConfig = field(default_factory=GridConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+    route: RouteConfig = field(default_factory=RouteConfig)
 
     def __post_init__(self) -> None:
         dt = self.sim.physics_dt_s

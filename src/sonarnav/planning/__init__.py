@@ -21,8 +21,9 @@ from sonarnav.planning.vff import VFFPlanner
 from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
+from sonarnav.planning.vfh_star_global import GlobalVFHStarPlanner
 
-__all__ = ["Decision", "Observation", "Planner", "PlannerCheckError", "VFFPlanner", "VFHPlanner",
-           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "check_planner", "cruise_speed",
-           "make_planner", "planner_aliases", "planner_names", "planner_summary",
-           "register", "unregister"]
+__all__ = ["Decision", "GlobalVFHStarPlanner", "Observation", "Planner", "PlannerCheckError",
+           "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner", "canonical_name",
+           "check_planner", "cruise_speed", "make_planner", "planner_aliases", "planner_names",
+           "planner_summary", "register", "unregister"]

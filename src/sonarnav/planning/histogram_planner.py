@@ -266,6 +266,9 @@ class HistogramPlanner:
             reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = window_free_distance(grid, context.table, pose, heading, reach,
                                          unknown_blocks=p.brake_unknown)
+            if p.brake_travel:    # still flying along the nose until the turn is made
+                ahead = min(ahead, window_free_distance(grid, context.table, pose, pose.yaw,
+                                                        reach, unknown_blocks=p.brake_unknown))
             speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,
                                               context.observation.period_s))
         return speed

@@ -1,0 +1,191 @@
+"""``vfh-star-global``: VFH* steering for the sub-goal of a global route on the vehicle's
+own map, with a narrow-passage mode (not in the thesis; ``vfh-star`` stays the thesis's).
+
+Each decision:
+
+1. **Route** (``planning.route``): replanned every ``route.replan_s``, and at once when
+   the last local decision was trapped or the sub-goal can no longer be seen; the
+   previous path is favoured (hysteresis) so that it does not flip as walls appear.
+   When the goal is out of reach on the current map the route heads for the reachable
+   cell nearest the goal, with a cost on cells already visited.
+2. **Sub-goal** (``route.carrot``): the farthest path point within ``route.carrot_m``
+   that the vehicle sees; the real goal when the end of the path is in sight. The real
+   goal still decides "reached" (the simulator) and the approach speed.
+3. **Narrow passage**: when the path within ``route.narrow_ahead_m`` passes a gap
+   (obstacles on both sides, measured across the path) narrower than 2·r_obs plus a
+   cell, the local VFH* runs with ``route.narrow_buffer_m`` as r_buffer and at most
+   ``route.narrow_speed_mps``.
+4. **Local planner**: VFH* (any preset) towards the sub-goal, its brake looking along
+   the direction of travel as well as the commanded heading (``planner.brake_travel``).
+
+``Decision.record`` is a ``RouteRecord``: the local planner's ``HistogramRecord`` with
+the route (path, target, cost map), the sub-goal and whether the narrow mode ran.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sonarnav.config import Config
+from sonarnav.planning.base import Decision, Observation
+from sonarnav.planning.histogram_planner import HistogramRecord, stopping_speed
+from sonarnav.planning.registry import register
+from sonarnav.planning.route import (
+    Route,
+    carrot,
+    clearance_field,
+    line_open,
+    narrowest_gap_m,
+    plan_route,
+)
+from sonarnav.planning.vfh_star import VFHStarPlanner
+from sonarnav.types import Command
+
+
+@dataclass(frozen=True, eq=False)
+class RouteRecord(HistogramRecord):
+    """``HistogramRecord`` of the local VFH* decision plus the global layer's choices:
+    the ``route`` (None before the first plan), the ``subgoal`` (m) handed to VFH*,
+    whether the route was ``replanned`` at this decision and why (``reason``), and
+    whether the ``narrow`` passage mode ran."""
+
+    route: Route | None = None
+    subgoal: tuple[float, float] | None = None
+    replanned: bool = False
+    reason: str = ""
+    narrow: bool = False
+
+
+@register("vfh-star-global", aliases=("vfh*-global",))
+class GlobalVFHStarPlanner:
+    """VFH* towards the sub-goal of a route planned on the vehicle's own map (module
+    docstring). ``reset`` forgets the route and the visited cells."""
+
+    name = "vfh-star-global"
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        wide = config.with_overrides(["planner.brake_travel=true"])
+        narrow = wide.with_overrides([f"planner.r_buffer_m={config.route.narrow_buffer_m}"])
+        self.local = VFHStarPlanner(wide)
+        self.narrow_local = VFHStarPlanner(narrow)
+        self.reset()
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Forget the route, the visits and both local planners' state."""
+        self.local.reset(rng)
+        self.narrow_local.reset(rng)
+        self.route: Route | None = None
+        self.visits: np.ndarray | None = None
+        self._trapped = False
+        self._narrow = False
+
+    def decide(self, observation: Observation) -> Decision:
+        """Replan if due, pick the sub-goal, and let VFH* steer for it."""
+        grid, pose = observation.grid, observation.pose
+        self._visit(grid, pose.x, pose.y)
+        reason = self._replan_reason(observation)
+        if reason:
+            self.route = plan_route(grid, pose.xy, observation.goal, self.config.route,
+                                    self.config.vehicle.radius_m, observation.t_s,
+                                    previous=self.route, visits=self.visits)
+        assert self.route is not None
+        subgoal = self._subgoal(observation)
+        narrow = self._narrow_ahead(grid)
+        local = self.narrow_local if narrow else self.local
+        if narrow != self._narrow:        # hand the previous direction over
+            local._previous_heading = (self.local if narrow else self.narrow_local) \
+                ._previous_heading
+        self._narrow = narrow
+        decision = local.decide(dataclasses.replace(observation, goal=subgoal))
+        self._trapped = decision.trapped
+        command = self._final_approach(observation) or decision.command
+        if narrow and command.speed > self.config.route.narrow_speed_mps:
+            command = Command(command.heading, self.config.route.narrow_speed_mps)
+        record = decision.record
+        if isinstance(record, HistogramRecord):
+            record = RouteRecord(**{f.name: getattr(record, f.name)
+                                    for f in dataclasses.fields(HistogramRecord)},
+                                 route=self.route, subgoal=subgoal, replanned=bool(reason),
+                                 reason=reason, narrow=narrow)
+        return dataclasses.replace(decision, command=command, record=record)
+
+    def _subgoal(self, observation: Observation) -> tuple[float, float]:
+        """``route.carrot``, pushed out to ``route.carrot_min_m`` along its bearing when it
+        is nearer and not the goal itself (VFH* slows down for a near goal)."""
+        assert self.route is not None
+        pose, goal = observation.pose, observation.goal
+        x, y = carrot(self.route, observation.grid, pose.xy, goal, self.config.route.carrot_m)
+        distance = math.hypot(x - pose.x, y - pose.y)
+        reach = self.config.route.carrot_min_m
+        if (x, y) == (float(goal[0]), float(goal[1])) or distance >= reach or distance == 0:
+            return x, y
+        return pose.x + (x - pose.x) * reach / distance, pose.y + (y - pose.y) * reach / distance
+
+    def _final_approach(self, observation: Observation) -> Command | None:
+        """Within ``route.final_m`` of the goal and in sight of it across the occupied cells
+        inflated by the vehicle radius: a command straight at it, at a speed that stops
+        short of the first occupied cell on the way (None otherwise). VFH+'s enlargement
+        by r_obs can block every direction to a goal that lies near a wall."""
+        pose, goal, grid = observation.pose, observation.goal, observation.grid
+        distance = pose.distance_to(goal)
+        if distance > self.config.route.final_m:
+            return None
+        radius = self.config.vehicle.radius_m
+        g = grid.geometry
+        blocked = clearance_field(grid.occupied, g.resolution) <= radius + 0.5 * g.resolution
+        if not line_open(blocked, pose.x, pose.y, float(goal[0]), float(goal[1]), g.origin_x,
+                         g.origin_y, g.resolution):
+            return None
+        v = self.config.vehicle
+        speed = min(self.config.route.narrow_speed_mps,
+                    stopping_speed(distance, v.max_accel_mps2, observation.period_s))
+        return Command(pose.bearing_to(goal), speed)
+
+    def _replan_reason(self, observation: Observation) -> str:
+        route = self.route
+        if route is None:
+            return "first"
+        if self._trapped:
+            return "trapped"
+        if observation.t_s - route.t_s >= self.config.route.replan_s - 1e-9:
+            return "period"
+        if not self._subgoal_seen(observation):
+            return "sub-goal lost"
+        return ""
+
+    def _subgoal_seen(self, observation: Observation) -> bool:
+        """True while the current sub-goal is still in sight: across neither the cells the
+        last plan blocked nor cells occupied since."""
+        assert self.route is not None
+        grid, pose = observation.grid, observation.pose
+        subgoal = self._subgoal(observation)
+        blocked = ~np.isfinite(self.route.cost) | grid.occupied
+        g = grid.geometry
+        return bool(line_open(blocked, pose.x, pose.y, subgoal[0], subgoal[1], g.origin_x,
+                              g.origin_y, g.resolution))
+
+    def _narrow_ahead(self, grid) -> bool:
+        """True when the path ahead passes a gap the enlargement would close: narrower
+        than 2·r_obs plus a cell (the smear of one cell on each jamb)."""
+        assert self.route is not None
+        gap = narrowest_gap_m(self.route, grid, self.config.route.narrow_ahead_m)
+        return gap < 2 * self.config.r_obs_m + grid.geometry.resolution
+
+    def _visit(self, grid, x: float, y: float) -> None:
+        g = grid.geometry
+        if self.visits is None or self.visits.shape != g.shape:
+            self.visits = np.zeros(g.shape)
+        ix, iy = g.world_to_cell(x, y)
+        if g.contains_cell(ix, iy):
+            self.visits[max(iy - 1, 0):iy + 2, max(ix - 1, 0):ix + 2] += 1.0 / 9.0
+
+    @property
+    def r_obs(self) -> float:
+        """r_obs of the local planner outside narrow passages (m)."""
+        return self.local.r_obs
+
