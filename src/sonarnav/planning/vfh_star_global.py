@@ -16,7 +16,9 @@ Each decision:
    cell, the local VFH* runs with ``route.narrow_buffer_m`` as r_buffer and at most
    ``route.narrow_speed_mps``.
 4. **Local planner**: VFH* (any preset) towards the sub-goal, its brake looking along
-   the direction of travel as well as the commanded heading (``planner.brake_travel``).
+   the direction of travel as well as the commanded heading (``planner.brake_travel``),
+   no faster than v_max·cos(bearing error of the sub-goal): the vehicle slows to turn
+   when the route points away from its nose.
 
 ``Decision.record`` is a ``RouteRecord``: the local planner's ``HistogramRecord`` with
 the route (path, target, cost map), the sub-goal and whether the narrow mode ran.
@@ -31,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav.config import Config
+from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.histogram_planner import HistogramRecord, stopping_speed
 from sonarnav.planning.registry import register
@@ -104,8 +107,11 @@ class GlobalVFHStarPlanner:
         decision = local.decide(dataclasses.replace(observation, goal=subgoal))
         self._trapped = decision.trapped
         command = self._final_approach(observation) or decision.command
-        if narrow and command.speed > self.config.route.narrow_speed_mps:
-            command = Command(command.heading, self.config.route.narrow_speed_mps)
+        limit = self._route_speed(pose, subgoal)
+        if narrow:
+            limit = min(limit, self.config.route.narrow_speed_mps)
+        if command.speed > limit:
+            command = Command(command.heading, limit)
         record = decision.record
         if isinstance(record, HistogramRecord):
             record = RouteRecord(**{f.name: getattr(record, f.name)
@@ -125,6 +131,15 @@ class GlobalVFHStarPlanner:
         if (x, y) == (float(goal[0]), float(goal[1])) or distance >= reach or distance == 0:
             return x, y
         return pose.x + (x - pose.x) * reach / distance, pose.y + (y - pose.y) * reach / distance
+
+    def _route_speed(self, pose, subgoal: tuple[float, float]) -> float:
+        """Speed limit (m/s) v_max·cos e for a sub-goal at bearing error e off the nose, at
+        least ``route.narrow_speed_mps`` / 4: flying on at speed while the route points
+        elsewhere widens the turn (the masked histogram of 4.18) and carries the vehicle
+        away from it."""
+        error = abs(angle_diff(pose.bearing_to(subgoal), pose.yaw))
+        v = self.config.vehicle.max_speed_mps
+        return max(v * math.cos(error), 0.25 * self.config.route.narrow_speed_mps)
 
     def _final_approach(self, observation: Observation) -> Command | None:
         """Within ``route.final_m`` of the goal and in sight of it across the occupied cells
