@@ -1,5 +1,6 @@
-"""Sub-commands about the worlds themselves: ``worlds`` (list or draw) and ``survey``
-(fly a world's fixed route and score the certainty map)."""
+"""Sub-commands about the worlds themselves: ``worlds`` (list or draw), ``worlds generate``
+(indoor worlds and their tasks) and ``survey`` (fly a world's fixed route and score the
+certainty map)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,18 @@ from pathlib import Path
 import numpy as np
 
 from sonarnav.cli.common import CliError, add_config_options, config_from_args
+from sonarnav.evaluation.indoor import (
+    MIN_DETOUR,
+    SuiteWorld,
+    generate_suite,
+    write_suite_tasks,
+    write_suite_world,
+)
 from sonarnav.evaluation.survey import survey
 from sonarnav.world import list_worlds, load_world
+from sonarnav.world.generate import FAMILIES
+
+SHEET_WORLDS_PER_FAMILY = 4     # worlds of each family on the contact sheet
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -22,6 +33,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     worlds.add_argument("--show", metavar="NAME", help="draw this world (name or map file)")
     worlds.add_argument("--out", metavar="F.png", help="where --show writes its figure")
     worlds.set_defaults(func=cmd_worlds)
+    _add_generate(worlds.add_subparsers(dest="worlds_command", metavar="generate"))
 
     surv = sub.add_parser("survey", help="fly a world's fixed survey route, score the map",
                           description="Fly the world's survey route (blind waypoint "
@@ -34,6 +46,96 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     surv.add_argument("--json", action="store_true", help="print one JSON object")
     add_config_options(surv)
     surv.set_defaults(func=cmd_survey)
+
+
+def _add_generate(sub: argparse._SubParsersAction) -> None:
+    gen = sub.add_parser(
+        "generate", help="generate indoor worlds (ROS maps) and a tasks CSV",
+        description="Draw offices (rooms off corridors, doors 0.9-1.5 m, dead-end rooms, "
+                    "furniture), corridor networks (turns, T-junctions, dead ends, side "
+                    "rooms) or clutter halls (posts, chair and table legs, boxes) from a "
+                    "seed; write each as a trinary ROS map (0.05 m) into DIR with "
+                    "DIR/tasks.csv of start/goal pairs the vehicle can reach, a share of "
+                    "them with a detour, and a contact sheet DIR/worlds.png. Run them with "
+                    "`sonarnav montecarlo --tasks DIR/tasks.csv`.")
+    gen.add_argument("--family", nargs="+", required=True, metavar="NAME",
+                     help=f"world families: {', '.join(FAMILIES)}")
+    gen.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    gen.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder (must not hold a tasks.csv yet)")
+    gen.add_argument("--count", type=int, default=1, metavar="K",
+                     help="worlds per family (default 1)")
+    gen.add_argument("--tasks-per-world", type=int, default=5, metavar="N",
+                     help="tasks per world (default 5)")
+    gen.add_argument("--detour-share", type=float, default=0.5, metavar="F",
+                     help=f"share of the tasks whose shortest path is at least {MIN_DETOUR} "
+                          "times the straight line (default 0.5)")
+    gen.add_argument("--no-sheet", action="store_true",
+                     help="do not draw the contact sheet DIR/worlds.png")
+    gen.add_argument("--json", action="store_true", help="print one JSON object")
+    add_config_options(gen)
+    gen.set_defaults(func=cmd_generate)
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out} is a file, not a folder")
+    if (out / "tasks.csv").exists():
+        raise CliError(f"--out {out} already holds a tasks.csv; choose another folder or "
+                       "remove it")
+    for option, value in (("--count", args.count), ("--tasks-per-world",
+                                                    args.tasks_per_world)):
+        if value < 1:
+            raise CliError(f"{option} must be >= 1, got {value}")
+    if not 0.0 <= args.detour_share <= 1.0:
+        raise CliError(f"--detour-share must be in [0, 1], got {args.detour_share}")
+    unknown = [f for f in args.family if f not in FAMILIES]
+    if unknown:
+        raise CliError(f"--family {unknown[0]!r} is not a world family "
+                       f"(accepted: {', '.join(FAMILIES)})")
+    if args.seed < 0:
+        raise CliError(f"--seed must be >= 0, got {args.seed}")
+    config = config_from_args(args)
+    # lazy: tqdm is needed only once worlds are drawn, not for `sonarnav --help`
+    from tqdm import tqdm
+
+    items: list[SuiteWorld] = []
+    suite = generate_suite(list(dict.fromkeys(args.family)), args.seed, args.count, config,
+                           tasks_per_world=args.tasks_per_world,
+                           detour_share=args.detour_share)
+    with tqdm(suite, total=args.count * len(set(args.family)), unit="world",
+              disable=True if args.json else None, leave=False) as bar:
+        for item in bar:
+            write_suite_world(out, item)
+            items.append(item)
+    tasks_csv = write_suite_tasks(out / "tasks.csv", items)
+    sheet = None
+    if not args.no_sheet:
+        # lazy: sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
+        from sonarnav.plotting import save_figure, suite_figure
+
+        shown = [(i.world, i.tasks) for i in items if i.index < SHEET_WORLDS_PER_FAMILY]
+        sheet = save_figure(suite_figure(shown, min_detour=MIN_DETOUR), out / "worlds.png")
+    tasks = [t for i in items for t in i.tasks]
+    summary = {
+        "out": str(out), "tasks_csv": str(tasks_csv), "sheet": None if sheet is None
+        else str(sheet), "worlds": len(items), "tasks": len(tasks),
+        "detour_tasks": sum(t.extra["detour"] >= MIN_DETOUR for t in tasks),
+        "away_tasks": sum(t.extra["away_m"] > 0 for t in tasks),
+        "families": {f: sum(i.family == f for i in items) for f in dict.fromkeys(args.family)}}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    counts = ", ".join(f"{n} {f}" for f, n in summary["families"].items())
+    print(f"wrote {len(items)} worlds ({counts}) and {len(tasks)} tasks to {out}: "
+          f"{summary['detour_tasks']} with shortest path >= "
+          f"{MIN_DETOUR} x the straight line, {summary['away_tasks']} that first move away "
+          "from the goal")
+    print(f"run them: sonarnav montecarlo --tasks {tasks_csv} --planners vfh-star")
+    if sheet is not None:
+        print(f"wrote {sheet}")
+    return 0
 
 
 def cmd_worlds(args: argparse.Namespace) -> int:

@@ -349,3 +349,25 @@ def read_tasks_csv(path: str | Path) -> list[Task]:
     if not tasks:
         raise TaskError(f"tasks file {path} has a header but no task rows")
     return tasks
+
+
+def write_tasks_csv(path: str | Path, tasks: list[Task], *,
+                    extra_columns: tuple[str, ...] = ()) -> Path:
+    """Write ``tasks`` as a tasks CSV that ``read_tasks_csv`` reads back.
+
+    Columns: ``task_id``, ``TASK_COLUMNS`` (positions in m rounded to mm, ``start_yaw`` in
+    rad), then ``extra_columns`` from each task's ``extra`` (empty where a task lacks
+    one). ``world`` is written as the tasks hold it (a map path relative to the CSV, or a
+    built-in name). Returns ``path``.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(["task_id", *TASK_COLUMNS, *extra_columns])
+        for task in tasks:
+            writer.writerow([task.task_id, task.world, f"{task.start.x:.3f}",
+                             f"{task.start.y:.3f}", f"{task.start.yaw:.6f}",
+                             f"{task.goal[0]:.3f}", f"{task.goal[1]:.3f}",
+                             *(task.extra.get(c, "") for c in extra_columns)])
+    return path

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from functools import partial
+from itertools import pairwise
 
 import numpy as np
 from scipy import ndimage
@@ -197,17 +198,16 @@ def office(rng: np.random.Generator, radius_m: float, name: str = "office") -> W
     for y0, y1, corridor_above, spans in strips:
         for span_index, (x_lo, x_hi) in enumerate(spans):
             rooms = _split(rng, x_lo, x_hi, (2.8, 4.5), t)
-            for (a, b), (a_next, _) in zip(rooms, rooms[1:], strict=False):
+            for (_, b), (a_next, _) in pairwise(rooms):
                 canvas.rect(b, y0, a_next, y1)                 # wall between two rooms
             for k, (a, b) in enumerate(rooms):
                 # a door onto the side corridor faces away from the main one
                 on_side = len(spans) == 2 and k == (len(rooms) - 1 if span_index == 0 else 0)
                 inner = k > 0 and rng.random() < 0.2           # reached only via room k - 1
-                if inner or rng.random() < 0.25:               # door into room k - 1
-                    if k > 0:
-                        w = _door_width(rng, canvas.res)
-                        d = _door_along(rng, y0, y1, w)
-                        doors.append((a - t, d, a, d + w))
+                if (inner or rng.random() < 0.25) and k > 0:   # door into room k - 1
+                    w = _door_width(rng, canvas.res)
+                    d = _door_along(rng, y0, y1, w)
+                    doors.append((a - t, d, a, d + w))
                 if inner:
                     continue
                 w = _door_width(rng, canvas.res)
