@@ -43,6 +43,7 @@ RESOLUTION_M = 0.05
 DOOR_WIDTH_M = (0.9, 1.5)          # clear width of a door (m)
 WALL_THICKNESS_M = (0.1, 0.2)      # inner walls of one world (m)
 LEG_DIAMETER_M = (0.05, 0.15)      # posts, chair and table legs (m)
+CORRIDOR_WIDTH_M = (1.4, 2.0)      # clear width of a corridor (m)
 JAMB_M = 0.3                       # least wall between a door and a room corner (m)
 DOOR_KEEPOUT_M = 1.0               # furniture keeps this far from a door (m)
 CLEARANCE_MARGIN_M = 0.05          # gaps kept open are 2·(vehicle radius + this) wide (m)
@@ -176,7 +177,7 @@ def office(rng: np.random.Generator, radius_m: float, name: str = "office") -> W
     width, height = float(rng.uniform(14.0, 20.0)), float(rng.uniform(10.0, 14.0))
     canvas = Canvas(width, height, solid=False, radius_m=radius_m)
     t = canvas.cells(float(rng.uniform(*WALL_THICKNESS_M))) * canvas.res
-    c = float(rng.uniform(1.4, 2.0))                                # corridor width (m)
+    c = float(rng.uniform(*CORRIDOR_WIDTH_M))
     y_lo = float(rng.uniform(0.4, 0.6)) * height - c / 2            # corridor floor (m)
     y_hi = y_lo + c
     for x0, y0, x1, y1 in ((0, 0, width, t), (0, height - t, width, height),
@@ -269,8 +270,8 @@ def _spanning_tree(rng: np.random.Generator, nx: int, ny: int) -> set[tuple]:
 def corridor(rng: np.random.Generator, radius_m: float, name: str = "corridor") -> World:
     """A corridor network with side rooms (module docstring)."""
     nx, ny = int(rng.integers(4, 6)), int(rng.integers(3, 5))
-    s = float(rng.uniform(3.6, 4.4))                           # lattice spacing (m)
-    c = float(rng.uniform(1.2, 1.8))                           # corridor width (m)
+    s = float(rng.uniform(4.4, 5.0))                           # lattice spacing (m)
+    c = float(rng.uniform(*CORRIDOR_WIDTH_M))
     canvas = Canvas(nx * s, ny * s, solid=True, radius_m=radius_m)
     t = canvas.cells(float(rng.uniform(*WALL_THICKNESS_M))) * canvas.res
     edges = _spanning_tree(rng, nx, ny)
@@ -298,7 +299,8 @@ def corridor(rng: np.random.Generator, radius_m: float, name: str = "corridor") 
             sides = [(((i, j), (i + 1, j)), "south"), (((i, j + 1), (i + 1, j + 1)), "north"),
                      (((i, j), (i, j + 1)), "west"), (((i + 1, j), (i + 1, j + 1)), "east")]
             open_sides = [side for edge, side in sides if edge in edges]
-            if not open_sides or rng.random() >= 0.45:
+            fits = min(rx1 - rx0, ry1 - ry0) >= DOOR_WIDTH_M[1] + 2 * JAMB_M
+            if not open_sides or rng.random() >= 0.45 or not fits:
                 continue
             canvas.rect(rx0, ry0, rx1, ry1, solid=False)
             side = open_sides[int(rng.integers(len(open_sides)))]
