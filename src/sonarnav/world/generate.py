@@ -111,10 +111,12 @@ class Canvas:
         """Make solid the cells whose centre lies within the disc (m), at least the one
         containing its centre."""
         h, w = self.occupied.shape
-        iy, ix = np.ogrid[:h, :w]
-        inside = np.hypot((ix + 0.5) * self.res - x, (iy + 0.5) * self.res - y) \
-            <= diameter_m / 2
-        self.occupied |= inside
+        r = diameter_m / 2
+        x0, x1 = max(0, int((x - r) / self.res)), min(w, int((x + r) / self.res) + 1)
+        y0, y1 = max(0, int((y - r) / self.res)), min(h, int((y + r) / self.res) + 1)
+        iy, ix = np.ogrid[y0:y1, x0:x1]
+        self.occupied[y0:y1, x0:x1] |= \
+            np.hypot((ix + 0.5) * self.res - x, (iy + 0.5) * self.res - y) <= r
         self.occupied[min(int(y / self.res), h - 1), min(int(x / self.res), w - 1)] = True
 
     def try_add(self, draw: Callable[[Canvas], None]) -> bool:
