@@ -10,6 +10,9 @@ python examples/read_mcap.py out/recording_fig3-1.mcap --out "$out"
 sonarnav compare --world long-wall --planners vfh vfh-star --out "$out"
 sonarnav fly --world perpendicular-wall --planner vfh-star --inspect 20 --out "$out"
 sonarnav survey --set sonar.p_spurious=0.05 --out "$out"
+rm -rf out/indoor
+sonarnav worlds generate --family office corridor clutter --seed 2029 --out out/indoor
+cp out/indoor/worlds.png "$out/indoor_worlds.png"
 sonarnav reproduce --out reproduce
 cp reproduce/default/paths.png "$out/reproduce_paths.png"
 cp reproduce/default/success.png "$out/reproduce_success.png"

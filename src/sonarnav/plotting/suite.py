@@ -41,7 +41,7 @@ def suite_figure(items: list[tuple[World, list[Task]]], *, columns: int = 3,
     name, size and how many of its tasks have a detour ≥ ``min_detour``."""
     n_rows = math.ceil(len(items) / columns)
     n_cols = min(columns, len(items))
-    fig = Figure(figsize=(4.6 * n_cols, 3.9 * n_rows + 0.6), layout="constrained")
+    fig = Figure(figsize=(4.6 * n_cols, 4.4 * n_rows + 0.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(n_rows, n_cols, squeeze=False)).ravel()
     for ax, (world, tasks) in zip(axes, items, strict=False):
         draw_world(ax, world)
