@@ -33,7 +33,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     worlds.add_argument("--show", metavar="NAME", help="draw this world (name or map file)")
     worlds.add_argument("--out", metavar="F.png", help="where --show writes its figure")
     worlds.set_defaults(func=cmd_worlds)
-    _add_generate(worlds.add_subparsers(dest="worlds_command", metavar="generate"))
+    _add_generate(worlds.add_subparsers(
+        dest="worlds_command", metavar="[generate]",
+        title="sub-command (optional; without it: list or draw the built-in worlds)"))
 
     surv = sub.add_parser("survey", help="fly a world's fixed survey route, score the map",
                           description="Fly the world's survey route (blind waypoint "
