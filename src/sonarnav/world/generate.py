@@ -156,8 +156,8 @@ def _door_along(rng: np.random.Generator, lo: float, hi: float, width: float) ->
 def _split(rng: np.random.Generator, lo: float, hi: float, size: tuple[float, float],
            wall: float) -> list[tuple[float, float]]:
     """Cut [lo, hi] (m) into rooms of width in ``size`` (m), separated by walls of
-    thickness ``wall`` (m); the last room takes the rest (or merges into the one before
-    when the rest is too small)."""
+    thickness ``wall`` (m); a room that would leave less than the smallest room behind
+    takes the rest, and a span shorter than the smallest room is one room."""
     rooms: list[tuple[float, float]] = []
     start = lo
     while hi - start >= size[0]:
