@@ -290,8 +290,14 @@ class RouteConfig:
     soft_weight: float = 4.0          # extra cost at the edge of the blocked band
     unknown_cost: float = 1.0         # extra cost of a cell not yet declared free
     hysteresis: float = 0.7           # cost factor near the previous path (< 1 keeps it)
-    visit_cost: float = 0.2           # extra cost per visit of a cell (memory)
+    visit_cost: float = 0.2           # extra path cost per visit of a cell (memory)
+    visit_m: float = 0.5              # with the goal out of reach: each visit of a cell
+    #                                   counts this much (m) against heading for it
+    look_s: float = 2.0               # on reaching such a cell: yaw in place this long (s)
+    #                                   to look again before moving on
     narrow_ahead_m: float = 2.5       # look this far along the path for a narrow gap (m)
+    narrow_margin_m: float = 0.45     # a gap narrower than 2·r_obs + this (m) is narrow:
+    #                                   VFH+ leaves at most a sector or two open in it
     narrow_buffer_m: float = 0.03     # r_buffer in a gap narrower than 2·r_obs (m)
     narrow_speed_mps: float = 0.5     # speed limit through such a gap (m/s)
 
@@ -301,7 +307,8 @@ class RouteConfig:
             value = getattr(self, name)
             _check(math.isfinite(value) and value > 0,
                    f"route.{name} must be a positive number, got {value!r}")
-        for name in ("soft_weight", "unknown_cost", "visit_cost", "narrow_buffer_m"):
+        for name in ("soft_weight", "unknown_cost", "visit_cost", "visit_m", "look_s",
+                     "narrow_buffer_m", "narrow_margin_m"):
             value = getattr(self, name)
             _check(math.isfinite(value) and value >= 0,
                    f"route.{name} must be a number >= 0, got {value!r}")

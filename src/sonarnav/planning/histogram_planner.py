@@ -262,8 +262,11 @@ class HistogramPlanner:
                                                 v.max_yaw_rate))
         if p.brake_limit:
             # the vehicle may plan through unexplored space (§3.2) but must be able to
-            # stop before it: with brake_unknown, cells not yet declared free count too
-            reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
+            # stop before it: with brake_unknown, cells not yet declared free count too.
+            # A cell blocks the way when its centre is within the vehicle radius plus half
+            # a cell diagonal of the line, or plus r_buffer if that is less (the buffer
+            # the planner keeps anyway: a narrow door stays passable with a small one)
+            reach = v.radius_m + min(grid.geometry.resolution / math.sqrt(2.0), p.r_buffer_m)
             ahead = window_free_distance(grid, context.table, pose, heading, reach,
                                          unknown_blocks=p.brake_unknown)
             if p.brake_travel:    # still flying along the nose until the turn is made

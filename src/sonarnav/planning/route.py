@@ -18,9 +18,10 @@ built only on what the vehicle has mapped (never the truth world):
 * **sub-goal** (``carrot``): the farthest path point within ``carrot_m`` of path length
   that the vehicle sees along a line that crosses no blocked cell.
 
-When the goal cannot be reached on the current map, ``plan_route`` heads for the
-reachable cell nearest the goal (plus the visit cost), and relaxes the blocking radius
-to the vehicle radius alone if nothing is reachable at all.
+When the goal cannot be reached on the current map, ``plan_route`` first relaxes the
+blocking radius to the vehicle radius alone (a door the smeared jambs have narrowed),
+then heads for the reachable cell nearest the goal, each visit of a cell counting
+``visit_m`` metres against it (so that the vehicle, having looked from there, moves on).
 """
 
 from __future__ import annotations
@@ -192,14 +193,17 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
         near_previous = ndimage.binary_dilation(near_previous, iterations=2)
     sx, sy = _clip_cell(g, *start_xy)
     gx, gy = _clip_cell(g, *goal)
-    for relax in (False, True):
+    costs = []
+    for relax in (False, True):    # the blocking radius relaxed before giving up the goal
         cost = cost_map(grid, clearance, route, radius_m, previous=near_previous,
                         visits=visits, relax=relax)
+        costs.append(cost)
         from_goal = grid_dijkstra(cost, gx, gy, g.resolution)
         if np.isfinite(from_goal[sy, sx]) or _open_near(from_goal, sx, sy):
             sx, sy = _entry_cell(from_goal, sx, sy)
             cells = descend(from_goal, sx, sy)
             return _route(g, cells, goal, True, relax, cost, clearance, t_s)
+    for relax, cost in enumerate(costs):
         from_start = grid_dijkstra(cost, sx, sy, g.resolution)
         reachable = np.isfinite(from_start)
         reachable[sy, sx] = False
@@ -207,13 +211,14 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
             cx, cy = g.cell_to_world(*np.meshgrid(np.arange(g.width), np.arange(g.height)))
             score = np.hypot(cx - goal[0], cy - goal[1])
             if visits is not None:
-                score = score + route.visit_cost * g.resolution * visits
+                score = score + route.visit_m * visits
             ty, tx = np.unravel_index(np.argmin(np.where(reachable, score, np.inf)),
                                       score.shape)
             cells = descend(from_start, int(tx), int(ty))[::-1]
             target = g.cell_to_world(int(tx), int(ty))
-            return _route(g, cells, target, False, relax, cost, clearance, t_s)
-    return _route(g, [(sx, sy)], g.cell_to_world(sx, sy), False, True, cost, clearance, t_s)
+            return _route(g, cells, target, False, bool(relax), cost, clearance, t_s)
+    return _route(g, [(sx, sy)], g.cell_to_world(sx, sy), False, True, costs[-1], clearance,
+                  t_s)
 
 
 def _clip_cell(g, x: float, y: float) -> tuple[int, int]:

@@ -12,9 +12,11 @@ Each decision:
    that the vehicle sees; the real goal when the end of the path is in sight. The real
    goal still decides "reached" (the simulator) and the approach speed.
 3. **Narrow passage**: when the path within ``route.narrow_ahead_m`` passes a gap
-   (obstacles on both sides, measured across the path) narrower than 2·r_obs plus a
-   cell, the local VFH* runs with ``route.narrow_buffer_m`` as r_buffer and at most
-   ``route.narrow_speed_mps``.
+   (obstacles on both sides, measured across the path) narrower than 2·r_obs +
+   ``route.narrow_margin_m`` — one VFH+'s enlargement by r_obs closes, or leaves a
+   sector or two open in — the vehicle follows the route
+   itself through it, keeping the vehicle radius plus ``route.narrow_buffer_m`` from
+   mapped cells, at most ``route.narrow_speed_mps``, stopping short of anything ahead.
 4. **Local planner**: VFH* (any preset) towards the sub-goal, its brake looking along
    the direction of travel as well as the commanded heading (``planner.brake_travel``),
    no faster than v_max·cos(bearing error of the sub-goal): the vehicle slows to turn
@@ -35,6 +37,7 @@ import numpy as np
 from sonarnav.config import Config
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
+from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram_planner import HistogramRecord, stopping_speed
 from sonarnav.planning.registry import register
 from sonarnav.planning.route import (
@@ -72,20 +75,16 @@ class GlobalVFHStarPlanner:
 
     def __init__(self, config: Config) -> None:
         self.config = config
-        wide = config.with_overrides(["planner.brake_travel=true"])
-        narrow = wide.with_overrides([f"planner.r_buffer_m={config.route.narrow_buffer_m}"])
-        self.local = VFHStarPlanner(wide)
-        self.narrow_local = VFHStarPlanner(narrow)
+        self.local = VFHStarPlanner(config.with_overrides(["planner.brake_travel=true"]))
         self.reset()
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        """Forget the route, the visits and both local planners' state."""
+        """Forget the route, the visits and the local planner's state."""
         self.local.reset(rng)
-        self.narrow_local.reset(rng)
         self.route: Route | None = None
         self.visits: np.ndarray | None = None
         self._trapped = False
-        self._narrow = False
+        self._look_until = -1.0
 
     def decide(self, observation: Observation) -> Decision:
         """Replan if due, pick the sub-goal, and let VFH* steer for it."""
@@ -99,17 +98,12 @@ class GlobalVFHStarPlanner:
         assert self.route is not None
         subgoal = self._subgoal(observation)
         narrow = self._narrow_ahead(grid)
-        local = self.narrow_local if narrow else self.local
-        if narrow != self._narrow:        # hand the previous direction over
-            local._previous_heading = (self.local if narrow else self.narrow_local) \
-                ._previous_heading
-        self._narrow = narrow
-        decision = local.decide(dataclasses.replace(observation, goal=subgoal))
-        self._trapped = decision.trapped
-        command = self._final_approach(observation) or decision.command
+        decision = self.local.decide(dataclasses.replace(observation, goal=subgoal))
+        self._trapped = decision.trapped and not narrow
+        command = (self._look_again(observation) or self._final_approach(observation)
+                   or (self._follow_path(observation) if narrow else None)
+                   or decision.command)
         limit = self._route_speed(pose, subgoal)
-        if narrow:
-            limit = min(limit, self.config.route.narrow_speed_mps)
         if command.speed > limit:
             command = Command(command.heading, limit)
         record = decision.record
@@ -131,6 +125,47 @@ class GlobalVFHStarPlanner:
         if (x, y) == (float(goal[0]), float(goal[1])) or distance >= reach or distance == 0:
             return x, y
         return pose.x + (x - pose.x) * reach / distance, pose.y + (y - pose.y) * reach / distance
+
+    def _look_again(self, observation: Observation) -> Command | None:
+        """With the goal out of reach on the map, at the reachable cell nearest it: yaw in
+        place for ``route.look_s`` (the panning sonar then sweeps all round) before the
+        next plan, which the visits there steer elsewhere. None when not looking."""
+        route, pose, t = self.route, observation.pose, observation.t_s
+        assert route is not None
+        if t < self._look_until:
+            return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
+        if route.reachable or pose.distance_to(route.target) > 0.5:
+            return None
+        self._look_until = t + self.config.route.look_s
+        return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
+
+    def _follow_path(self, observation: Observation) -> Command:
+        """Through a narrow gap: fly along the route, for the point ``route.carrot_min_m``
+        / 4 ahead of the path point nearest the vehicle, at no more than
+        ``route.narrow_speed_mps``·cos(heading error) (it turns first), and no faster
+        than stops short of the first cell not declared free within the vehicle radius
+        plus ``route.narrow_buffer_m`` of the line ahead or of the nose (the enlargement
+        by r_obs would close the gap)."""
+        assert self.route is not None
+        pose, grid = observation.pose, observation.grid
+        path = self.route.path
+        nearest = int(np.argmin(np.hypot(path[:, 0] - pose.x, path[:, 1] - pose.y)))
+        along = np.cumsum(np.hypot(*np.diff(path[nearest:], axis=0).T))
+        ahead = int(np.searchsorted(along, 0.25 * self.config.route.carrot_min_m))
+        x, y = path[min(nearest + ahead + 1, len(path) - 1)]
+        heading = pose.bearing_to((float(x), float(y)))
+        table = self.local.active_window(grid.geometry.resolution)
+        v, route = self.config.vehicle, self.config.route
+        reach = v.radius_m + route.narrow_buffer_m
+        # the vehicle flies along its nose while it turns: both lines must be free
+        free = min(window_free_distance(grid, table, pose, heading, reach,
+                                        unknown_blocks=True),
+                   window_free_distance(grid, table, pose, pose.yaw, reach,
+                                        unknown_blocks=True))
+        error = abs(angle_diff(heading, pose.yaw))
+        speed = min(route.narrow_speed_mps * max(math.cos(error), 0.0),
+                    stopping_speed(free, v.max_accel_mps2, observation.period_s))
+        return Command(heading, speed)
 
     def _route_speed(self, pose, subgoal: tuple[float, float]) -> float:
         """Speed limit (m/s) v_max·cos e for a sub-goal at bearing error e off the nose, at
@@ -167,6 +202,9 @@ class GlobalVFHStarPlanner:
             return "first"
         if self._trapped:
             return "trapped"
+        if 0 <= self._look_until <= observation.t_s:
+            self._look_until = -1.0
+            return "looked"
         if observation.t_s - route.t_s >= self.config.route.replan_s - 1e-9:
             return "period"
         if not self._subgoal_seen(observation):
@@ -185,11 +223,11 @@ class GlobalVFHStarPlanner:
                               g.origin_y, g.resolution))
 
     def _narrow_ahead(self, grid) -> bool:
-        """True when the path ahead passes a gap the enlargement would close: narrower
-        than 2·r_obs plus a cell (the smear of one cell on each jamb)."""
+        """True when the path ahead passes a gap the enlargement would close or leave too
+        few free sectors in: narrower than 2·r_obs + ``route.narrow_margin_m``."""
         assert self.route is not None
         gap = narrowest_gap_m(self.route, grid, self.config.route.narrow_ahead_m)
-        return gap < 2 * self.config.r_obs_m + grid.geometry.resolution
+        return gap < 2 * self.config.r_obs_m + self.config.route.narrow_margin_m
 
     def _visit(self, grid, x: float, y: float) -> None:
         g = grid.geometry
