@@ -203,7 +203,7 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
             sx, sy = _entry_cell(from_goal, sx, sy)
             cells = descend(from_goal, sx, sy)
             return _route(g, cells, goal, True, relax, cost, clearance, t_s)
-    for relax, cost in enumerate(costs):
+    for relaxed, cost in zip((False, True), costs, strict=True):
         from_start = grid_dijkstra(cost, sx, sy, g.resolution)
         reachable = np.isfinite(from_start)
         reachable[sy, sx] = False
@@ -216,7 +216,7 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
                                       score.shape)
             cells = descend(from_start, int(tx), int(ty))[::-1]
             target = g.cell_to_world(int(tx), int(ty))
-            return _route(g, cells, target, False, bool(relax), cost, clearance, t_s)
+            return _route(g, cells, target, False, relaxed, cost, clearance, t_s)
     return _route(g, [(sx, sy)], g.cell_to_world(sx, sy), False, True, costs[-1], clearance,
                   t_s)
 
