@@ -209,6 +209,12 @@ class PlannerConfig:
     # --- VFF (eq. 4.1–4.3)
     vff_attraction: float = 1.0       # |F_a|
     vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)
+    # --- BendyRuler (ArduPilot's object avoidance, planning/bendy_ruler.py); its
+    #     OA_MARGIN_MAX is r_buffer_m, the clearance VFH+ keeps (eq. 4.8)
+    bendy_lookahead_m: float = 2.4    # OA_BR_LOOKAHEAD: longest probe (m); the active
+    #                                   window's radius, as far as VFH* looks ahead
+    bendy_cont_ratio: float = 1.5     # OA_BR_CONT_RATIO (ArduPilot's default); 0 = off
+    bendy_cont_angle_deg: float = 75.0  # OA_BR_CONT_ANGLE (°, ArduPilot's default)
 
     def __post_init__(self) -> None:
         _check(self.n_sectors >= 4 and 360 % self.n_sectors == 0,
@@ -243,6 +249,11 @@ class PlannerConfig:
                                  f"got {self.step_m!r}")
         _check(self.max_expansions >= 0, f"planner.max_expansions must be >= 0 (0 = no "
                                          f"cap), got {self.max_expansions!r}")
+        _check(math.isfinite(self.bendy_lookahead_m) and self.bendy_lookahead_m > 0
+               and self.bendy_cont_ratio >= 0 and 0 <= self.bendy_cont_angle_deg <= 180,
+               "planner.bendy_lookahead_m must be > 0 m, bendy_cont_ratio >= 0 and "
+               f"bendy_cont_angle_deg in [0, 180], got {self.bendy_lookahead_m!r}, "
+               f"{self.bendy_cont_ratio!r}, {self.bendy_cont_angle_deg!r}")
 
 
 @dataclass(frozen=True)

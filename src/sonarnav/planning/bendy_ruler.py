@@ -1,0 +1,296 @@
+"""BendyRuler: probe bearings round the vehicle, fly the most open one towards the goal.
+
+ArduPilot's horizontal object-avoidance path planner (Copter and Rover 4.x, ``OA_TYPE = 1``;
+the wiki's "Object Avoidance with Bendy Ruler" and the parameter descriptions of
+``OA_BR_LOOKAHEAD``, ``OA_MARGIN_MAX``, ``OA_BR_CONT_RATIO`` and ``OA_BR_CONT_ANGLE``), run
+on the vehicle's own certainty grid: cells at or above the occupancy threshold are the
+obstacles, as in the histograms; the planner never sees the truth world.
+
+Algorithm at a glance
+---------------------
+1. Look-ahead: the probe length L_c lives in [L/2, L] (L = ``planner.bendy_lookahead_m``,
+   OA_BR_LOOKAHEAD); step 1 probes L_1 = min(L_c, distance to the goal).
+2. Margin of a probe, a segment (``probe_margins``): the distance from the segment to the
+   nearest occupied cell's centre minus the vehicle's radius (m) — by how much the body
+   would clear what is mapped flying it. The vehicle's own cell does not count (as in
+   ``clearance.obstacle_offsets``).
+3. Step 1: bearings θ_goal + i·5°, |i·5°| ≤ 170°, in order of increasing deviation, left
+   (counter-clockwise) before right, each probed out to L_1.
+4. Step 2 (two-step): the first bearing whose margin exceeds OA_MARGIN_MAX (here
+   ``planner.r_buffer_m``: margin > r_buffer ⟺ the centre stays farther than r_obs of
+   eq. 4.8 from every cell, the clearance VFH+ keeps) from whose end one of three probes —
+   towards the goal and 45° either side of it, out to min(L_c, the distance from there to
+   the goal) — also clears it, is chosen, and L_c grows by 10 %. The goal bearing with a
+   clear probe straight on to the goal is ``direct``: nothing to avoid.
+5. Resisting bearing changes (OA_BR_CONT_RATIO, OA_BR_CONT_ANGLE): a two-step bearing more
+   than the angle away from the previous one replaces it only if its margin is at least
+   the ratio times the margin along the previous bearing (probed again from here); a
+   ``direct`` decision forgets the previous bearing. Addition: the previous bearing is
+   kept only while it still clears OA_MARGIN_MAX.
+6. Fallbacks: no two-step bearing — of those clearing the margin in step 1 the one
+   nearest the vehicle's heading (``one-step``; L_c grows 5 %); none clears it — the one
+   with the largest margin (``best-margin``; L_c shrinks 10 %), flown as far as the brake
+   allows. Addition: when no probe has a positive margin, step 1 is probed again at the
+   shortest look-ahead L/2; if still none has, every probe would touch a mapped cell
+   within L/2: ``trapped``, the vehicle stops and then yaws in place towards the
+   best-margin bearing (its sonars look there).
+7. Command: the chosen bearing at ``nominal_speed``, slowed near the goal as the VFH family
+   does (``goal_reach_speed``, yaw-rate limit) and limited so the vehicle can stop within
+   the free distance (``stopping_speed``) along both the commanded heading and its
+   present heading — it flies along its nose while it turns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sonarnav.config import Config
+from sonarnav.geometry import Pose, angle_diff, wrap_angle
+from sonarnav.jit import kernel
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.planning.base import Decision, Observation, nominal_speed
+from sonarnav.planning.clearance import window_free_distance
+from sonarnav.planning.histogram import ActiveWindow
+from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
+from sonarnav.planning.registry import register
+from sonarnav.types import Command
+
+BEARING_STEP = math.radians(5.0)       # ArduPilot probes every 5° round the vehicle ...
+MAX_DEVIATION = math.radians(170.0)    # ... out to 170° either side of the goal bearing
+STEP2_OFFSETS = np.radians([0.0, 45.0, -45.0])  # step 2: at the goal and 45° either side
+GROW_TWO_STEP, GROW_ONE_STEP, SHRINK = 1.1, 1.05, 0.9  # L_c after each outcome (ArduPilot)
+MIN_LOOKAHEAD = 0.5                    # L_c >= this fraction of OA_BR_LOOKAHEAD
+STOPPED_MPS = 0.05                     # below this the vehicle may yaw in place (trapped)
+
+
+def probe_bearings(goal_bearing: float) -> np.ndarray:
+    """Step 1's bearings (rad, map frame, wrapped), shape (69,): the goal bearing, then
+    ±5°, ±10°, … ±170° off it, left (counter-clockwise) before right."""
+    n = round(MAX_DEVIATION / BEARING_STEP)
+    steps = np.arange(1, n + 1) * BEARING_STEP
+    offsets = np.concatenate(([0.0], np.column_stack((steps, -steps)).ravel()))
+    return np.asarray(wrap_angle(goal_bearing + offsets))
+
+
+def occupied_points(grid: CertaintyGrid, x: float, y: float,
+                    reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (m, map frame) of the occupied cells (count >= threshold) within the square
+    of half-side ``reach`` (m) round ``(x, y)``, the cell containing ``(x, y)`` excepted.
+    Cells beyond the grid are free (``CertaintyGrid.window`` reads them so)."""
+    g = grid.geometry
+    ix, iy = g.world_to_cell(x, y)
+    n = math.ceil(reach / g.resolution)
+    x0, x1 = max(ix - n, 0), min(ix + n + 1, g.width)
+    y0, y1 = max(iy - n, 0), min(iy + n + 1, g.height)
+    if x0 >= x1 or y0 >= y1:
+        return np.empty(0), np.empty(0)
+    occupied = grid.counts[y0:y1, x0:x1] >= grid.threshold
+    if y0 <= iy < y1 and x0 <= ix < x1:
+        occupied[iy - y0, ix - x0] = False
+    rows, cols = np.nonzero(occupied)
+    return g.origin_x + (cols + x0 + 0.5) * g.resolution, \
+        g.origin_y + (rows + y0 + 0.5) * g.resolution
+
+
+@kernel
+def segment_distances(start_x, start_y, end_x, end_y, px, py):
+    """Distance (m) from each segment ``start → end`` (arrays of shape (n,)) to the nearest
+    of the points ``(px, py)``; ``inf`` where there are no points. A segment of length 0
+    is its start point."""
+    n = start_x.size
+    out = np.full(n, math.inf)
+    for k in range(n):
+        ax, ay = start_x[k], start_y[k]
+        ux, uy = end_x[k] - ax, end_y[k] - ay
+        length2 = ux * ux + uy * uy
+        best = math.inf
+        for m in range(px.size):
+            dx, dy = px[m] - ax, py[m] - ay
+            t = 0.0
+            if length2 > 0.0:
+                t = min(max((dx * ux + dy * uy) / length2, 0.0), 1.0)
+            ex, ey = dx - t * ux, dy - t * uy
+            best = min(best, ex * ex + ey * ey)
+        out[k] = math.sqrt(best)
+    return out
+
+
+def probe_margins(start_x, start_y, bearings, lengths, points, body_radius: float):
+    """Margins (m) of probes from ``(start_x, start_y)`` along ``bearings`` (rad) out to
+    ``lengths`` (m), all broadcast to one shape: the distance from each probe to the
+    nearest of ``points`` = ``(px, py)`` (m) minus ``body_radius`` (m)."""
+    start_x, start_y, bearings, lengths = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (start_x, start_y, bearings, lengths)))
+    shape = bearings.shape
+    sx, sy = start_x.ravel(), start_y.ravel()
+    ex = sx + lengths.ravel() * np.cos(bearings.ravel())
+    ey = sy + lengths.ravel() * np.sin(bearings.ravel())
+    d = segment_distances(sx, sy, ex, ey, *points)
+    return (d - body_radius).reshape(shape)
+
+
+@dataclass(frozen=True, eq=False)
+class BendyRulerRecord:
+    """``Decision.record`` of BendyRuler: one decision's probes and choice.
+
+    ``pose`` and ``goal`` of the decision; ``lookahead_m`` L_1, the step-1 probe length
+    (m); ``margin_max_m`` OA_MARGIN_MAX (m); ``bearings`` (69,) the step-1 bearings (rad,
+    map frame, in probe order) and ``margins`` (69,) theirs (m); step 2 of every bearing
+    that cleared the margin: ``step2_from`` (n,) indices into ``bearings``,
+    ``step2_bearings`` and ``step2_margins`` (n, 3) (rad, m); ``mode`` one of
+    ``direct``, ``two-step``, ``one-step``, ``best-margin``, ``trapped``; ``chosen`` the
+    bearing flown (rad; None when trapped); ``resisted`` True when the previous bearing
+    was kept (step 5) and ``previous_margin`` its margin (m, None when not probed);
+    ``speed`` the commanded speed (m/s).
+    """
+
+    pose: Pose
+    goal: tuple[float, float]
+    lookahead_m: float
+    margin_max_m: float
+    bearings: np.ndarray
+    margins: np.ndarray
+    step2_from: np.ndarray
+    step2_bearings: np.ndarray
+    step2_margins: np.ndarray
+    mode: str
+    chosen: float | None
+    resisted: bool
+    previous_margin: float | None
+    speed: float
+
+
+@dataclass(frozen=True)
+class _Choice:
+    mode: str
+    bearing: float
+    resisted: bool = False
+    previous_margin: float | None = None
+
+
+@register("bendy-ruler", aliases=("bendyruler",))
+class BendyRulerPlanner:
+    """ArduPilot-style BendyRuler: 5° probes round the vehicle, two-step look-ahead, resists
+    bearing changes (OA_BR_CONT_RATIO / OA_BR_CONT_ANGLE), on the certainty grid.
+
+    State between decisions: the look-ahead L_c and the previous two-step bearing;
+    ``reset`` clears both. Draws no random numbers.
+    """
+
+    name = "bendy-ruler"
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        p = config.planner
+        self.margin_max = p.r_buffer_m
+        self.lookahead = p.bendy_lookahead_m
+        self.cont_ratio = p.bendy_cont_ratio
+        self.cont_angle = math.radians(p.bendy_cont_angle_deg)
+        self._current = self.lookahead
+        self._previous: float | None = None
+
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Back to the full look-ahead, no previous bearing (``rng`` is unused)."""
+        self._current = self.lookahead
+        self._previous = None
+
+    def decide(self, observation: Observation) -> Decision:
+        pose, goal = observation.pose, observation.goal
+        radius = self.config.vehicle.radius_m
+        self._current = min(max(self._current, MIN_LOOKAHEAD * self.lookahead),
+                            self.lookahead)
+        step1 = min(self._current, pose.distance_to(goal))
+        points = occupied_points(observation.grid, pose.x, pose.y,
+                                 2 * self._current + radius + self.margin_max)
+        bearings = probe_bearings(pose.bearing_to(goal))
+        margins = probe_margins(pose.x, pose.y, bearings, step1, points, radius)
+        shortest = min(MIN_LOOKAHEAD * self.lookahead, step1)
+        if np.max(margins) <= 0 and shortest < step1:    # step 6: is it boxed in?
+            step1 = shortest
+            margins = probe_margins(pose.x, pose.y, bearings, step1, points, radius)
+        step2_from = np.flatnonzero(margins > self.margin_max)
+        ends_x = pose.x + step1 * np.cos(bearings[step2_from])
+        ends_y = pose.y + step1 * np.sin(bearings[step2_from])
+        step2_bearings = (np.arctan2(goal[1] - ends_y, goal[0] - ends_x)[:, None]
+                          + STEP2_OFFSETS)
+        step2_length = np.minimum(self._current, np.hypot(goal[0] - ends_x, goal[1] - ends_y))
+        step2_margins = probe_margins(ends_x[:, None], ends_y[:, None], step2_bearings,
+                                      step2_length[:, None], points, radius)
+        choice = self._choose(pose, bearings, margins, step2_from, step2_margins, step1,
+                              points)
+        trapped = choice.mode == "trapped"
+        if trapped:
+            moving = observation.state.speed > STOPPED_MPS
+            command = Command(pose.yaw if moving else choice.bearing, 0.0)
+        else:
+            command = Command(choice.bearing, self._speed(observation, choice.bearing))
+        record = BendyRulerRecord(
+            pose=pose, goal=(float(goal[0]), float(goal[1])), lookahead_m=step1,
+            margin_max_m=self.margin_max, bearings=bearings, margins=margins,
+            step2_from=step2_from, step2_bearings=np.asarray(wrap_angle(step2_bearings)),
+            step2_margins=step2_margins, mode=choice.mode,
+            chosen=None if trapped else choice.bearing, resisted=choice.resisted,
+            previous_margin=choice.previous_margin, speed=command.speed)
+        return Decision(command=command, direction=None if trapped else choice.bearing,
+                        trapped=trapped, record=record)
+
+    def _choose(self, pose: Pose, bearings, margins, step2_from, step2_margins,
+                step1: float, points) -> _Choice:
+        """Steps 4–6: the bearing to fly, and how it was found; updates L_c."""
+        two_step = np.flatnonzero((step2_margins > self.margin_max).any(axis=1))
+        if two_step.size:
+            self._current = min(self.lookahead, self._current * GROW_TWO_STEP)
+            row = int(two_step[0])
+            index = int(step2_from[row])
+            if index == 0 and step2_margins[row, 0] > self.margin_max:
+                self._previous = None
+                return _Choice("direct", float(bearings[0]))
+            return self._resist_change(pose, float(bearings[index]), step1, points)
+        if step2_from.size:
+            self._current = min(self.lookahead, self._current * GROW_ONE_STEP)
+            passing = bearings[step2_from]
+            nearest = int(np.argmin(np.abs(angle_diff(passing, pose.yaw))))
+            return _Choice("one-step", float(passing[nearest]))
+        self._current = max(MIN_LOOKAHEAD * self.lookahead, self._current * SHRINK)
+        best = int(np.argmax(margins))
+        mode = "best-margin" if margins[best] > 0 else "trapped"
+        return _Choice(mode, float(bearings[best]))
+
+    def _resist_change(self, pose: Pose, bearing: float, step1: float, points) -> _Choice:
+        """Step 5: keep the previous bearing unless ``bearing`` is clearly better."""
+        previous = self._previous
+        if (previous is None or self.cont_ratio <= 0
+                or abs(angle_diff(bearing, previous)) <= self.cont_angle):
+            self._previous = bearing
+            return _Choice("two-step", bearing)
+        radius = self.config.vehicle.radius_m
+        new_margin, old_margin = probe_margins(pose.x, pose.y, [bearing, previous], step1,
+                                               points, radius)
+        if old_margin > self.margin_max and new_margin < self.cont_ratio * old_margin:
+            return _Choice("two-step", previous, True, float(old_margin))
+        self._previous = bearing
+        return _Choice("two-step", bearing, False, float(old_margin))
+
+    def _speed(self, observation: Observation, heading: float) -> float:
+        """Step 7: ``nominal_speed``, the goal-approach limit and the brake along both the
+        commanded heading and the present one (``planner.goal_approach_limit``,
+        ``brake_limit``, ``brake_unknown`` as for the VFH family)."""
+        v, p = self.config.vehicle, self.config.planner
+        pose, grid = observation.pose, observation.grid
+        speed = nominal_speed(heading, pose.yaw, self.config)
+        if p.goal_approach_limit:
+            error = angle_diff(pose.bearing_to(observation.goal), pose.yaw)
+            speed = min(speed, goal_reach_speed(pose.distance_to(observation.goal), error,
+                                                v.max_yaw_rate))
+        if p.brake_limit:
+            table = ActiveWindow.cached(p.window_cells, p.n_sectors,
+                                        grid.geometry.resolution, self.config.r_obs_m)
+            reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
+            ahead = min(window_free_distance(grid, table, pose, direction, reach,
+                                             unknown_blocks=p.brake_unknown)
+                        for direction in (heading, pose.yaw))
+            speed = min(speed, stopping_speed(ahead, v.max_accel_mps2, observation.period_s))
+        return speed
