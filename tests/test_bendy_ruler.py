@@ -16,6 +16,7 @@ from sonarnav.planning.bendy_ruler import (
     probe_bearings,
     probe_margins,
 )
+from sonarnav.planning.histogram_planner import stopping_speed
 
 CONFIG = Config()
 R_BODY = CONFIG.vehicle.radius_m
@@ -243,3 +244,17 @@ def test_goal_bearing_wraps():
     decision = planner().decide(observe(open_grid(), pose, goal_at(180.0)))
     assert decision.record.mode == "direct"
     assert abs(angle_diff(decision.direction, math.pi)) < 1e-9
+
+
+def test_the_speed_stops_short_of_a_post_on_the_nose_while_turning_away():
+    grid = open_grid()
+    wall(grid, 4, 0, 0)                           # one cell 0.6 m ahead of the nose
+    decision = planner().decide(observe(grid, Pose(XY, XY, 0.0), goal_at(55.0)))
+    assert decision.record.mode == "direct"       # 0.6·sin 55° − r_body > r_buffer
+    nominal = CONFIG.vehicle.max_speed_mps * math.cos(decision.direction)
+    # along the nose the centre comes within r_body + half a cell diagonal of the cell
+    # after 0.6 − 0.27 − 0.106 m; the commanded heading itself is clear
+    free = 0.6 - R_BODY - RES / math.sqrt(2.0)
+    limit = stopping_speed(free, CONFIG.vehicle.max_accel_mps2, 0.2)
+    assert limit < nominal
+    assert decision.command.speed == pytest.approx(limit)
