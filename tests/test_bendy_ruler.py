@@ -258,3 +258,29 @@ def test_the_speed_stops_short_of_a_post_on_the_nose_while_turning_away():
     limit = stopping_speed(free, CONFIG.vehicle.max_accel_mps2, 0.2)
     assert limit < nominal
     assert decision.command.speed == pytest.approx(limit)
+
+
+def test_a_decision_is_drawn_by_the_inspection_figure(tmp_path):
+    from types import SimpleNamespace
+
+    import matplotlib.pyplot as plt
+
+    from sonarnav.plotting import inspect
+    from sonarnav.plotting.inspect_bendy import draw_margins, draw_probes
+    from sonarnav.sim.recorders import DecisionRecord, Snapshot
+
+    grid = open_grid()
+    wall(grid, 8, -8, 14)
+    decision = planner().decide(observe(grid, Pose(XY, XY, 0.0), goal_at(0.0)))
+    fig, (a, b) = plt.subplots(1, 2)
+    probes = draw_probes(a, decision)
+    # 69 step-1 probes, 3 step-2 probes of the bearing flown, that bearing, vehicle, goal
+    assert len(probes) == 69 + 3 + 1 + 2
+    assert len(draw_margins(b, decision)) == 3
+    plt.close(fig)
+    trace = SimpleNamespace(decisions=[DecisionRecord(0.0, decision.record.pose, decision,
+                                                      1e-4)],
+                            snapshots=[Snapshot(0.0, grid.counts.copy())])
+    out = inspect.inspect_episode(SimpleNamespace(trace=trace, grid=grid), 0,
+                                  tmp_path / "bendy.png", planner_name="bendy-ruler", dpi=30)
+    assert out.read_bytes()[:4] == b"\x89PNG"

@@ -140,7 +140,8 @@ class BendyRulerRecord:
     (m); ``margin_max_m`` OA_MARGIN_MAX (m); ``bearings`` (69,) the step-1 bearings (rad,
     map frame, in probe order) and ``margins`` (69,) theirs (m); step 2 of every bearing
     that cleared the margin: ``step2_from`` (n,) indices into ``bearings``,
-    ``step2_bearings`` and ``step2_margins`` (n, 3) (rad, m); ``mode`` one of
+    ``step2_bearings`` and ``step2_margins`` (n, 3) (rad, m), ``step2_lengths`` (n,)
+    (m); ``mode`` one of
     ``direct``, ``two-step``, ``one-step``, ``best-margin``, ``trapped``; ``chosen`` the
     bearing flown (rad; None when trapped); ``resisted`` True when the previous bearing
     was kept (step 5) and ``previous_margin`` its margin (m, None when not probed);
@@ -156,6 +157,7 @@ class BendyRulerRecord:
     step2_from: np.ndarray
     step2_bearings: np.ndarray
     step2_margins: np.ndarray
+    step2_lengths: np.ndarray
     mode: str
     chosen: float | None
     resisted: bool
@@ -231,7 +233,7 @@ class BendyRulerPlanner:
             pose=pose, goal=(float(goal[0]), float(goal[1])), lookahead_m=step1,
             margin_max_m=self.margin_max, bearings=bearings, margins=margins,
             step2_from=step2_from, step2_bearings=np.asarray(wrap_angle(step2_bearings)),
-            step2_margins=step2_margins, mode=choice.mode,
+            step2_margins=step2_margins, step2_lengths=step2_length, mode=choice.mode,
             chosen=None if trapped else choice.bearing, resisted=choice.resisted,
             previous_margin=choice.previous_margin, speed=command.speed)
         return Decision(command=command, direction=None if trapped else choice.bearing,

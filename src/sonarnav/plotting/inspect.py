@@ -14,7 +14,8 @@ returns the artists it added:
 
 ``inspection_figure`` assembles all of them (2 × 3) for one decision and
 ``save_inspection`` writes it as a PNG; ``inspect_episode`` does so for decision
-number ``step`` of a recorded ``Episode``.
+number ``step`` of a recorded ``Episode`` (a BendyRuler decision gets
+``inspect_bendy.bendy_figure`` instead).
 """
 
 from __future__ import annotations
@@ -27,8 +28,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Patch, Wedge
 
 from sonarnav.geometry import sector_width
+from sonarnav.planning.bendy_ruler import BendyRulerRecord
 from sonarnav.planning.histogram import turning_centres
 from sonarnav.planning.histogram_planner import HistogramRecord
+from sonarnav.plotting.inspect_bendy import bendy_figure
 
 FREE, BLOCKED, MASKED = "tab:green", "tab:red", "tab:orange"
 TARGET, CHOSEN, CANDIDATE = "tab:blue", "black", "tab:purple"
@@ -340,13 +343,18 @@ def inspect_episode(episode, step: int, path: str | Path, *, planner_name: str =
         raise ValueError(f"step must be in [0, {len(trace.decisions) - 1}], got {step!r}")
     entry = trace.decisions[step]
     t, decision = entry.t_s, entry.decision
-    if not isinstance(decision.record, HistogramRecord):
-        raise ValueError(f"decision {step} carries no polar histogram (planner "
-                         f"{planner_name or 'unknown'}); use vfh, vfh-plus or vfh-star")
+    if not isinstance(decision.record, HistogramRecord | BendyRulerRecord):
+        raise ValueError(f"decision {step} carries no polar histogram or probes (planner "
+                         f"{planner_name or 'unknown'}); use vfh, vfh-plus, vfh-star or "
+                         "bendy-ruler")
     earlier = [s for s in trace.snapshots if s.t_s <= t + 1e-9]
     counts = earlier[-1].counts if earlier else episode.grid.counts
     title = f"{planner_name or 'planner'} — decision {step} at t = {t:.1f} s"
-    return save_inspection(decision, path, dpi=dpi, counts=counts,
-                           geometry=episode.grid.geometry, grid_config=episode.grid.config,
-                           planner_name=planner_name, title=title,
-                           compute_s=entry.compute_s)
+    build = bendy_figure if isinstance(decision.record, BendyRulerRecord) else \
+        inspection_figure
+    from sonarnav.plotting.flight import save_figure
+
+    figure = build(decision, counts=counts, geometry=episode.grid.geometry,
+                   grid_config=episode.grid.config, planner_name=planner_name,
+                   title=title, compute_s=entry.compute_s)
+    return save_figure(figure, path, dpi=dpi)
