@@ -11,10 +11,13 @@ from sonarnav.config import Config, ConfigError
 from sonarnav.geometry import Pose, angle_diff
 from sonarnav.planning import check_planner, make_planner
 from sonarnav.planning.bendy_ruler import (
+    STEP2_OFFSETS,
     BendyRulerRecord,
     occupied_points,
     probe_bearings,
-    probe_margins,
+    probe_margin,
+    step1_margins,
+    step2_margins,
 )
 from sonarnav.planning.histogram_planner import stopping_speed
 
@@ -202,8 +205,10 @@ def test_probe_margins_match_a_brute_force_oracle():
     rng = np.random.default_rng(3)
     grid = open_grid()
     grid.counts[rng.random(grid.counts.shape) < 0.03] = CONFIG.grid.c_max
+    grid.counts[CENTRE, CENTRE] = CONFIG.grid.c_max          # the vehicle's own cell
     pose = Pose(XY + 0.04, XY - 0.05, 0.0)
-    points = occupied_points(grid, pose.x, pose.y, 3.0)
+    points = occupied_points(grid.counts, grid._grid_params, grid.threshold, pose.x,
+                             pose.y, 3.0)
     # oracle of the points: every occupied cell centre in the square but the own cell
     g = grid.geometry
     rows, cols = np.nonzero(grid.occupied)
@@ -214,17 +219,45 @@ def test_probe_margins_match_a_brute_force_oracle():
     assert sorted(zip(*points, strict=True)) == sorted(zip(cx[near], cy[near], strict=True))
     bearings = rng.uniform(-math.pi, math.pi, 12)
     lengths = np.concatenate(([0.0], rng.uniform(0.1, 2.5, 11)))
-    margins = probe_margins(pose.x, pose.y, bearings, lengths, points, R_BODY)
-    for bearing, length, margin in zip(bearings, lengths, margins, strict=True):
+    for bearing, length in zip(bearings, lengths, strict=True):
         end = (pose.x + length * math.cos(bearing), pose.y + length * math.sin(bearing))
         oracle = min(_segment_point_oracle(pose.xy, end, p)
                      for p in zip(*points, strict=True)) - R_BODY
+        margin = probe_margin(pose.x, pose.y, bearing, length, *points, R_BODY)
         assert margin == pytest.approx(oracle, abs=1e-4)
+    np.testing.assert_array_equal(
+        step1_margins(pose.x, pose.y, bearings, 1.5, *points, R_BODY),
+        [probe_margin(pose.x, pose.y, b, 1.5, *points, R_BODY) for b in bearings])
+
+
+def test_step_two_probes_from_the_end_of_each_clear_step_one_probe_towards_the_goal():
+    rng = np.random.default_rng(5)
+    grid = open_grid()
+    grid.counts[rng.random(grid.counts.shape) < 0.005] = CONFIG.grid.c_max
+    x, y, goal = XY, XY, goal_at(20.0, 3.0)
+    points = occupied_points(grid.counts, grid._grid_params, grid.threshold, x, y, 6.0)
+    bearings = probe_bearings(math.radians(20.0))
+    margins = step1_margins(x, y, bearings, 2.0, *points, R_BODY)
+    rows, b2, m2, lengths = step2_margins(x, y, *goal, bearings, margins, 2.0, 2.4,
+                                          MARGIN_MAX, STEP2_OFFSETS, *points, R_BODY)
+    np.testing.assert_array_equal(rows, np.flatnonzero(margins > MARGIN_MAX))
+    assert 0 < rows.size < bearings.size
+    assert np.any(lengths < 2.4) and np.any(lengths == 2.4)   # ends near and far from the goal
+    for r, k in enumerate(rows):
+        ex, ey = x + 2.0 * math.cos(bearings[k]), y + 2.0 * math.sin(bearings[k])
+        assert lengths[r] == pytest.approx(min(2.4, math.hypot(goal[0] - ex, goal[1] - ey)))
+        to_goal = math.atan2(goal[1] - ey, goal[0] - ex)
+        np.testing.assert_allclose(angle_diff(b2[r], to_goal), STEP2_OFFSETS, atol=1e-12)
+        for m in range(3):
+            end = (ex + lengths[r] * math.cos(b2[r, m]), ey + lengths[r] * math.sin(b2[r, m]))
+            oracle = min(_segment_point_oracle((ex, ey), end, p)
+                         for p in zip(*points, strict=True)) - R_BODY
+            assert m2[r, m] == pytest.approx(oracle, abs=1e-4)
 
 
 def test_no_occupied_cells_give_infinite_margins():
-    empty = (np.empty(0), np.empty(0))
-    assert np.all(np.isinf(probe_margins(0.0, 0.0, [0.0, 1.0], 2.0, empty, R_BODY)))
+    empty = np.empty(0)
+    assert math.isinf(probe_margin(0.0, 0.0, 1.0, 2.0, empty, empty, R_BODY))
 
 
 def test_bendy_parameters_are_validated():

@@ -10,7 +10,7 @@ Algorithm at a glance
 ---------------------
 1. Look-ahead: the probe length L_c lives in [L/2, L] (L = ``planner.bendy_lookahead_m``,
    OA_BR_LOOKAHEAD); step 1 probes L_1 = min(L_c, distance to the goal).
-2. Margin of a probe, a segment (``probe_margins``): the distance from the segment to the
+2. Margin of a probe, a segment (``probe_margin``): the distance from the segment to the
    nearest occupied cell's centre minus the vehicle's radius (m) — by how much the body
    would clear what is mapped flying it. The vehicle's own cell does not count (as in
    ``clearance.obstacle_offsets``).
@@ -49,8 +49,8 @@ import numpy as np
 
 from sonarnav.config import Config
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
+from sonarnav.jit import angle_diff as wrapped
 from sonarnav.jit import kernel
-from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Decision, Observation, nominal_speed
 from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram import ActiveWindow
@@ -66,70 +66,99 @@ MIN_LOOKAHEAD = 0.5                    # L_c >= this fraction of OA_BR_LOOKAHEAD
 STOPPED_MPS = 0.05                     # below this the vehicle may yaw in place (trapped)
 
 
+def _probe_offsets() -> np.ndarray:
+    n = round(MAX_DEVIATION / BEARING_STEP)
+    steps = np.arange(1, n + 1) * BEARING_STEP
+    return np.concatenate(([0.0], np.column_stack((steps, -steps)).ravel()))
+
+
+PROBE_OFFSETS = _probe_offsets()       # 0, +5°, −5°, … +170°, −170° (rad)
+
+
 def probe_bearings(goal_bearing: float) -> np.ndarray:
     """Step 1's bearings (rad, map frame, wrapped), shape (69,): the goal bearing, then
     ±5°, ±10°, … ±170° off it, left (counter-clockwise) before right."""
-    n = round(MAX_DEVIATION / BEARING_STEP)
-    steps = np.arange(1, n + 1) * BEARING_STEP
-    offsets = np.concatenate(([0.0], np.column_stack((steps, -steps)).ravel()))
-    return np.asarray(wrap_angle(goal_bearing + offsets))
-
-
-def occupied_points(grid: CertaintyGrid, x: float, y: float,
-                    reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centres (m, map frame) of the occupied cells (count >= threshold) within the square
-    of half-side ``reach`` (m) round ``(x, y)``, the cell containing ``(x, y)`` excepted.
-    Cells beyond the grid are free (``CertaintyGrid.window`` reads them so)."""
-    g = grid.geometry
-    ix, iy = g.world_to_cell(x, y)
-    n = math.ceil(reach / g.resolution)
-    x0, x1 = max(ix - n, 0), min(ix + n + 1, g.width)
-    y0, y1 = max(iy - n, 0), min(iy + n + 1, g.height)
-    if x0 >= x1 or y0 >= y1:
-        return np.empty(0), np.empty(0)
-    occupied = grid.counts[y0:y1, x0:x1] >= grid.threshold
-    if y0 <= iy < y1 and x0 <= ix < x1:
-        occupied[iy - y0, ix - x0] = False
-    rows, cols = np.nonzero(occupied)
-    return g.origin_x + (cols + x0 + 0.5) * g.resolution, \
-        g.origin_y + (rows + y0 + 0.5) * g.resolution
+    return np.asarray(wrap_angle(goal_bearing + PROBE_OFFSETS))
 
 
 @kernel
-def segment_distances(start_x, start_y, end_x, end_y, px, py):
-    """Distance (m) from each segment ``start → end`` (arrays of shape (n,)) to the nearest
-    of the points ``(px, py)``; ``inf`` where there are no points. A segment of length 0
-    is its start point."""
-    n = start_x.size
-    out = np.full(n, math.inf)
-    for k in range(n):
-        ax, ay = start_x[k], start_y[k]
-        ux, uy = end_x[k] - ax, end_y[k] - ay
-        length2 = ux * ux + uy * uy
-        best = math.inf
-        for m in range(px.size):
-            dx, dy = px[m] - ax, py[m] - ay
-            t = 0.0
-            if length2 > 0.0:
-                t = min(max((dx * ux + dy * uy) / length2, 0.0), 1.0)
-            ex, ey = dx - t * ux, dy - t * uy
-            best = min(best, ex * ex + ey * ey)
-        out[k] = math.sqrt(best)
-    return out
+def occupied_points(counts, grid, threshold: int, x: float, y: float, reach: float):
+    """Centres ``(px, py)`` (m, map frame) of the occupied cells (count >= ``threshold``)
+    within the square of half-side ``reach`` (m) round ``(x, y)``, the cell containing
+    ``(x, y)`` excepted; ``grid`` = (origin_x, origin_y, resolution, width, height) as
+    ``CertaintyGrid._grid_params``. Cells beyond the grid are free, as
+    ``CertaintyGrid.window`` reads them."""
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    ix = math.floor((x - ox) / res)
+    iy = math.floor((y - oy) / res)
+    n = math.ceil(reach / res)
+    x0, x1 = max(ix - n, 0), min(ix + n + 1, width)
+    y0, y1 = max(iy - n, 0), min(iy + n + 1, height)
+    size = max(x1 - x0, 0) * max(y1 - y0, 0)
+    px, py = np.empty(size), np.empty(size)
+    count = 0
+    for gy in range(y0, y1):
+        for gx in range(x0, x1):
+            if counts[gy, gx] >= threshold and not (gx == ix and gy == iy):
+                px[count] = ox + (gx + 0.5) * res
+                py[count] = oy + (gy + 0.5) * res
+                count += 1
+    return px[:count], py[:count]
 
 
-def probe_margins(start_x, start_y, bearings, lengths, points, body_radius: float):
-    """Margins (m) of probes from ``(start_x, start_y)`` along ``bearings`` (rad) out to
-    ``lengths`` (m), all broadcast to one shape: the distance from each probe to the
-    nearest of ``points`` = ``(px, py)`` (m) minus ``body_radius`` (m)."""
-    start_x, start_y, bearings, lengths = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (start_x, start_y, bearings, lengths)))
-    shape = bearings.shape
-    sx, sy = start_x.ravel(), start_y.ravel()
-    ex = sx + lengths.ravel() * np.cos(bearings.ravel())
-    ey = sy + lengths.ravel() * np.sin(bearings.ravel())
-    d = segment_distances(sx, sy, ex, ey, *points)
-    return (d - body_radius).reshape(shape)
+@kernel
+def probe_margin(x: float, y: float, bearing: float, length: float, px, py,
+                 body_radius: float) -> float:
+    """Margin (m) of one probe from ``(x, y)`` along ``bearing`` (rad) out to ``length``
+    (m): the distance from the segment to the nearest of the points ``(px, py)`` (m)
+    minus ``body_radius`` (m); ``inf`` without points. A probe of length 0 is its start."""
+    ux, uy = length * math.cos(bearing), length * math.sin(bearing)
+    length2 = ux * ux + uy * uy
+    best = math.inf
+    for m in range(px.size):
+        dx, dy = px[m] - x, py[m] - y
+        t = 0.0
+        if length2 > 0.0:
+            t = min(max((dx * ux + dy * uy) / length2, 0.0), 1.0)
+        ex, ey = dx - t * ux, dy - t * uy
+        best = min(best, ex * ex + ey * ey)
+    return math.sqrt(best) - body_radius
+
+
+@kernel
+def step1_margins(x: float, y: float, bearings, length: float, px, py,
+                  body_radius: float):
+    """Step 1: ``probe_margin`` of every bearing of ``bearings`` (rad) from ``(x, y)``."""
+    margins = np.empty(bearings.size)
+    for k in range(bearings.size):
+        margins[k] = probe_margin(x, y, bearings[k], length, px, py, body_radius)
+    return margins
+
+
+@kernel
+def step2_margins(x: float, y: float, goal_x: float, goal_y: float, bearings, margins,
+                  step1: float, lookahead: float, margin_max: float, offsets, px, py,
+                  body_radius: float):
+    """Step 2 from the end of every step-1 probe whose margin exceeds ``margin_max``:
+    probes along the bearing to the goal plus each of ``offsets`` (rad), out to
+    min(``lookahead``, the distance to the goal) (m). Returns ``(from, bearings,
+    margins, lengths)``: indices into ``bearings`` (n,), the step-2 bearings (n, k,
+    wrapped) and margins (n, k) and the probe lengths (n,)."""
+    rows = np.flatnonzero(margins > margin_max)
+    out_bearings = np.empty((rows.size, offsets.size))
+    out_margins = np.empty((rows.size, offsets.size))
+    lengths = np.empty(rows.size)
+    for r in range(rows.size):
+        b = bearings[rows[r]]
+        ex, ey = x + step1 * math.cos(b), y + step1 * math.sin(b)
+        lengths[r] = min(lookahead, math.hypot(goal_x - ex, goal_y - ey))
+        to_goal = math.atan2(goal_y - ey, goal_x - ex)
+        for m in range(offsets.size):
+            b2 = wrapped(to_goal + offsets[m], 0.0)                  # in (−π, π]
+            out_bearings[r, m] = b2
+            out_margins[r, m] = probe_margin(ex, ey, b2, lengths[r], px, py, body_radius)
+    return rows, out_bearings, out_margins, lengths
 
 
 @dataclass(frozen=True, eq=False)
@@ -205,24 +234,20 @@ class BendyRulerPlanner:
         self._current = min(max(self._current, MIN_LOOKAHEAD * self.lookahead),
                             self.lookahead)
         step1 = min(self._current, pose.distance_to(goal))
-        points = occupied_points(observation.grid, pose.x, pose.y,
-                                 2 * self._current + radius + self.margin_max)
+        grid = observation.grid
+        px, py = occupied_points(grid.counts, grid._grid_params, grid.threshold, pose.x,
+                                 pose.y, 2 * self._current + radius + self.margin_max)
         bearings = probe_bearings(pose.bearing_to(goal))
-        margins = probe_margins(pose.x, pose.y, bearings, step1, points, radius)
+        margins = step1_margins(pose.x, pose.y, bearings, step1, px, py, radius)
         shortest = min(MIN_LOOKAHEAD * self.lookahead, step1)
         if np.max(margins) <= 0 and shortest < step1:    # step 6: is it boxed in?
             step1 = shortest
-            margins = probe_margins(pose.x, pose.y, bearings, step1, points, radius)
-        step2_from = np.flatnonzero(margins > self.margin_max)
-        ends_x = pose.x + step1 * np.cos(bearings[step2_from])
-        ends_y = pose.y + step1 * np.sin(bearings[step2_from])
-        step2_bearings = (np.arctan2(goal[1] - ends_y, goal[0] - ends_x)[:, None]
-                          + STEP2_OFFSETS)
-        step2_length = np.minimum(self._current, np.hypot(goal[0] - ends_x, goal[1] - ends_y))
-        step2_margins = probe_margins(ends_x[:, None], ends_y[:, None], step2_bearings,
-                                      step2_length[:, None], points, radius)
-        choice = self._choose(pose, bearings, margins, step2_from, step2_margins, step1,
-                              points)
+            margins = step1_margins(pose.x, pose.y, bearings, step1, px, py, radius)
+        step2_from, step2_bearings, step2_margins_, step2_lengths = step2_margins(
+            pose.x, pose.y, float(goal[0]), float(goal[1]), bearings, margins, step1,
+            self._current, self.margin_max, STEP2_OFFSETS, px, py, radius)
+        choice = self._choose(pose, bearings, margins, step2_from, step2_margins_, step1,
+                              (px, py))
         trapped = choice.mode == "trapped"
         if trapped:
             moving = observation.state.speed > STOPPED_MPS
@@ -232,8 +257,8 @@ class BendyRulerPlanner:
         record = BendyRulerRecord(
             pose=pose, goal=(float(goal[0]), float(goal[1])), lookahead_m=step1,
             margin_max_m=self.margin_max, bearings=bearings, margins=margins,
-            step2_from=step2_from, step2_bearings=np.asarray(wrap_angle(step2_bearings)),
-            step2_margins=step2_margins, step2_lengths=step2_length, mode=choice.mode,
+            step2_from=step2_from, step2_bearings=step2_bearings,
+            step2_margins=step2_margins_, step2_lengths=step2_lengths, mode=choice.mode,
             chosen=None if trapped else choice.bearing, resisted=choice.resisted,
             previous_margin=choice.previous_margin, speed=command.speed)
         return Decision(command=command, direction=None if trapped else choice.bearing,
@@ -263,14 +288,14 @@ class BendyRulerPlanner:
 
     def _resist_change(self, pose: Pose, bearing: float, step1: float, points) -> _Choice:
         """Step 5: keep the previous bearing unless ``bearing`` is clearly better."""
-        previous = self._previous
+        previous, (px, py) = self._previous, points
         if (previous is None or self.cont_ratio <= 0
                 or abs(angle_diff(bearing, previous)) <= self.cont_angle):
             self._previous = bearing
             return _Choice("two-step", bearing)
         radius = self.config.vehicle.radius_m
-        new_margin, old_margin = probe_margins(pose.x, pose.y, [bearing, previous], step1,
-                                               points, radius)
+        new_margin, old_margin = (probe_margin(pose.x, pose.y, b, step1, px, py, radius)
+                                  for b in (bearing, previous))
         if old_margin > self.margin_max and new_margin < self.cont_ratio * old_margin:
             return _Choice("two-step", previous, True, float(old_margin))
         self._previous = bearing
