@@ -73,7 +73,7 @@ def test_thesis_literal_flies_at_full_speed_off_the_nose():
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, 0.15, 80, 80))
     grid.explored[...] = True
     obs = observe(grid, Pose(6.0, 6.0, 0.0), (1.0, 6.0))
-    for name in ("vff", "vfh", "vfh-plus", "vfh-star"):
+    for name in ("vff", "vfh", "vfh-plus", "vfh-star", "bendy-ruler"):
         assert make_planner(name, preset("default")).decide(obs).command.speed == 0.0
         literal = make_planner(name, preset("thesis-literal")).decide(obs)
         assert literal.command.speed == pytest.approx(1.524)

@@ -1,4 +1,5 @@
 import json
+import re
 
 import pytest
 
@@ -138,12 +139,14 @@ def test_fly_saves_the_certainty_map(capsys, tmp_path):
 def test_planners_lists_the_registry(capsys):
     status, out, _ = run(capsys, "planners", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
-    assert status == 0 and set(rows) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert status == 0 and set(rows) == {"bendy-ruler", "vff", "vfh", "vfh-plus",
+                                         "vfh-star"}
     assert rows["vfh-star"]["aliases"] == ["vfh*"]
     assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
                                                   "from an A* look-ahead when the straight line")
     status, out, _ = run(capsys, "planners")
-    assert status == 0 and "vfh-plus  VFH+: the least-cost" in out and "(also vfh+)" in out
+    assert status == 0 and re.search(r"^vfh-plus +VFH\+: the least-cost", out, re.M)
+    assert "(also vfh+)" in out
 
 
 def test_preset_then_config_file_then_set(tmp_path):
