@@ -243,10 +243,10 @@ class BendyRulerPlanner:
         if np.max(margins) <= 0 and shortest < step1:    # step 6: is it boxed in?
             step1 = shortest
             margins = step1_margins(pose.x, pose.y, bearings, step1, px, py, radius)
-        step2_from, step2_bearings, step2_margins_, step2_lengths = step2_margins(
+        step2_from, step2_bearings, margins2, step2_lengths = step2_margins(
             pose.x, pose.y, float(goal[0]), float(goal[1]), bearings, margins, step1,
             self._current, self.margin_max, STEP2_OFFSETS, px, py, radius)
-        choice = self._choose(pose, bearings, margins, step2_from, step2_margins_, step1,
+        choice = self._choose(pose, bearings, margins, step2_from, margins2, step1,
                               (px, py))
         trapped = choice.mode == "trapped"
         if trapped:
@@ -258,7 +258,7 @@ class BendyRulerPlanner:
             pose=pose, goal=(float(goal[0]), float(goal[1])), lookahead_m=step1,
             margin_max_m=self.margin_max, bearings=bearings, margins=margins,
             step2_from=step2_from, step2_bearings=step2_bearings,
-            step2_margins=step2_margins_, step2_lengths=step2_lengths, mode=choice.mode,
+            step2_margins=margins2, step2_lengths=step2_lengths, mode=choice.mode,
             chosen=None if trapped else choice.bearing, resisted=choice.resisted,
             previous_margin=choice.previous_margin, speed=command.speed)
         return Decision(command=command, direction=None if trapped else choice.bearing,
