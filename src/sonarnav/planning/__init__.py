@@ -1,4 +1,6 @@
-"""Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20) and VFH* (§4.2).
+"""Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20), VFH* (§4.2), an
+ArduPilot-style BendyRuler (``bendy_ruler``) and VFH* under a global route on the
+vehicle's own map (``vfh_star_global``).
 
 Each registers itself by name (``planning.registry.register``); importing this package
 registers the built-in ones. ``make_planner(name, config)`` builds one,
@@ -7,6 +9,7 @@ contract of ``planning.base``.
 """
 
 from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
+from sonarnav.planning.bendy_ruler import BendyRulerPlanner
 from sonarnav.planning.checker import PlannerCheckError, check_planner
 from sonarnav.planning.registry import (
     canonical_name,
@@ -23,7 +26,7 @@ from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
 from sonarnav.planning.vfh_star_global import GlobalVFHStarPlanner
 
-__all__ = ["Decision", "GlobalVFHStarPlanner", "Observation", "Planner", "PlannerCheckError",
-           "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner", "canonical_name",
-           "check_planner", "cruise_speed", "make_planner", "planner_aliases", "planner_names",
-           "planner_summary", "register", "unregister"]
+__all__ = ["BendyRulerPlanner", "Decision", "GlobalVFHStarPlanner", "Observation", "Planner",
+           "PlannerCheckError", "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner",
+           "canonical_name", "check_planner", "cruise_speed", "make_planner", "planner_aliases",
+           "planner_names", "planner_summary", "register", "unregister"]
