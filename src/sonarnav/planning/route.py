@@ -7,14 +7,17 @@ built only on what the vehicle has mapped (never the truth world):
 * **cost map** (``cost_map``): a cell is *blocked* when an occupied cell (count >=
   threshold) lies within ``vehicle radius + half a cell`` of its centre, and beyond the
   grid (the operating area); a soft cost ``1 + soft_weight·(1 − (d − r_b)/soft_m)²``
-  rises towards obstacles within ``soft_m`` of the blocked band; cells no beam has yet
-  declared free cost ``unknown_cost`` more (treating them as free makes the path cut
-  through walls not yet mapped); cells near the previous path cost ``hysteresis`` times
+  rises towards obstacles within ``soft_m`` of the blocked band, and likewise towards
+  the edge of the cells no beam has yet declared free (a wall beside the path may not be
+  mapped yet), which themselves cost ``unknown_cost`` more — in all 1 + soft_weight +
+  unknown_cost (treating them as free makes the path cut through walls not yet
+  mapped); cells near the previous path cost ``hysteresis`` times
   less, so the route does not flip as walls appear; ``visits`` adds a cost where the
   vehicle has already been (used when the goal is out of reach);
 * **distances** (``grid_dijkstra``, compiled): 8-connected Dijkstra from the goal cell,
   edge cost = step length × the mean cost of its two cells, no corner cutting;
-* **path** (``descend``): steepest descent of the distance field from the vehicle's cell;
+* **path** (``descend``): back from the vehicle's cell along the predecessors of a
+  least-cost path (the neighbour of least distance plus step cost);
 * **sub-goal** (``carrot``): the farthest path point within ``carrot_m`` of path length
   that the vehicle sees along a line that crosses no blocked cell.
 
@@ -143,18 +146,32 @@ def grid_dijkstra(cost, start_ix: int, start_iy: int, resolution: float):
 
 
 @kernel
-def descend(dist, ix: int, iy: int):
-    """Cells ``(ix, iy)`` from the given one down the distance field to its zero, each
-    step to the 8-neighbour of least distance; stops where no neighbour is nearer."""
+def descend(dist, cost, ix: int, iy: int, resolution: float):
+    """Cells ``(ix, iy)`` from the given one back along a least-cost path of
+    ``grid_dijkstra(cost, …)`` to its start: each step to the neighbour ``n`` (a legal
+    move: no corner cutting) of least ``dist[n]`` + the step's cost, the predecessor of an
+    optimal path; stops where no neighbour lowers the distance."""
     h, w = dist.shape
     cells = [(ix, iy)]
     for _ in range(h * w):
+        here = cost[iy, ix] if cost[iy, ix] < np.inf else 1.0
         best, bx, by = dist[iy, ix], ix, iy
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 ny, nx = iy + dy, ix + dx
-                if 0 <= ny < h and 0 <= nx < w and dist[ny, nx] < best:
-                    best, bx, by = dist[ny, nx], nx, ny
+                if (dx == 0 and dy == 0) or not (0 <= ny < h and 0 <= nx < w):
+                    continue
+                if dist[ny, nx] >= dist[iy, ix]:
+                    continue
+                length = resolution
+                if dx != 0 and dy != 0:
+                    if cost[iy, nx] == np.inf or cost[ny, ix] == np.inf:
+                        continue
+                    length = resolution * SQRT2
+                there = cost[ny, nx] if cost[ny, nx] < np.inf else 1.0
+                via = dist[ny, nx] + length * 0.5 * (here + there)
+                if via < best or (bx == ix and by == iy):
+                    best, bx, by = via, nx, ny
         if bx == ix and by == iy:
             break
         ix, iy = bx, by
@@ -201,7 +218,7 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
         from_goal = grid_dijkstra(cost, gx, gy, g.resolution)
         if np.isfinite(from_goal[sy, sx]) or _open_near(from_goal, sx, sy):
             sx, sy = _entry_cell(from_goal, sx, sy)
-            cells = descend(from_goal, sx, sy)
+            cells = descend(from_goal, cost, sx, sy, g.resolution)
             return _route(g, cells, goal, True, relax, cost, clearance, t_s)
     for relaxed, cost in zip((False, True), costs, strict=True):
         from_start = grid_dijkstra(cost, sx, sy, g.resolution)
@@ -214,7 +231,7 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
                 score = score + route.visit_m * visits
             ty, tx = np.unravel_index(np.argmin(np.where(reachable, score, np.inf)),
                                       score.shape)
-            cells = descend(from_start, int(tx), int(ty))[::-1]
+            cells = descend(from_start, cost, int(tx), int(ty), g.resolution)[::-1]
             target = g.cell_to_world(int(tx), int(ty))
             return _route(g, cells, target, False, relaxed, cost, clearance, t_s)
     return _route(g, [(sx, sy)], g.cell_to_world(sx, sy), False, True, costs[-1], clearance,
@@ -311,17 +328,17 @@ def gap_along(occupied, path, origin_x: float, origin_y: float, resolution: floa
             continue
         nx, ny = -ty / norm, tx / norm
         width = 0.0
+        sides = 0
         for side in (1.0, -1.0):
-            free = reach_m
             t = step
             while t <= reach_m:
                 ix = math.floor((path[k, 0] + side * t * nx - origin_x) / resolution)
                 iy = math.floor((path[k, 1] + side * t * ny - origin_y) / resolution)
                 if ix < 0 or iy < 0 or ix >= w or iy >= h or occupied[iy, ix]:
-                    free = t
+                    width += t
+                    sides += 1
                     break
                 t += step
-            width += free
-        if width < 2.0 * reach_m and width < narrowest:
+        if sides == 2 and width < narrowest:
             narrowest = width
     return narrowest
