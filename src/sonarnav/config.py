@@ -125,6 +125,10 @@ class SonarConfig:
         return math.radians(self.half_angle_deg)
 
 
+# Inverse sensor models of the certainty grid (``grid.model``).
+GRID_MODELS = ("voting", "carving")
+
+
 @dataclass(frozen=True)
 class GridConfig:
     """Certainty grid of chapter 3 (voting and de-voting)."""
@@ -141,6 +145,13 @@ class GridConfig:
     #                               (planner.brake_unknown) does not depend on it: a beam
     #                               marks the cells it covers as explored either way
     margin_m: float = 1.0         # the grid extends this far beyond the world bounds
+    model: str = "voting"         # inverse sensor model (GRID_MODELS): "voting" is the
+    #                               thesis's (§3.1–3.2); "carving" votes only the part of
+    #                               a return arc not seen free by other beams
+    #                               (mapping/carving.py)
+    carve_free: int = 2           # carving: an arc cell is carved (de-voted, not voted)
+    carve_ratio: int = 8          # once seen free by >= carve_free beams and by at least
+    #                               one beam per carve_ratio returns that voted it
 
     def __post_init__(self) -> None:
         _check(math.isfinite(self.cell_m) and self.cell_m > 0,
@@ -157,6 +168,13 @@ class GridConfig:
         _check(self.initial < self.threshold,
                f"grid.initial must be below grid.threshold={self.threshold} (unknown cells "
                f"start just below it, thesis §3.2), got {self.initial!r}")
+        _check(self.model in GRID_MODELS,
+               f"grid.model must be one of {', '.join(GRID_MODELS)}, got {self.model!r}")
+        _check(isinstance(self.carve_free, int) and 1 <= self.carve_free <= 255,
+               f"grid.carve_free must be a whole number in [1, 255], got "
+               f"{self.carve_free!r}")
+        _check(isinstance(self.carve_ratio, int) and self.carve_ratio >= 1,
+               f"grid.carve_ratio must be a whole number >= 1, got {self.carve_ratio!r}")
 
 
 @dataclass(frozen=True)

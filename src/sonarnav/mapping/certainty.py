@@ -14,6 +14,10 @@ One sonar reading at range ``r`` (§3.1–3.2), on a grid of cell side ``h``:
    loses ``vote_down``;
 4. counts are clamped to ``[0, c_max]`` (the maximum keeps a hovering vehicle from piling
    up votes on the arc, §3.2).
+
+That is ``grid.model = "voting"``, the default. ``grid.model = "carving"``
+(``mapping.carving``) keeps the counts and changes only which arc cells a return votes:
+those that other returns have not seen free.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from scipy.spatial import cKDTree
 
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
+from sonarnav.mapping.carving import carve_reading, carve_reference
 from sonarnav.mapping.kernels import vote_reading
 from sonarnav.sensing.sonar import Beam
 from sonarnav.world.mapio import read_ros_map, write_ros_map
@@ -44,7 +49,9 @@ class CertaintyGrid:
     """Certainty counts ``counts[iy, ix]`` (int16) over a ``GridGeometry``, and which cells
     any beam has covered so far (``explored[iy, ix]``, bool: voted, de-voted, or looked
     through by a beam that returned nothing) and which have ever been on a return's arc
-    (``echoed``).
+    (``echoed``). With ``config.model == "carving"``, ``free_seen[iy, ix]`` and
+    ``arc_seen[iy, ix]`` (uint8) count the beams that de-voted and voted each cell
+    (``mapping.carving``; empty arrays for the thesis's voting).
 
     Parameters
     ----------
@@ -64,6 +71,9 @@ class CertaintyGrid:
         self.counts = np.full(geometry.shape, self.config.initial, dtype=np.int16)
         self.explored = np.zeros(geometry.shape, dtype=bool)
         self.echoed = np.zeros(geometry.shape, dtype=bool)
+        seen_shape = geometry.shape if self.config.model == "carving" else (0, 0)
+        self.free_seen = np.zeros(seen_shape, dtype=np.uint8)
+        self.arc_seen = np.zeros(seen_shape, dtype=np.uint8)
 
     @classmethod
     def for_world(cls, world, config) -> CertaintyGrid:
@@ -185,7 +195,8 @@ class CertaintyGrid:
 
         ``reading`` needs ``x``, ``y``, ``heading`` (sensor position, m, and beam axis,
         rad) and ``range_m`` (m, ``nan`` = no return), as :class:`sonarnav.types.Reading`.
-        The compiled kernel ``mapping.kernels.vote_reading``, cell for cell the same as
+        The compiled kernel ``mapping.kernels.vote_reading`` (``mapping.carving.carve_reading``
+        with ``config.model == "carving"``), cell for cell the same as
         :meth:`update_reference`.
         """
         r = float(reading.range_m)
@@ -200,6 +211,13 @@ class CertaintyGrid:
             raise ValueError(f"reading.range_m must be a range >= 0 m or nan (no "
                              f"return), got {reading.range_m!r}")
         heading = reading.heading
+        if cfg.model == "carving":
+            carve_reading(self.counts, self.explored, self.echoed, self.free_seen,
+                          self.arc_seen, self._grid_params, reading.x, reading.y, math.cos(heading),
+                          math.sin(heading), self.beam._shape.tan_a,
+                          self.beam.max_half_width_m, limit, r, cfg.vote_up, vote_down,
+                          cfg.c_max, cfg.carve_free, cfg.carve_ratio)
+            return
         vote_reading(self.counts, self.explored, self.echoed, self._grid_params,
                      reading.x, reading.y, math.cos(heading), math.sin(heading),
                      self.beam._shape.tan_a, self.beam.max_half_width_m, limit, r,
@@ -221,6 +239,9 @@ class CertaintyGrid:
         r = float(reading.range_m)
         half = 0.5 * self.geometry.resolution
         cfg = self.config
+        if cfg.model == "carving":
+            self._carve_reference(reading, r, half)
+            return
         if math.isnan(r):
             block = self._beam_block(reading.x, reading.y, reading.heading,
                                      self.beam.max_range_m)
@@ -247,6 +268,24 @@ class CertaintyGrid:
         sub += delta
         np.maximum(sub, 0, out=sub)
         np.minimum(sub, cfg.c_max, out=sub)
+
+    def _carve_reference(self, reading, r: float, half: float) -> None:
+        """:meth:`update_reference` for ``model == "carving"`` (``carving.carve_reference``)."""
+        cfg = self.config
+        if math.isnan(r):
+            limit = self.beam.max_range_m
+            vote_down = cfg.vote_down if cfg.devote_on_miss else 0
+        elif math.isfinite(r) and r >= 0:
+            limit, vote_down = r + half, cfg.vote_down
+        else:
+            raise ValueError(f"reading.range_m must be a range >= 0 m or nan (no "
+                             f"return), got {reading.range_m!r}")
+        block = self._beam_block(reading.x, reading.y, reading.heading, limit)
+        if block is None:
+            return
+        carve_reference(self.counts, self.explored, self.echoed, self.free_seen,
+                        self.arc_seen, block, r, half, cfg.vote_up, vote_down, cfg.c_max,
+                        cfg.carve_free, cfg.carve_ratio)
 
     def to_image(self) -> np.ndarray:
         """The certainty map as a grey image ``uint8 [iy, ix]`` (row 0 at the bottom).
