@@ -50,15 +50,17 @@ def door_world(width_m: float) -> World:
 
 
 def door_routes() -> list[tuple[Pose, list[tuple[float, float]]]]:
-    """The fixed places the door is seen from: five approaches that end 1.2 m in front of
-    it (from 2 m below the wall, offset −2 … 2 m), and two passes along the wall 1.5 m in
-    front of it (eastward and westward). Each is ``(start pose, waypoints)``."""
-    stop = (DOOR_X_M, WALL_Y_M - 1.2)
+    """The fixed places the door is seen from: five approaches from 4 m below the wall
+    (offset −2 … 2 m) to 1.2 m in front of the door, each followed by a look from 0.5 m
+    to either side and a step back (the probing a vehicle would do before a door), and
+    two passes along the wall 1.5 m in front of it (eastward and westward). Each is
+    ``(start pose, waypoints)``."""
+    x, y = DOOR_X_M, WALL_Y_M - 1.2
+    look = [(x, y), (x - 0.5, y), (x + 0.5, y), (x, y - 0.3)]
     routes = []
     for dx in (-2.0, -1.0, 0.0, 1.0, 2.0):
         start = (DOOR_X_M + dx, 2.0)
-        routes.append((Pose(*start, math.atan2(stop[1] - start[1], stop[0] - start[0])),
-                       [stop]))
+        routes.append((Pose(*start, math.atan2(y - start[1], x - start[0])), look))
     y = WALL_Y_M - 1.5
     routes.append((Pose(1.0, y, 0.0), [(7.0, y)]))
     routes.append((Pose(7.0, y, math.pi), [(1.0, y)]))
