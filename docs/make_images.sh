@@ -13,3 +13,4 @@ sonarnav survey --set sonar.p_spurious=0.05 --out "$out"
 sonarnav reproduce --out reproduce
 cp reproduce/default/paths.png "$out/reproduce_paths.png"
 cp reproduce/default/success.png "$out/reproduce_success.png"
+python docs/plot_grid_models.py                        # grid.model: voting vs carving

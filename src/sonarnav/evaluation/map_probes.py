@@ -52,11 +52,12 @@ def door_world(width_m: float) -> World:
 def door_routes() -> list[tuple[Pose, list[tuple[float, float]]]]:
     """The fixed places the door is seen from: five approaches from 4 m below the wall
     (offset −2 … 2 m) to 1.2 m in front of the door, each followed by a look from 0.5 m
-    to either side and a step back (the probing a vehicle would do before a door), and
+    to either side and a step towards it, to 0.9 m (the probing a vehicle would do
+    before a door; the last point is the goal, which the route must not pass before), and
     two passes along the wall 1.5 m in front of it (eastward and westward). Each is
     ``(start pose, waypoints)``."""
     x, y = DOOR_X_M, WALL_Y_M - 1.2
-    look = [(x, y), (x - 0.5, y), (x + 0.5, y), (x, y - 0.3)]
+    look = [(x, y), (x - 0.5, y), (x + 0.5, y), (x, y + 0.3)]
     routes = []
     for dx in (-2.0, -1.0, 0.0, 1.0, 2.0):
         start = (DOOR_X_M + dx, 2.0)
@@ -95,6 +96,17 @@ def door_gap_m(grid: CertaintyGrid, width_m: float) -> float:
     return float(gap)
 
 
+def fly_route(world: World, start: Pose, waypoints, config: Config, seed: int, *,
+              record: bool = False):
+    """Fly ``waypoints`` from ``start`` with ``RouteFollower`` (blind to the map) until
+    within 0.1 m of the last one (``sim.goal_tolerance_m`` = 0.1, so that a route that
+    comes near its last point earlier goes on); returns the ``Episode``."""
+    config = config.with_overrides(["sim.goal_tolerance_m=0.1"])
+    return run_episode(world, RouteFollower(waypoints, config), config,
+                       np.random.default_rng(seed), start=start, goal=waypoints[-1],
+                       record=record)
+
+
 @dataclass(frozen=True)
 class DoorTrial:
     """One flight past a door: the route index, the seed and the mapped gap (m)."""
@@ -113,9 +125,7 @@ def door_trials(width_m: float, config: Config, seeds=(0, 1, 2)) -> list[DoorTri
     trials = []
     for k, (start, waypoints) in enumerate(door_routes()):
         for seed in seeds:
-            follower = RouteFollower(waypoints, config)
-            episode = run_episode(world, follower, config, np.random.default_rng(seed),
-                                  start=start, goal=waypoints[-1], record=False)
+            episode = fly_route(world, start, waypoints, config, seed)
             trials.append(DoorTrial(width_m, k, seed, door_gap_m(episode.grid, width_m)))
     return trials
 
@@ -171,8 +181,6 @@ def post_trials(config: Config, seeds=(0, 1, 2)) -> list[PostSize]:
     start, waypoints = post_route()
     out = []
     for seed in seeds:
-        follower = RouteFollower(waypoints, config)
-        episode = run_episode(world, follower, config, np.random.default_rng(seed),
-                              start=start, goal=waypoints[-1], record=False)
+        episode = fly_route(world, start, waypoints, config, seed)
         out.append(post_size(episode.grid))
     return out
