@@ -8,7 +8,7 @@ routes × three seeds per width; open = a free run between the jambs of at least
 least the vehicle's 0.54 m), and the mapped size of a 0.1 m post circled at 1.5 m
 (three seeds). Prints markdown tables.
 
-    python docs/measure_maps.py [--models voting carving] [--seeds 3]
+    python docs/measure_maps.py [--models voting carving] [--seeds 3] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
@@ -30,9 +30,11 @@ def main() -> None:
     parser.add_argument("--models", nargs="+", default=list(GRID_MODELS))
     parser.add_argument("--seeds", type=int, default=3, help="seeds per door route / post")
     parser.add_argument("--survey-seeds", type=int, default=5)
+    parser.add_argument("--set", nargs="+", default=[], metavar="GROUP.KEY=VALUE",
+                        help="overrides for every run, e.g. grid.carve_ratio=4")
     args = parser.parse_args()
     seeds = tuple(range(args.seeds))
-    base = PRESETS["default"]
+    base = PRESETS["default"].with_overrides(args.set)
     need = 2 * (base.vehicle.radius_m + base.planner.r_buffer_m)
     width = 2 * base.vehicle.radius_m
     print("| model | survey precision | survey recall |\n|---|---|---|")
