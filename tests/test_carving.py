@@ -62,8 +62,8 @@ def test_arc_cells_seen_free_by_another_beam_are_carved():
     for cell in OPEN_ARC:            # 9 + 1: voted
         assert grid.counts[cell] == 10 == thesis.counts[cell]
         assert grid.arc_seen[cell] == 1
-    for cell in SWEPT_ARC:           # 9 − 2, then carved: − 1 instead of + 1
-        assert grid.counts[cell] == 6 and thesis.counts[cell] == 8
+    for cell in SWEPT_ARC:           # 9 − 2, then carved: left as it is
+        assert grid.counts[cell] == 7 and thesis.counts[cell] == 8
         assert grid.arc_seen[cell] == 0 and grid.free_seen[cell] == 2
 
 
@@ -87,13 +87,14 @@ def test_a_cell_voted_often_is_not_carved_by_a_few_free_sweeps():
         assert grid.counts[cell] == 19 and grid.arc_seen[cell] == 21
 
 
-def test_misses_count_as_free_sweeps_only_when_they_devote():
+def test_misses_devote_as_the_thesis_does_but_are_not_free_sweeps():
     grid = CertaintyGrid(SMALL, CARVING)
     grid.update(reading(math.nan))
-    assert grid.free_seen[5, 1:30].min() == 1
-    kept = CertaintyGrid(SMALL, GridConfig(model="carving", devote_on_miss=False))
-    kept.update(reading(math.nan))
-    assert not kept.free_seen.any() and kept.explored[5, 1:30].all()
+    thesis = CertaintyGrid(SMALL)
+    thesis.update(reading(math.nan))
+    assert np.array_equal(grid.counts, thesis.counts)
+    assert not grid.free_seen.any() and not grid.arc_seen.any()
+    assert grid.explored[5, 1:30].all()
 
 
 def test_carving_kernel_equals_the_reference():

@@ -149,9 +149,9 @@ class GridConfig:
     #                               thesis's (§3.1–3.2); "carving" votes only the part of
     #                               a return arc not seen free by other beams
     #                               (mapping/carving.py)
-    carve_free: int = 2           # carving: an arc cell is carved (de-voted, not voted)
-    carve_ratio: int = 8          # once seen free by >= carve_free beams and by at least
-    #                               one beam per carve_ratio returns that voted it
+    carve_free: int = 2           # carving: an arc cell is carved (no longer voted) once
+    carve_ratio: int = 8          # seen free by >= carve_free returns' beams and by at
+    #                               least one per carve_ratio returns that voted it
 
     def __post_init__(self) -> None:
         _check(math.isfinite(self.cell_m) and self.cell_m > 0,

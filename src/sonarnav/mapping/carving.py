@@ -11,36 +11,40 @@ contradicted by such free space.
 
 ``grid.model = "carving"`` keeps the thesis's counts, clamp and threshold, and changes
 only what a return does to its arc. Two counts per cell (uint8, saturating at 255):
-``free_seen``, the beams that de-voted the cell (returns whose beam covered it *in front
-of* their arc and, with ``devote_on_miss``, the default, beams without a return: the
-same trust the de-votes already place in them; behind a door into a room deeper than the
-6 m range they are the only beams that see the doorway free), and ``arc_seen``, the
-returns that voted it. A cell is *carved* when
+``free_seen``, the returns whose beam covered the cell *in front of* their arc (a beam
+without a return de-votes as in the thesis's model but does not count: a missed echo
+says nothing certain about free space), and ``arc_seen``, the returns that voted it. A
+cell is *carved* when
 
     free_seen >= carve_free   and   carve_ratio · free_seen >= arc_seen,
 
 that is, it was seen free at least ``carve_free`` times and at least once for every
-``carve_ratio`` votes. The second test keeps a wall a wall: with 2 % missed echoes and a
-few per cent spurious long returns a true wall cell is swept free by about one beam in
-twenty or thirty that vote it, a smeared doorway cell by far more. One reading at range
-``r`` on a grid of cell side ``h``:
+``carve_ratio`` votes. The second test keeps a wall a wall: range noise and a few per
+cent of spurious long returns sweep a true wall cell free now and then, far less often
+than once in eight of the returns that vote it; a smeared doorway cell is swept free by
+every return seen through the door. One reading at range ``r`` on a grid of cell side
+``h``:
 
 1. *free sweep*: every beam cell with ``rho < r − h/2`` loses ``vote_down``; ``free_seen``
    grows by one;
 2. *carved arc*: every arc cell (``rho >= r − h/2``) that is not carved gains ``vote_up``
-   and ``arc_seen`` grows by one; a carved arc cell loses ``vote_down`` (the rest of the
-   arc explains the echo, and the votes it was given before it was seen free are taken
-   back), its counts of sightings unchanged;
+   and ``arc_seen`` grows by one; a carved arc cell is left as it is (the rest of the arc
+   explains the echo), so only free sweeps lower it;
 3. if the whole arc is carved the map cannot explain the echo (a spurious return, or a
    map that is wrong): the reading votes the whole arc, as the thesis does (``arc_seen``
    grows), so that an obstacle the map lost is found again;
 4. no return (``nan``): every beam cell out to the maximum range loses ``vote_down`` with
-   ``devote_on_miss``, and then its ``free_seen`` grows by one;
+   ``devote_on_miss``, as in the thesis's model; ``free_seen`` is unchanged;
 5. counts are clamped to ``[0, c_max]``.
 
 ``free_seen`` and ``arc_seen`` are the whole of the extra state; ``counts``, ``explored``
 and ``echoed`` mean what they mean for the thesis's voting, so the planners read the map
 unchanged.
+
+Two variants were measured and not adopted (README, "Arc carving"): de-voting a carved
+arc cell instead of leaving it (taking back the votes it had before it was seen free)
+and counting missed echoes as free sweeps opened more doors in the map, but let the
+surface cells of walls seen at a slant erode, and VFH* collided on the random courses.
 
 ``carve_reading`` is the compiled kernel; ``carve_reference`` the NumPy formula by formula
 over the beam's block of cells (``CertaintyGrid._beam_block``), its oracle.
@@ -118,14 +122,13 @@ def carve_reading(counts, explored, echoed, free_seen, arc_seen, grid, x: float,
                 echoed[iy, ix] = True
                 f = int(free_seen[iy, ix])
                 if any_open and f >= carve_free and carve_ratio * f >= int(arc_seen[iy, ix]):
-                    delta = -vote_down
-                else:
-                    delta = vote_up
-                    if arc_seen[iy, ix] < SEEN_MAX:
-                        arc_seen[iy, ix] += 1
+                    continue       # carved: left as it is
+                delta = vote_up
+                if arc_seen[iy, ix] < SEEN_MAX:
+                    arc_seen[iy, ix] += 1
             else:
                 delta = -vote_down
-                if vote_down > 0 and free_seen[iy, ix] < SEEN_MAX:
+                if hit and free_seen[iy, ix] < SEEN_MAX:
                     free_seen[iy, ix] += 1
             value = counts[iy, ix] + delta
             counts[iy, ix] = min(max(value, 0), c_max)
@@ -156,7 +159,6 @@ def carve_reference(counts: np.ndarray, explored: np.ndarray, echoed: np.ndarray
     votes = arc_seen[rows, cols]
     if math.isnan(r):
         delta = mask * np.int16(-vote_down)
-        front = mask
     else:
         arc = mask & (rho >= r - half)
         front = mask & ~arc
@@ -166,9 +168,8 @@ def carve_reference(counts: np.ndarray, explored: np.ndarray, echoed: np.ndarray
             cut = np.zeros_like(arc)   # the whole arc is carved: vote it all (step 3)
         voted = arc & ~cut
         delta = (voted * np.int16(vote_up)
-                 - (front | cut) * np.int16(vote_down)).astype(np.int16)
+                 - front * np.int16(vote_down)).astype(np.int16)
         votes += (voted & (votes < SEEN_MAX)).astype(np.uint8)
-    if vote_down > 0:
         free += (front & (free < SEEN_MAX)).astype(np.uint8)
     sub = counts[rows, cols]  # a view: the update is in place
     sub += delta
