@@ -26,7 +26,7 @@ from sonarnav.types import Command
 
 def test_registry_names_and_aliases():
     cfg = Config()
-    assert set(planner_names()) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert set(planner_names()) == {"vff", "vfh", "vfh-plus", "vfh-star", "vfh-star-look"}
     assert isinstance(make_planner("vfh", cfg), VFHPlanner)
     assert type(make_planner("vfh+", cfg)) is VFHPlusPlanner
     assert type(make_planner("VFH*", cfg)) is VFHStarPlanner

@@ -1,4 +1,5 @@
-"""Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20) and VFH* (§4.2).
+"""Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20) and VFH* (§4.2), and VFH*
+that looks again before the trapped manoeuvre (``vfh-star-look``).
 
 Each registers itself by name (``planning.registry.register``); importing this package
 registers the built-in ones. ``make_planner(name, config)`` builds one,
@@ -8,6 +9,7 @@ contract of ``planning.base``.
 
 from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
 from sonarnav.planning.checker import PlannerCheckError, check_planner
+from sonarnav.planning.look_again import LookAgainPlanner
 from sonarnav.planning.registry import (
     canonical_name,
     make_planner,
@@ -22,7 +24,7 @@ from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
 
-__all__ = ["Decision", "Observation", "Planner", "PlannerCheckError", "VFFPlanner", "VFHPlanner",
-           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "check_planner", "cruise_speed",
-           "make_planner", "planner_aliases", "planner_names", "planner_summary",
-           "register", "unregister"]
+__all__ = ["Decision", "LookAgainPlanner", "Observation", "Planner", "PlannerCheckError",
+           "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner",
+           "canonical_name", "check_planner", "cruise_speed", "make_planner",
+           "planner_aliases", "planner_names", "planner_summary", "register", "unregister"]
