@@ -50,8 +50,8 @@ class CertaintyGrid:
     any beam has covered so far (``explored[iy, ix]``, bool: voted, de-voted, or looked
     through by a beam that returned nothing) and which have ever been on a return's arc
     (``echoed``). With ``config.model == "carving"``, ``free_seen[iy, ix]`` and
-    ``arc_seen[iy, ix]`` (uint8) count the beams that de-voted and voted each cell
-    (``mapping.carving``; empty arrays for the thesis's voting).
+    ``arc_seen[iy, ix]`` (uint8) count the returns whose beams swept each cell free and
+    the returns that voted it (``mapping.carving``; empty arrays for the thesis's voting).
 
     Parameters
     ----------
@@ -213,8 +213,8 @@ class CertaintyGrid:
         heading = reading.heading
         if cfg.model == "carving":
             carve_reading(self.counts, self.explored, self.echoed, self.free_seen,
-                          self.arc_seen, self._grid_params, reading.x, reading.y, math.cos(heading),
-                          math.sin(heading), self.beam._shape.tan_a,
+                          self.arc_seen, self._grid_params, reading.x, reading.y,
+                          math.cos(heading), math.sin(heading), self.beam._shape.tan_a,
                           self.beam.max_half_width_m, limit, r, cfg.vote_up, vote_down,
                           cfg.c_max, cfg.carve_free, cfg.carve_ratio)
             return
