@@ -11,7 +11,9 @@ sector; then, instead of the 180° yaw:
    sweeps every direction from here; then VFH* again;
 2. *probe*: trapped again within ``LOOK_RADIUS_M`` of a place it has looked from, it
    flies ``PROBE_M`` at ``PROBE_SPEED_MPS`` along the direction, of 72, that is free in
-   its map for that far (occupied and not-yet-declared cells block) and ends farthest
+   its map for that far plus ``PROBE_MARGIN_M`` (occupied and not-yet-declared cells
+   block, as they do while it flies: it stops short of them; it turns to the direction
+   in place before it moves) and ends farthest
    from the places it has looked from (ties: nearest the goal bearing), then looks again;
 3. after ``MAX_LOOKS`` looks in an episode, or with no direction free for a probe, the
    thesis's trapped manoeuvre runs as in ``vfh-star``.
@@ -39,6 +41,8 @@ from sonarnav.types import Command
 LOOK_RADIUS_M = 0.5      # trapped this close to a place looked from: probe, not look
 PROBE_M = 0.6            # length of a probing move (m)
 PROBE_SPEED_MPS = 0.4    # speed of a probing move (m/s)
+PROBE_MARGIN_M = 0.15    # a probe stops this far (plus two decisions of flight) before a
+#                          cell that is occupied or not yet declared free
 MAX_LOOKS = 4            # looks per episode before the thesis's trapped manoeuvre
 SPIN_STEP = 2.0 * math.pi / 3.0
 STOPPED_MPS = 0.05
@@ -122,7 +126,7 @@ class LookAgainPlanner(VFHStarPlanner):
             heading = wrap_angle(2.0 * math.pi * k / n)
             free = window_free_distance(grid, table, pose, heading, reach,
                                         unknown_blocks=True)
-            if free < PROBE_M:
+            if free < PROBE_M + PROBE_MARGIN_M:
                 continue
             end = (pose.x + PROBE_M * math.cos(heading), pose.y + PROBE_M * math.sin(heading))
             novelty = min(math.hypot(end[0] - x, end[1] - y) for x, y in self._looks)
@@ -163,10 +167,15 @@ class LookAgainPlanner(VFHStarPlanner):
             grid = observation.grid
             reach = self.config.vehicle.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = window_free_distance(grid, self.active_window(grid.geometry.resolution),
-                                         pose, self._probe_heading, reach)
-            if gone >= PROBE_M or ahead < 2.0 * PROBE_SPEED_MPS * observation.period_s:
+                                         pose, self._probe_heading, reach,
+                                         unknown_blocks=True)
+            stop_at = PROBE_MARGIN_M + 2.0 * PROBE_SPEED_MPS * observation.period_s
+            if gone >= PROBE_M or ahead < stop_at:
                 self._start_spin(pose.yaw)
                 return self._manoeuvre(observation)
+            tolerance = 0.5 * 2.0 * math.pi / self.config.planner.n_sectors
+            if abs(angle_diff(pose.yaw, self._probe_heading)) > tolerance:
+                return Command(heading=self._probe_heading, speed=0.0)   # turn first
             return Command(heading=self._probe_heading, speed=PROBE_SPEED_MPS)
         self._phase = None
         return None
