@@ -138,7 +138,8 @@ def test_fly_saves_the_certainty_map(capsys, tmp_path):
 def test_planners_lists_the_registry(capsys):
     status, out, _ = run(capsys, "planners", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
-    assert status == 0 and set(rows) == {"vff", "vfh", "vfh-plus", "vfh-star"}
+    assert status == 0 and set(rows) == {"vff", "vfh", "vfh-plus", "vfh-star",
+                                                "vfh-star-look"}
     assert rows["vfh-star"]["aliases"] == ["vfh*"]
     assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
                                                   "from an A* look-ahead when the straight line")
