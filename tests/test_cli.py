@@ -1,4 +1,5 @@
 import json
+import re
 
 import pytest
 
@@ -144,7 +145,8 @@ def test_planners_lists_the_registry(capsys):
     assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
                                                   "from an A* look-ahead when the straight line")
     status, out, _ = run(capsys, "planners")
-    assert status == 0 and "vfh-plus  VFH+: the least-cost" in out and "(also vfh+)" in out
+    assert status == 0 and "(also vfh+)" in out
+    assert re.search(r"^vfh-plus +VFH\+: the least-cost", out, re.MULTILINE)
 
 
 def test_preset_then_config_file_then_set(tmp_path):
