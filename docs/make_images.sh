@@ -16,3 +16,4 @@ cp out/indoor/worlds.png "$out/indoor_worlds.png"
 sonarnav reproduce --out reproduce
 cp reproduce/default/paths.png "$out/reproduce_paths.png"
 cp reproduce/default/success.png "$out/reproduce_success.png"
+python docs/plot_grid_models.py                        # grid.model: voting vs carving

@@ -140,13 +140,13 @@ def test_planners_lists_the_registry(capsys):
     status, out, _ = run(capsys, "planners", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
     assert status == 0 and set(rows) == {"bendy-ruler", "vff", "vfh", "vfh-plus", "vfh-star",
-        "vfh-star-global"}
+        "vfh-star-global", "vfh-star-look"}
     assert rows["vfh-star"]["aliases"] == ["vfh*"]
     assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
                                                   "from an A* look-ahead when the straight line")
     status, out, _ = run(capsys, "planners")
-    assert status == 0 and re.search(r"^vfh-plus +VFH\+: the least-cost", out, re.M)
-    assert "(also vfh+)" in out
+    assert status == 0 and "(also vfh+)" in out
+    assert re.search(r"^vfh-plus +VFH\+: the least-cost", out, re.MULTILINE)
 
 
 def test_preset_then_config_file_then_set(tmp_path):

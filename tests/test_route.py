@@ -1,6 +1,7 @@
 """The global layer of vfh-star-global (``planning.route``) against independent oracles,
 and the planner in a dead-end room the thesis's VFH* cannot leave."""
 
+import itertools
 import math
 from pathlib import Path
 
@@ -10,7 +11,6 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from helpers import open_grid
-
 from sonarnav.config import Config, RouteConfig
 from sonarnav.planning import check_planner, make_planner
 from sonarnav.planning.histogram_planner import HistogramRecord
@@ -76,10 +76,10 @@ def test_descend_follows_the_distance_field_down_to_its_zero():
     cells = descend(dist, cost, 2, 10, 0.1)
     assert cells[0] == (2, 10) and cells[-1] == (15, 10)
     values = [dist[y, x] for x, y in cells]
-    assert all(b < a for a, b in zip(values, values[1:], strict=False))
+    assert all(b < a for a, b in itertools.pairwise(values))
     assert all(np.isfinite(cost[y, x]) for x, y in cells)
-    steps = sum(0.1 * math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(cells, cells[1:],
-                                                                           strict=False))
+    steps = sum(0.1 * math.hypot(b[0] - a[0], b[1] - a[1])
+                for a, b in itertools.pairwise(cells))
     assert steps == pytest.approx(dist[10, 2])    # unit costs: path length = distance
 
 
