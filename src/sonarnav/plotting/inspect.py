@@ -260,6 +260,31 @@ def draw_search_tree(ax, decision):
     return artists
 
 
+def draw_route(ax, decision, geometry=None) -> list:
+    """The global layer of ``vfh-star-global`` (a ``RouteRecord``): the cells its cost map
+    blocks (shaded, when the certainty grid's ``geometry`` is given), the route to its
+    target and the sub-goal handed to VFH*; nothing for other planners."""
+    record = decision.record
+    route = getattr(record, "route", None)
+    if route is None:
+        return []
+    artists = []
+    if geometry is not None and route.cost.shape == geometry.shape:
+        blocked = np.ma.masked_where(np.isfinite(route.cost), np.ones(geometry.shape))
+        artists.append(ax.imshow(blocked, origin="lower", cmap="Reds", vmin=0, vmax=2,
+                                 alpha=0.35, extent=geometry.extent,
+                                 interpolation="nearest", zorder=2))
+    (line,) = ax.plot(route.path[:, 0], route.path[:, 1], color="tab:purple", lw=1.6,
+                      zorder=4, label="route" + ("" if route.reachable else
+                                                 " (goal out of reach: nearest cell)"))
+    artists.append(line)
+    if record.subgoal is not None:
+        (sub,) = ax.plot([record.subgoal[0]], [record.subgoal[1]], marker="*", ms=13,
+                         color="gold", mec="k", ls="none", zorder=8, label="sub-goal")
+        artists.append(sub)
+    return artists
+
+
 def _summary(ax, decision, planner_name: str, compute_s: float | None):
     r = decision.record
     h = r.histograms
@@ -277,6 +302,13 @@ def _summary(ax, decision, planner_name: str, compute_s: float | None):
     if r.search is not None:
         lines.append(f"search tree: {len(r.search.tree)} nodes, "
                      f"{sum(n.expanded for n in r.search.tree)} expanded")
+    route = getattr(r, "route", None)
+    if route is not None:
+        lines += [f"route: {route.length_m:.1f} m to ({route.target[0]:.2f}, "
+                  f"{route.target[1]:.2f})" + ("" if route.reachable else
+                                                " — goal out of reach"),
+                  f"replanned: {r.replanned} ({r.reason or 'route kept'}), "
+                  f"narrow passage: {r.narrow}"]
     ax.axis("off")
     return [ax.text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=8,
                     transform=ax.transAxes)]
@@ -309,13 +341,16 @@ def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
     draw_search_tree(tree_ax, decision)
     if r.search is None:
         tree_ax.plot([pose.x], [pose.y], "k^", ms=7, label="vehicle")
-    tree_ax.plot([r.goal[0]], [r.goal[1]], "rs", ms=7, label="goal")
+    routed = bool(draw_route(tree_ax, decision, geometry))
+    tree_ax.plot([r.goal[0]], [r.goal[1]], "rs", ms=7,
+                 label="VFH* target (the sub-goal)" if routed else "goal")
     tree_ax.set_xlim(pose.x - span / 1.6, pose.x + span / 1.6)
     tree_ax.set_ylim(pose.y - span / 1.6, pose.y + span / 1.6)
     tree_ax.set_aspect("equal")
     tree_ax.set_xlabel("x (m, east)")
     tree_ax.set_ylabel("y (m, north)")
-    tree_ax.set_title("VFH* look-ahead tree on the certainty map")
+    tree_ax.set_title("VFH* look-ahead tree" + (", route and blocked cells" if routed else "")
+                      + " on the certainty map")
     handles, _ = tree_ax.get_legend_handles_labels()
     if handles:
         tree_ax.legend(fontsize=7, loc="lower left")
