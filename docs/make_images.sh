@@ -8,6 +8,10 @@ sonarnav fly --world fig3-1 --out "$out" --record out/recording_fig3-1.mcap \
     --animate "$out/flight_fig3-1_vfh-star.gif"          # needs sonarnav[record]
 python examples/read_mcap.py out/recording_fig3-1.mcap --out "$out"
 sonarnav compare --world long-wall --planners vfh vfh-star --out "$out"
+sonarnav compare --world tests/data/dead_end.yaml --planners vfh-star vfh-star-global --seed 1 \
+    --out "$out"
+sonarnav fly --world tests/data/dead_end.yaml --planner vfh-star-global --seed 1 --inspect 30 \
+    --out "$out" && rm "$out/flight_dead_end_vfh-star-global.png"
 sonarnav fly --world perpendicular-wall --planner vfh-star --inspect 20 --out "$out"
 sonarnav survey --set sonar.p_spurious=0.05 --out "$out"
 rm -rf out/indoor
