@@ -6,6 +6,7 @@ import itertools
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -214,3 +215,25 @@ def test_a_file_that_is_not_mcap_is_a_one_line_error(tmp_path):
     path.write_text("not an MCAP file")
     with pytest.raises(RecordingError, match="bad.mcap is not a readable MCAP file"):
         list(read_recording(path))
+
+
+def test_the_route_of_vfh_star_global_is_recorded(tmp_path):
+    """Its path and sub-goal at every decision, equal to the decision records'."""
+    world = load_world(Path(__file__).parent / "data" / "dead_end.yaml")
+    config = Config().with_overrides(["sim.time_limit_s=6"])
+    path = tmp_path / "route.mcap"
+    recorder = McapRecorder(path, world, world.goal, config, grid_period_s=GRID_PERIOD_S,
+                            pose_period_s=POSE_PERIOD_S)
+    episode = run_episode(world, make_planner("vfh-star-global", config), config,
+                          np.random.default_rng(1), recorders=[recorder])
+    messages = list(read_recording(path, topics=["/route/path", "/route/subgoal"]))
+    routes = [m for m in messages if m.topic == "/route/path"]
+    subgoals = [m for m in messages if m.topic == "/route/subgoal"]
+    decisions = episode.trace.decisions
+    assert len(routes) == len(subgoals) == len(decisions) > 0
+    for message, sub, decision in zip(routes, subgoals, decisions, strict=True):
+        record = decision.decision.record
+        xy = [(p["position"]["x"], p["position"]["y"]) for p in message.message["poses"]]
+        assert xy == [tuple(map(float, row)) for row in record.route.path]
+        position = sub.message["pose"]["position"]
+        assert (position["x"], position["y"]) == record.subgoal

@@ -38,6 +38,11 @@ topic                       schema                     when
 ``/planner/histogram``      sonarnav.PolarHistogram    every decision of a VFH-family planner
 ``/planner/scene``          foxglove.SceneUpdate       every decision: chosen direction,
                                                        commanded velocity, polar histogram
+                                                       (and the route of vfh-star-global)
+``/route/path``             foxglove.PosesInFrame      every decision of vfh-star-global:
+                                                       the global route on its own map
+``/route/subgoal``          foxglove.PoseInFrame       every such decision: the sub-goal
+                                                       handed to VFH*
                                                        around the vehicle
 ``/episode``                foxglove.Log               once at the end: the outcome
 ==========================  =========================  ======================================
@@ -252,9 +257,25 @@ class McapRecorder:
         if histograms is not None:
             self._histogram(t, decision.record, histograms)
             lines.append(self._rose(p.x, p.y, histograms))
+        route = getattr(decision.record, "route", None)
+        if route is not None:
+            lines.append(self._route(t, route, decision.record.subgoal))
         self._write("/planner/scene", "foxglove.SceneUpdate", t, {
             "deletions": [], "entities": [fx.entity(t, "map", "decision", arrows=arrows,
                                                     lines=lines)]})
+
+    def _route(self, t_s: float, route, subgoal) -> dict[str, Any]:
+        """The global layer of ``vfh-star-global``: its path (``/route/path``) and sub-goal
+        (``/route/subgoal``), and the path as a line for the decision's scene."""
+        altitude = self.config.vehicle.altitude_m
+        self._write("/route/path", "foxglove.PosesInFrame", t_s, {
+            "timestamp": fx.stamp(t_s), "frame_id": "map",
+            "poses": [fx.pose(float(x), float(y), 0.0, altitude) for x, y in route.path]})
+        if subgoal is not None:
+            self._write("/route/subgoal", "foxglove.PoseInFrame", t_s, {
+                "timestamp": fx.stamp(t_s), "frame_id": "map",
+                "pose": fx.pose(subgoal[0], subgoal[1], 0.0, altitude)})
+        return fx.line(np.asarray(route.path), fx.color(0.55, 0.2, 0.75), thickness=0.04)
 
     def _histogram(self, t_s: float, record, histograms) -> None:
         n = len(histograms.primary)
