@@ -272,6 +272,20 @@ class World:
         is 0 for ``radius`` 0. An end outside the map or in an occupied cell collides.
         ``p0``, ``p1`` are ``Pose`` or ``(x, y)`` (m).
         """
+        ends = self._swept_ends(p0, p1, radius)
+        if ends is None:
+            return True
+        x0, y0, x1, y1, reach = ends
+        surface = self.surface
+        b = surface.buckets
+        return segment_touches(x0, y0, x1, y1, radius, reach, surface.half, b.params, b.start,
+                               b.xs, b.ys)
+
+    def _swept_ends(self, p0, p1, radius: float):
+        """``(x0, y0, x1, y1, reach)`` of a swept-disc test, or None when an end is in the
+        solid (a collision). Both ends free, the segment's nearest solid point (or its
+        first contact) lies on a surface square whose centre is within ``reach`` = half
+        the segment + radius + res/√2 (+ slack) of the segment's midpoint."""
         if not (math.isfinite(radius) and radius >= 0):
             raise ValueError(f"collides: radius must be a finite number >= 0 m, "
                              f"got {radius!r}")
@@ -279,24 +293,19 @@ class World:
         x1, y1 = point_xy(p1)
         surface = self.surface
         if surface.solid_at(x0, y0) or surface.solid_at(x1, y1):
-            return True
-        # Both ends are free, so the segment's nearest solid point (or its first contact)
-        # lies on a surface square whose centre is within radius + res/√2 of the segment.
+            return None
         reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
-        b = surface.buckets
-        return segment_touches(x0, y0, x1, y1, radius, reach + _SLACK_M, surface.half,
-                               b.params, b.start, b.xs, b.ys)
+        return x0, y0, x1, y1, reach + _SLACK_M
 
     def collides_reference(self, p0, p1, radius: float) -> bool:
         """:meth:`collides` with a k-d tree query and NumPy (the oracle of the kernel)."""
-        x0, y0 = point_xy(p0)
-        x1, y1 = point_xy(p1)
-        surface = self.surface
-        if surface.solid_at(x0, y0) or surface.solid_at(x1, y1):
+        ends = self._swept_ends(p0, p1, radius)
+        if ends is None:
             return True
-        reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
-        index = surface.tree.query_ball_point((0.5 * (x0 + x1), 0.5 * (y0 + y1)),
-                                              reach + _SLACK_M, return_sorted=False)
+        x0, y0, x1, y1, reach = ends
+        surface = self.surface
+        index = surface.tree.query_ball_point((0.5 * (x0 + x1), 0.5 * (y0 + y1)), reach,
+                                              return_sorted=False)
         if not index:
             return False
         centres = surface.centres[index]
