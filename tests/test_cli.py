@@ -52,11 +52,12 @@ def test_fly_json_reports_the_outcome_and_writes_the_figure(capsys, tmp_path):
     (["fly", "--set", "sim.time_limit=3"], "did you mean 'time_limit_s'"),
     (["fly", "--world", "room", "--goal", "500", "0"], "goal .* outside the map"),
     (["fly", "--world", "room", "--start", "-50", "0", "0"], "start .* outside the map"),
-    (["fly", "--set", "planner.mu1=["], "not a number"),
-    (["fly", "--set", "planner.mu2=-1"], "mu2 must be >= 0"),
+    (["fly", "--set", "planner.mu1=["], "--set planner.mu1: invalid YAML"),
+    (["fly", "--set", "planner.mu2=-1"], r"mu2 must be a finite number in \[0, "),
     (["fly", "--set", "grid.margin_m=.inf"], "finite"),
     (["fly", "--set", "grid.initial=10"], "below grid.threshold"),
-    (["fly", "--time-limit", "1e308"], "ticks"),
+    (["fly", "--time-limit", "1e308"], r"time_limit_s must be a finite number in \(0, "),
+    (["fly", "--time-limit", "3000", "--set", "sim.physics_dt_s=0.001"], "ticks per episode"),
     (["report", "missing.db"], "does not exist"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(capsys, tmp_path, argv, message):

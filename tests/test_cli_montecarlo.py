@@ -86,7 +86,7 @@ def test_bad_input_is_one_line_and_exit_2_with_the_db_untouched(tasks_csv, tmp_p
     bad.write_text("world,start_x,start_y\ntiny,1,1\n")
     assert "missing column(s) start_yaw, goal_x, goal_y" in _error(
         ["montecarlo", "--tasks", str(bad), *common], capsys)
-    assert "--runs must be >= 1" in _error(
+    assert "argument --runs: 0 is outside [1, 100000]" in _error(
         ["montecarlo", "--tasks", str(tasks_csv), "--runs", "0", *common], capsys)
     assert _hash(db) == before
 

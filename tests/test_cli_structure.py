@@ -12,7 +12,7 @@ import pytest
 import sonarnav.cli
 
 CLI = Path(sonarnav.cli.__file__).parent
-COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench")
+COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench", "config")
 # imported inside functions on purpose: matplotlib, tqdm and scipy.stats cost start-up time
 LAZY = {"tqdm", "sonarnav.plotting", "sonarnav.plotting.report", "sonarnav.evaluation.summary"}
 

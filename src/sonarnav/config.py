@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import yaml
+from sonarnav.safeload import InputError, load_document, load_yaml
 
 
 class ConfigError(ValueError):
@@ -43,29 +43,93 @@ def whole_ticks(period_s: float, dt_s: float, key: str) -> int:
 
 
 @dataclass(frozen=True)
+class Range:
+    """The accepted values of a number parameter: ``lo``/``hi`` bounds (None = none),
+    each inclusive unless ``open_lo``/``open_hi``; always finite."""
+
+    lo: float | None = None
+    hi: float | None = None
+    open_lo: bool = False
+    open_hi: bool = False
+
+    def __contains__(self, value: float) -> bool:
+        if not math.isfinite(value):
+            return False
+        if self.lo is not None and (value <= self.lo if self.open_lo else value < self.lo):
+            return False
+        return not (self.hi is not None
+                    and (value >= self.hi if self.open_hi else value > self.hi))
+
+    def __str__(self) -> str:
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        return f"{'(' if self.open_lo or self.lo is None else '['}{lo}, {hi}" \
+               f"{')' if self.open_hi or self.hi is None else ']'}"
+
+
+def param(default: Any, unit: str, meaning: str, lo: float | None = None,
+          hi: float | None = None, *, open_lo: bool = False, open_hi: bool = False) -> Any:
+    """A config field with its unit, one-line meaning and accepted range (for numbers);
+    ``check_ranges`` enforces the range and ``sonarnav config show`` prints all three."""
+    accepted = None if isinstance(default, bool | str) else Range(lo, hi, open_lo, open_hi)
+    return field(default=default, metadata={"unit": unit, "meaning": meaning,
+                                            "range": accepted})
+
+
+def describe(f: dataclasses.Field) -> dict[str, Any]:
+    """``{"unit", "range", "meaning"}`` of a field as ``sonarnav config show`` prints it."""
+    accepted = f.metadata.get("range")
+    if accepted is None:
+        choices = f.metadata.get("choices")
+        accepted = " | ".join(choices) if choices else "true | false"
+    return {"unit": f.metadata.get("unit", ""), "range": str(accepted),
+            "meaning": f.metadata.get("meaning", "")}
+
+
+def check_ranges(group: str, values: Any) -> None:
+    """Raise ``ConfigError`` for any field of the dataclass ``values`` outside its range,
+    not finite, or (``int`` fields) not a whole number; the message names ``group.key``."""
+    for f in fields(values):
+        value = getattr(values, f.name)
+        accepted = f.metadata.get("range")
+        choices = f.metadata.get("choices")
+        key = f"{group}.{f.name}"
+        if choices is not None and value not in choices:
+            raise ConfigError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
+        if accepted is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{key} must be a number, got {value!r}")
+        if value not in accepted:
+            unit = f" {f.metadata['unit']}" if f.metadata.get("unit") else ""
+            raise ConfigError(f"{key} must be a finite number in {accepted}{unit}, "
+                              f"got {value!r}")
+
+
+@dataclass(frozen=True)
 class VehicleConfig:
     """AscTec Hummingbird at constant altitude (thesis §2.1, §4.2)."""
 
-    max_speed_mps: float = 1.524          # 5 ft/s, thesis §4.2
-    max_yaw_rate_deg_s: float = 60.0      # thesis §4.2
-    max_accel_mps2: float = 2.5           # thesis silent; ≈ 15° of tilt, well within a
-    #                                       Hummingbird: bounds the whole horizontal
-    #                                       acceleration, along-track and v·ω across
-    max_yaw_accel_deg_s2: float = 360.0   # thesis silent; 60 °/s reached in 1/6 s
-    radius_m: float = 0.27                # r_quadrotor, Hummingbird span ≈ 0.54 m
-    altitude_m: float = 1.0               # held altitude after take-off (thesis silent)
-    altitude_gain_per_s: float = 2.0      # P gain of the altitude-hold loop
-    altitude_disturbance_mps: float = 0.05  # std of vertical gust velocity, m/s
+    max_speed_mps: float = param(1.524, "m/s", "maximum forward speed: 5 ft/s (thesis §4.2)",
+                                 0, 20, open_lo=True)
+    max_yaw_rate_deg_s: float = param(60.0, "deg/s", "maximum yaw rate (thesis §4.2)",
+                                      0, 720, open_lo=True)
+    # thesis silent; ≈ 15° of tilt, well within a Hummingbird
+    max_accel_mps2: float = param(2.5, "m/s²", "bound on the whole horizontal acceleration, "
+                                  "along-track and v·ω across (thesis silent)", 0.05, 50)
+    max_yaw_accel_deg_s2: float = param(360.0, "deg/s²", "maximum yaw acceleration: 60 °/s "
+                                        "reached in 1/6 s (thesis silent)", 1, 36000)
+    radius_m: float = param(0.27, "m", "body radius r_quadrotor (Hummingbird span ≈ 0.54 m)",
+                            0.01, 5)
+    altitude_m: float = param(1.0, "m", "altitude held after take-off (thesis silent)",
+                              0.2, 6)
+    altitude_gain_per_s: float = param(2.0, "1/s", "P gain of the altitude-hold loop",
+                                       0, 100, open_lo=True)
+    altitude_disturbance_mps: float = param(0.05, "m/s", "std of vertical gust velocity",
+                                            0, 5)
 
     def __post_init__(self) -> None:
-        for name in ("max_speed_mps", "max_yaw_rate_deg_s", "max_accel_mps2",
-                     "max_yaw_accel_deg_s2", "radius_m", "altitude_m", "altitude_gain_per_s"):
-            value = getattr(self, name)
-            _check(math.isfinite(value) and value > 0,
-                   f"vehicle.{name} must be a positive number, got {value!r}")
-        _check(self.altitude_disturbance_mps >= 0,
-               "vehicle.altitude_disturbance_mps must be >= 0, "
-               f"got {self.altitude_disturbance_mps!r}")
+        check_ranges("vehicle", self)
 
     @property
     def max_yaw_rate(self) -> float:
@@ -88,36 +152,32 @@ class VehicleConfig:
 class SonarConfig:
     """LV-MaxSonar-EZ4 model (thesis §2.2, §3.1; EZ4 datasheet)."""
 
-    min_range_m: float = 0.1524           # 6 in
-    max_range_m: float = 6.096            # 20 ft
-    quantum_m: float = 0.0254             # 1 in resolution
-    half_angle_deg: float = 30.0          # beam expands 30° from the centre line ...
-    max_width_m: float = 0.6096           # ... until it is 2 ft wide, then stays 2 ft wide
-    period_s: float = 0.05                # one reading per sonar every 50 ms: the EZ4's
-    #                                       49 ms, rounded up to whole 10 ms physics ticks
-    noise_frac: float = 0.01              # Gaussian range noise σ = 1 % of range
-    p_miss: float = 0.02                  # probability an echo is missed (thesis silent)
-    p_spurious: float = 0.01              # probability of a spurious return (thesis silent)
-    pan_limit_deg: float = 90.0           # the panning sonar sweeps ±90° about forward
-    pan_rate_deg_s: float = 180.0         # sweep rate (thesis silent): one sweep per second
+    min_range_m: float = param(0.1524, "m", "shortest range reported: 6 in", 0, 5,
+                               open_lo=True)
+    max_range_m: float = param(6.096, "m", "longest range reported: 20 ft", 0, 20,
+                               open_lo=True)
+    quantum_m: float = param(0.0254, "m", "range resolution: 1 in", 1e-4, 1)
+    half_angle_deg: float = param(30.0, "deg", "the beam expands this far from its centre "
+                                  "line ...", 0, 90, open_lo=True, open_hi=True)
+    max_width_m: float = param(0.6096, "m", "... until it is this wide (2 ft), then stays "
+                               "this wide", 0, 5, open_lo=True)
+    # the EZ4's 49 ms, rounded up to whole 10 ms physics ticks
+    period_s: float = param(0.05, "s", "time between readings of one sonar", 0.001, 10)
+    noise_frac: float = param(0.01, "", "Gaussian range noise σ as a fraction of range",
+                              0, 1)
+    p_miss: float = param(0.02, "", "probability an echo is missed (thesis silent)", 0, 1)
+    p_spurious: float = param(0.01, "", "probability of a spurious return (thesis silent)",
+                              0, 1)
+    pan_limit_deg: float = param(90.0, "deg", "the panning sonar sweeps ± this about "
+                                 "forward", 0, 180)
+    pan_rate_deg_s: float = param(180.0, "deg/s", "sweep rate of the panning sonar (thesis "
+                                  "silent): one sweep per second", 0, 3600, open_lo=True)
 
     def __post_init__(self) -> None:
-        _check(0 < self.min_range_m < self.max_range_m,
+        check_ranges("sonar", self)
+        _check(self.min_range_m < self.max_range_m,
                f"sonar ranges must satisfy 0 < min_range_m < max_range_m, got "
                f"{self.min_range_m!r} and {self.max_range_m!r}")
-        for name in ("quantum_m", "max_width_m", "period_s", "pan_rate_deg_s"):
-            value = getattr(self, name)
-            _check(math.isfinite(value) and value > 0,
-                   f"sonar.{name} must be a positive number, got {value!r}")
-        _check(0 < self.half_angle_deg < 90,
-               f"sonar.half_angle_deg must be in (0, 90), got {self.half_angle_deg!r}")
-        _check(0 <= self.pan_limit_deg <= 180,
-               f"sonar.pan_limit_deg must be in [0, 180], got {self.pan_limit_deg!r}")
-        _check(self.noise_frac >= 0, f"sonar.noise_frac must be >= 0, got {self.noise_frac!r}")
-        for name in ("p_miss", "p_spurious"):
-            value = getattr(self, name)
-            _check(0 <= value <= 1, f"sonar.{name} must be a probability in [0, 1], "
-                                    f"got {value!r}")
 
     @property
     def half_angle(self) -> float:
@@ -129,34 +189,35 @@ class SonarConfig:
 class GridConfig:
     """Certainty grid of chapter 3 (voting and de-voting)."""
 
-    cell_m: float = 0.15          # thesis silent; a quarter of the 2 ft beam width
-    vote_up: int = 1              # votes added to each cell on the return arc
-    vote_down: int = 1            # votes removed from each cell in front of the arc
-    c_max: int = 20               # maximum certainty (thesis §3.1)
-    threshold: int = 10           # occupied at >= threshold (thesis §3.1)
-    initial: int = 9              # just below the threshold: unknown (thesis §3.2)
-    devote_on_miss: bool = True   # with no return, de-vote the beam out to max range (an
-    #                               addition: the thesis de-votes only in front of a return;
-    #                               off in thesis-literal). The brake's "unexplored" test
-    #                               (planner.brake_unknown) does not depend on it: a beam
-    #                               marks the cells it covers as explored either way
-    margin_m: float = 1.0         # the grid extends this far beyond the world bounds
+    cell_m: float = param(0.15, "m", "cell side (thesis silent): a quarter of the 2 ft beam "
+                          "width", 0.02, 2)
+    vote_up: int = param(1, "votes", "votes added to each cell on the return arc", 0, 127)
+    vote_down: int = param(1, "votes", "votes removed from each cell in front of the arc",
+                           0, 127)
+    c_max: int = param(20, "votes", "maximum certainty (thesis §3.1)", 1, 127)
+    threshold: int = param(10, "votes", "occupied at >= threshold (thesis §3.1)", 1, 127)
+    initial: int = param(9, "votes", "initial certainty, just below the threshold: unknown "
+                         "(thesis §3.2)", 0, 127)
+    # an addition: the thesis de-votes only in front of a return; off in thesis-literal.
+    # The brake's "unexplored" test (planner.brake_unknown) does not depend on it: a beam
+    # marks the cells it covers as explored either way
+    devote_on_miss: bool = param(True, "", "with no return, de-vote the beam out to max "
+                                 "range (an addition)")
+    margin_m: float = param(1.0, "m", "the grid extends this far beyond the world bounds",
+                            0, 50)
 
     def __post_init__(self) -> None:
-        _check(math.isfinite(self.cell_m) and self.cell_m > 0,
-               f"grid.cell_m must be a positive number of metres, got {self.cell_m!r}")
-        _check(self.vote_up >= 0 and self.vote_down >= 0,
-               "grid.vote_up and grid.vote_down must be >= 0")
-        _check(0 < self.threshold <= self.c_max,
+        check_ranges("grid", self)
+        _check(self.threshold <= self.c_max,
                f"grid.threshold must be in (0, c_max={self.c_max}], got {self.threshold!r}")
-        _check(0 <= self.initial <= self.c_max,
+        _check(self.initial <= self.c_max,
                f"grid.initial must be in [0, c_max={self.c_max}], got {self.initial!r}")
-        _check(self.c_max <= 127, f"grid.c_max must be <= 127, got {self.c_max!r}")
-        _check(math.isfinite(self.margin_m) and self.margin_m >= 0,
-               f"grid.margin_m must be a finite number >= 0, got {self.margin_m!r}")
         _check(self.initial < self.threshold,
                f"grid.initial must be below grid.threshold={self.threshold} (unknown cells "
                f"start just below it, thesis §3.2), got {self.initial!r}")
+
+
+MAX_UNCAPPED_N_G = 6   # A* with no expansion cap: deeper look-ahead grows exponentially
 
 
 @dataclass(frozen=True)
@@ -164,71 +225,71 @@ class PlannerConfig:
     """Parameters of VFF, VFH, VFH+ and VFH* (thesis chapter 4).
 
     All planners read the same object, so a comparison shares its parameters.
+    Thresholds (thesis silent): 0 means derived from the vehicle, the grid and the window
+    (``planning.histogram.thresholds``): one just-confirmed cell must block its sectors
+    from the stopping distance at v_max plus one planner period of flight plus r_obs
+    (1.19 m with the defaults: τ_high = 19,414, τ_low = τ_high / 2, VFH 8,825).
     """
 
     # --- active window and histogram (§4.1)
-    n_sectors: int = 72               # K sectors of α = 5°
-    window_cells: int = 33            # w_s, odd (VFH paper)
-    smoothing_l: int = 5              # l of eq. 4.6 (VFH paper)
-    s_max: int = 18                   # wide opening: >= s_max sectors (90°)
-    # Thresholds (thesis silent): 0 means derived from the vehicle, the grid and the
-    # window (``planning.histogram.thresholds``): one just-confirmed cell must block its
-    # sectors from the stopping distance at v_max plus one planner period of flight plus
-    # r_obs (1.19 m with the defaults: τ_high = 19,414, τ_low = τ_high / 2, VFH 8,825).
-    vfh_threshold: float = 0.0        # on h'_k (4.6); 0 = derived
+    n_sectors: int = param(72, "sectors", "K sectors of α = 360°/K; must divide 360", 4, 360)
+    window_cells: int = param(33, "cells", "active window side w_s, odd (VFH paper)", 3, 201)
+    smoothing_l: int = param(5, "sectors", "smoothing half-width l of eq. 4.6 (VFH paper)",
+                             1, 90)
+    s_max: int = param(18, "sectors", "wide opening: >= s_max sectors (90°)", 1, 360)
+    vfh_threshold: float = param(0.0, "", "VFH threshold on h'_k (4.6); 0 = derived",
+                                 0, 1e12)
     # --- VFH+ (eq. 4.7–4.18)
-    r_buffer_m: float = 0.15          # r_buffer of eq. 4.8
-    tau_low: float = 0.0              # eq. 4.13; 0 = derived (τ_high / 2)
-    tau_high: float = 0.0             # eq. 4.13; 0 = derived
+    r_buffer_m: float = param(0.15, "m", "safety buffer r_buffer of eq. 4.8", 0, 5)
+    tau_low: float = param(0.0, "", "low hysteresis threshold of eq. 4.13; 0 = derived "
+                           "(τ_high / 2)", 0, 1e12)
+    tau_high: float = param(0.0, "", "high hysteresis threshold of eq. 4.13; 0 = derived",
+                            0, 1e12)
     # --- costs (eq. 4.20, 4.22) and VFH* look-ahead (§4.2)
-    mu1: float = 5.0
-    mu2: float = 2.0
-    mu3: float = 2.0
-    mu1_proj: float = 5.0             # μ1' of eq. 4.22
-    mu2_proj: float = 2.0             # μ2'
-    mu3_proj: float = 2.0             # μ3'
-    discount: float = 0.8             # λ of eq. 4.22 (VFH* paper)
-    n_g: int = 5                      # look-ahead depth (thesis §5.2)
-    step_m: float = 0.0               # d_s; 0 means derived: window radius / n_g
-    always_search: bool = False       # run A* even when nothing blocks the target line
+    mu1: float = param(5.0, "", "cost weight μ1 on the target direction (eq. 4.20)", 0, 1e6)
+    mu2: float = param(2.0, "", "cost weight μ2 on the heading change (eq. 4.20)", 0, 1e6)
+    mu3: float = param(2.0, "", "cost weight μ3 on the direction change (eq. 4.20)", 0, 1e6)
+    mu1_proj: float = param(5.0, "", "projected cost weight μ1' (eq. 4.22)", 0, 1e6)
+    mu2_proj: float = param(2.0, "", "projected cost weight μ2' (eq. 4.22)", 0, 1e6)
+    mu3_proj: float = param(2.0, "", "projected cost weight μ3' (eq. 4.22)", 0, 1e6)
+    discount: float = param(0.8, "", "discount λ of eq. 4.22 (VFH* paper)", 0, 1,
+                            open_lo=True)
+    n_g: int = param(5, "steps", "VFH* look-ahead depth (thesis §5.2)", 1, 12)
+    step_m: float = param(0.0, "m", "projection step d_s; 0 = derived: window radius / n_g",
+                          0, 10)
+    always_search: bool = param(False, "", "run A* even when nothing blocks the target line")
     # --- additions to the thesis (all off in the thesis-literal preset; docs/additions.md)
-    max_expansions: int = 200         # A* expands at most this many nodes per decision;
-    #                                   0 = no cap (the thesis sets none)
-    hover_nodes: bool = True          # a projected node with nothing free at its speed is
-    #                                   re-evaluated from hover (the vehicle can stop there)
-    brake_limit: bool = True          # fly no faster than lets the vehicle stop short of
-    #                                   the first obstacle ahead (the thesis's vehicle had
-    #                                   no acceleration limit)
-    brake_unknown: bool = True        # the brake also stops short of cells not yet
-    #                                   declared free (unexplored, or echoed and not yet
-    #                                   de-voted below grid.initial), not only occupied ones
-    slow_off_nose: bool = True        # speed v_max·cos(heading error), hover beyond 90°;
-    #                                   the thesis flies at v_max unless trapped (§4.2)
-    goal_approach_limit: bool = True  # slow so the goal never lies inside a turning
-    #                                   circle (else it can only be orbited)
+    max_expansions: int = param(200, "nodes", "A* expands at most this many nodes per "
+                                "decision; 0 = no cap (the thesis sets none)", 0, 100000)
+    hover_nodes: bool = param(True, "", "a projected node with nothing free at its speed is "
+                              "re-evaluated from hover (the vehicle can stop there)")
+    brake_limit: bool = param(True, "", "fly no faster than lets the vehicle stop short of "
+                              "the first obstacle ahead")
+    brake_unknown: bool = param(True, "", "the brake also stops short of cells not yet "
+                                "declared free (unexplored, or echoed and not yet de-voted)")
+    slow_off_nose: bool = param(True, "", "speed v_max·cos(heading error), hover beyond 90° "
+                                "(the thesis flies at v_max unless trapped)")
+    goal_approach_limit: bool = param(True, "", "slow so the goal never lies inside a "
+                                      "turning circle (else it can only be orbited)")
     # --- VFF (eq. 4.1–4.3)
-    vff_attraction: float = 1.0       # |F_a|
-    vff_repulsion: float = 0.01       # gain on F_r before adding to F_a (thesis silent)
+    vff_attraction: float = param(1.0, "", "VFF attraction |F_a| (eq. 4.2)", 0, 1e6)
+    vff_repulsion: float = param(0.01, "", "VFF gain on F_r before adding to F_a (thesis "
+                                 "silent)", 0, 1e6)
 
     def __post_init__(self) -> None:
-        _check(self.n_sectors >= 4 and 360 % self.n_sectors == 0,
+        check_ranges("planner", self)
+        _check(360 % self.n_sectors == 0,
                f"planner.n_sectors must divide 360 (e.g. 72), got {self.n_sectors!r}")
-        _check(self.window_cells >= 3 and self.window_cells % 2 == 1,
+        _check(self.window_cells % 2 == 1,
                f"planner.window_cells must be an odd integer >= 3, got {self.window_cells!r}")
-        _check(self.smoothing_l >= 1, f"planner.smoothing_l must be >= 1, "
-                                      f"got {self.smoothing_l!r}")
-        _check(1 <= self.s_max <= self.n_sectors,
+        _check(2 * self.smoothing_l + 1 <= self.n_sectors,
+               f"planner.smoothing_l must be <= (n_sectors - 1) / 2 = "
+               f"{(self.n_sectors - 1) // 2}, got {self.smoothing_l!r}")
+        _check(self.s_max <= self.n_sectors,
                f"planner.s_max must be in [1, n_sectors], got {self.s_max!r}")
-        _check(self.vfh_threshold >= 0, "planner.vfh_threshold must be >= 0 (0 = derived)")
-        _check(self.r_buffer_m >= 0, f"planner.r_buffer_m must be >= 0, "
-                                     f"got {self.r_buffer_m!r}")
-        _check(self.tau_low >= 0 and self.tau_high >= 0
-               and (self.tau_low <= self.tau_high or self.tau_high == 0),
+        _check(self.tau_low <= self.tau_high or self.tau_high == 0,
                f"planner thresholds must satisfy 0 <= tau_low <= tau_high (0 = derived), "
                f"got tau_low={self.tau_low!r}, tau_high={self.tau_high!r}")
-        for name in ("mu1", "mu2", "mu3", "mu1_proj", "mu2_proj", "mu3_proj"):
-            _check(getattr(self, name) >= 0, f"planner.{name} must be >= 0 (a cost weight), "
-                                             f"got {getattr(self, name)!r}")
         _check(self.mu1 > self.mu2 + self.mu3,
                f"planner costs must be goal-oriented, mu1 > mu2 + mu3 (thesis §4.2), got "
                f"{self.mu1!r} <= {self.mu2!r} + {self.mu3!r}")
@@ -236,38 +297,39 @@ class PlannerConfig:
                "planner projected costs must be goal-oriented, mu1_proj > mu2_proj + "
                f"mu3_proj (thesis §4.2), got {self.mu1_proj!r} <= {self.mu2_proj!r} + "
                f"{self.mu3_proj!r}")
-        _check(0 < self.discount <= 1, f"planner.discount (λ) must be in (0, 1], "
-                                       f"got {self.discount!r}")
-        _check(self.n_g >= 1, f"planner.n_g must be >= 1, got {self.n_g!r}")
-        _check(self.step_m >= 0, f"planner.step_m must be >= 0 (0 = derived), "
-                                 f"got {self.step_m!r}")
-        _check(self.max_expansions >= 0, f"planner.max_expansions must be >= 0 (0 = no "
-                                         f"cap), got {self.max_expansions!r}")
+        _check(self.max_expansions > 0 or self.n_g <= MAX_UNCAPPED_N_G,
+               f"planner.n_g must be <= {MAX_UNCAPPED_N_G} when planner.max_expansions is "
+               f"0 (no cap on the A* search), got n_g={self.n_g!r}")
+
+
+MAX_TICKS_PER_EPISODE = 1_000_000   # sim.time_limit_s / sim.physics_dt_s at most
 
 
 @dataclass(frozen=True)
 class SimConfig:
     """The multi-rate simulation loop and its end conditions."""
 
-    physics_dt_s: float = 0.01        # kinematics and collision step
-    planner_period_s: float = 0.2     # 5 Hz, the thesis's on-board target (§5.3)
-    goal_tolerance_m: float = 0.3     # thesis silent
-    time_limit_s: float = 180.0       # thesis silent
-    trapped_time_s: float = 60.0      # no progress for this long ends the episode
-    progress_m: float = 0.5           # progress = getting this much closer to the goal
-    snapshot_interval_s: float = 1.0  # certainty-map snapshots in the Trace
+    physics_dt_s: float = param(0.01, "s", "kinematics and collision step", 1e-4, 0.1)
+    planner_period_s: float = param(0.2, "s", "time between decisions: 5 Hz, the thesis's "
+                                    "on-board target (§5.3)", 1e-4, 10)
+    goal_tolerance_m: float = param(0.3, "m", "distance to the goal that counts as reached "
+                                    "(thesis silent)", 0, 10, open_lo=True)
+    time_limit_s: float = param(180.0, "s", "episode time limit (thesis silent)", 0, 36000,
+                                open_lo=True)
+    trapped_time_s: float = param(60.0, "s", "no progress for this long ends the episode",
+                                  0, 36000, open_lo=True)
+    progress_m: float = param(0.5, "m", "progress = getting this much closer to the goal",
+                              0, 100, open_lo=True)
+    snapshot_interval_s: float = param(1.0, "s", "certainty-map snapshots in the Trace",
+                                       0.01, 36000)
 
     def __post_init__(self) -> None:
-        for name in ("physics_dt_s", "planner_period_s", "goal_tolerance_m", "time_limit_s",
-                     "trapped_time_s", "progress_m", "snapshot_interval_s"):
-            value = getattr(self, name)
-            _check(math.isfinite(value) and value > 0,
-                   f"sim.{name} must be a positive number, got {value!r}")
+        check_ranges("sim", self)
         _check(self.planner_period_s >= self.physics_dt_s,
                "sim.planner_period_s must be >= sim.physics_dt_s")
-        _check(self.time_limit_s / self.physics_dt_s <= 1e8,
-               f"sim.time_limit_s / sim.physics_dt_s must be <= 1e8 ticks, got "
-               f"{self.time_limit_s!r} / {self.physics_dt_s!r}")
+        _check(self.time_limit_s / self.physics_dt_s <= MAX_TICKS_PER_EPISODE,
+               f"sim.time_limit_s / sim.physics_dt_s must be <= {MAX_TICKS_PER_EPISODE:,} "
+               f"ticks per episode, got {self.time_limit_s!r} / {self.physics_dt_s!r}")
 
 
 GROUPS: dict[str, type] = {
@@ -281,7 +343,7 @@ GROUPS: dict[str, type] = {
 
 def _unknown(kind: str, name: str, accepted) -> ConfigError:
     accepted = sorted(accepted)
-    close = difflib.get_close_matches(name, accepted, n=1)
+    close = difflib.get_close_matches(str(name), accepted, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return ConfigError(f"unknown {kind} {name!r}{hint} (accepted: {', '.join(accepted)})")
 
@@ -301,7 +363,7 @@ def _coerce(group: str, f: dataclasses.Field, value: Any) -> Any:
     if target is int:
         try:
             as_float = float(value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"{key} must be an integer, got {value!r}") from None
         if isinstance(value, bool) or not as_float.is_integer():
             raise ConfigError(f"{key} must be an integer, got {value!r}")
@@ -311,7 +373,7 @@ def _coerce(group: str, f: dataclasses.Field, value: Any) -> Any:
             raise ConfigError(f"{key} must be a number, got {value!r}")
         try:
             return float(value)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"{key} must be a number, got {value!r}") from None
     return value
 
@@ -376,19 +438,14 @@ class Config:
 
     @classmethod
     def load(cls, path: str | Path, base: Config | None = None) -> Config:
-        """Read a YAML config file (groups of keys, any subset) over ``base`` (default: the
-        default parameters)."""
-        path = Path(path)
+        """Read a config file over ``base`` (default: the default parameters): TOML if
+        its name ends ``.toml``, else YAML; groups of keys, any subset. Errors name the
+        file and the key."""
         try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
-        try:
+            data = load_document(path, "config file")
             return (base or cls()).merged(data)
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
         except ConfigError as exc:
             raise ConfigError(f"config file {path}: {exc}") from None
 
@@ -414,10 +471,9 @@ class Config:
             if key not in data[group]:
                 raise _unknown(f"key in group {group!r}", key, data[group])
             try:
-                data[group][key] = yaml.safe_load(raw)
-            except yaml.YAMLError:
-                raise ConfigError(f"override {text!r}: the value {raw!r} is not a number, "
-                                  "boolean or word") from None
+                data[group][key] = load_yaml(raw, f"--set {dotted.strip()}")
+            except InputError as exc:
+                raise ConfigError(str(exc)) from None
         return Config.from_dict(data)
 
 

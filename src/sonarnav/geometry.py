@@ -109,6 +109,10 @@ class Pose:
         return math.atan2(point[1] - self.y, point[0] - self.x)
 
 
+MAX_COORDINATE_M = 1e5       # |x|, |y| of any map coordinate (m)
+MAX_GRID_CELLS = 8_000_000   # cells of one grid: ≈ 140 m square at 0.05 m (truth or map)
+
+
 @dataclass(frozen=True)
 class GridGeometry:
     """Placement of a regular grid in the ``map`` frame.
@@ -120,7 +124,7 @@ class GridGeometry:
     resolution : float
         Cell side, metres.
     width, height : int
-        Number of columns (x) and rows (y).
+        Number of columns (x) and rows (y); at most ``MAX_GRID_CELLS`` cells in all.
     """
 
     origin_x: float
@@ -136,11 +140,23 @@ class GridGeometry:
         if self.width < 1 or self.height < 1:
             raise ValueError(f"grid size must be at least 1 x 1 cells, "
                              f"got {self.width} x {self.height}")
+        if self.width * self.height > MAX_GRID_CELLS:
+            raise ValueError(f"a grid of {self.width} x {self.height} cells is too large: "
+                             f"at most {MAX_GRID_CELLS:,} cells are accepted (a coarser "
+                             "resolution or a smaller map)")
+        for name in ("origin_x", "origin_y"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and abs(value) <= MAX_COORDINATE_M):
+                raise ValueError(f"grid {name} must be a finite number of metres within "
+                                 f"±{MAX_COORDINATE_M:g}, got {value!r}")
 
     @classmethod
     def covering(cls, x_min: float, y_min: float, x_max: float, y_max: float,
                  resolution: float) -> GridGeometry:
         """The grid of cells of side ``resolution`` covering the rectangle (m)."""
+        if not all(math.isfinite(v) for v in (x_min, y_min, x_max, y_max, resolution)):
+            raise ValueError(f"grid bounds and resolution must be finite numbers of metres, "
+                             f"got {[x_min, y_min, x_max, y_max]} and {resolution!r}")
         width = max(1, math.ceil((x_max - x_min) / resolution - 1e-9))
         height = max(1, math.ceil((y_max - y_min) / resolution - 1e-9))
         return cls(x_min, y_min, resolution, width, height)

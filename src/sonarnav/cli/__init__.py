@@ -1,7 +1,8 @@
 """The ``sonarnav`` command line (also ``python -m sonarnav``).
 
 Each command group lives in its own module (``flight``: fly, compare; ``worlds``: worlds,
-survey; ``planners``; ``bench``; ``montecarlo``: montecarlo, report, reproduce), which registers its
+survey; ``planners``; ``bench``; ``montecarlo``: montecarlo, report, reproduce; ``config``:
+config show), which registers its
 sub-parsers through ``add_commands``; what they share is in ``common``. Imports run one
 way: this package imports the command modules, and they import only ``common``.
 
@@ -15,18 +16,18 @@ import os
 import sys
 
 from sonarnav import __version__
-from sonarnav.cli import bench, flight, montecarlo, planners, worlds
-from sonarnav.cli.common import EXIT_USAGE
+from sonarnav.cli import bench, config, flight, montecarlo, planners, worlds
+from sonarnav.cli.common import EXIT_USAGE, OneLineParser
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="sonarnav",
         description="Sonar certainty-grid mapping and VFH-family navigation for a "
                     "quadrotor: fly, inspect and evaluate.")
     parser.add_argument("--version", action="version", version=f"sonarnav {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for commands in (flight, worlds, planners, bench, montecarlo):
+    for commands in (flight, worlds, planners, bench, montecarlo, config):
         commands.add_commands(sub)
     return parser
 
@@ -34,7 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version or a usage error (one line, exit 2)
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
     try:
         status: int = args.func(args)
         return status
@@ -47,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except (ValueError, OSError) as exc:
-        message = str(exc) if isinstance(exc, ValueError) else f"{exc.filename}: {exc.strerror}"
-        print(f"sonarnav: error: {message}", file=sys.stderr)
+        if isinstance(exc, ValueError) or exc.filename is None:
+            message = str(exc)
+        else:
+            message = f"{exc.filename}: {exc.strerror}"
+        print(f"sonarnav: error: {' '.join(message.split())}", file=sys.stderr)
         return EXIT_USAGE

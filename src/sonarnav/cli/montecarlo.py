@@ -16,10 +16,14 @@ from sonarnav.cli.common import (
     CliError,
     add_config_options,
     add_executor_options,
+    bounded_int,
     config_from_args,
+    seed_value,
+    write_config,
 )
-from sonarnav.config import PRESETS
+from sonarnav.config import PRESETS, Config
 from sonarnav.evaluation.experiment import (
+    MAX_EPISODES,
     Experiment,
     ExperimentError,
     make_experiment,
@@ -50,6 +54,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rep.add_argument("--json", action="store_true", help="print the JSON summary")
     rep.add_argument("--out", metavar="DIR", help="write report.md, summary.json, "
                      "episodes.csv, params.yaml and the figures into DIR")
+    rep.add_argument("--config-out", metavar="FILE",
+                     help="write the experiment's parameters as a --config file (TOML if "
+                          "FILE ends .toml, else YAML; - for stdout), to reproduce it")
     rep.set_defaults(func=cmd_report)
 
     rp = sub.add_parser(
@@ -62,8 +69,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                     "run.")
     rp.add_argument("--out", default="reproduce", metavar="DIR",
                     help="output folder (default ./reproduce); holds results.db")
-    rp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
-    rp.add_argument("--runs", type=int, default=25, metavar="N",
+    rp.add_argument("--seed", type=seed_value, default=0,
+                    help="experiment seed in [0, 2**63 - 1] (default 0)")
+    rp.add_argument("--runs", type=runs_value, default=25, metavar="N",
                     help="random tasks per course (default 25, as the thesis)")
     add_executor_options(rp)
     rp.add_argument("--json", action="store_true", help="print the JSON summary")
@@ -87,10 +95,11 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
                              "kept")
     mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
                     metavar="NAME", help="planners to compare (default: vfh vfh-star)")
-    mc.add_argument("--runs", type=int, metavar="N",
+    mc.add_argument("--runs", type=runs_value, metavar="N",
                     help="with --worlds: random tasks per world (default 25); with --tasks: "
                          "runs of each task with fresh sensor noise (default 1)")
-    mc.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    mc.add_argument("--seed", type=seed_value, default=0,
+                    help="experiment seed in [0, 2**63 - 1] (default 0)")
     mc.add_argument("--db", default="montecarlo.db", metavar="FILE",
                     help="SQLite results DB (default ./montecarlo.db)")
     add_executor_options(mc)
@@ -104,13 +113,12 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
 
 # --------------------------------------------------------------------------- running
 
-def _positive(value: int | None, option: str) -> None:
-    if value is not None and value < 1:
-        raise CliError(f"{option} must be >= 1, got {value}")
+def runs_value(text: str) -> int:
+    """``--runs``: an integer in [1, MAX_EPISODES]."""
+    return bounded_int(text, 1, MAX_EPISODES)
 
 
 def _check_executor(args: argparse.Namespace) -> None:
-    _positive(args.workers, "--workers")
     if args.workers is not None and args.dask not in (None, "local"):
         raise CliError("--workers sets the number of local processes (or of --dask local "
                        "workers); a remote Dask cluster has its own workers, drop --workers")
@@ -171,7 +179,6 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     # `sonarnav --help` need not load
     from sonarnav.evaluation.summary import success_table, summarize
 
-    _positive(args.runs, "--runs")
     _check_executor(args)
     config = config_from_args(args)
     if args.worlds:
@@ -217,6 +224,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
         written = []
+        if args.config_out:
+            params = json.loads(store.experiment(eid)["params"])
+            path = write_config(Config.from_dict(params), args.config_out)
+            if args.config_out != "-":
+                written.append(path)
         if args.out:
             # lazy: sonarnav.plotting imports matplotlib, needed only for the figures
             from sonarnav.plotting.report import write_report
@@ -240,7 +252,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from sonarnav.evaluation.summary import preset_table, summarize
     from sonarnav.plotting.report import write_report
 
-    _positive(args.runs, "--runs")
     _check_executor(args)
     names = [args.preset] if args.preset else list(REPRODUCE_PRESETS)
     configs = {name: config_from_args(args, name) for name in names}   # refuse bad input first

@@ -49,6 +49,8 @@ from sonarnav.sim import check_task, run_episode
 from sonarnav.world import load_world
 
 TASK_STREAM, EPISODE_STREAM = 0, 1
+MAX_TASKS = 10_000        # tasks of one experiment
+MAX_EPISODES = 100_000    # tasks × runs × planners of one experiment
 PATH_SAMPLE_S = 0.2  # recorded paths keep one pose every 0.2 s
 
 
@@ -146,6 +148,17 @@ def canonical_planners(names: Sequence[str], config: Config) -> list[str]:
     return out
 
 
+def _check_size(n_tasks: int, runs: int, n_planners: int) -> None:
+    """Refuse an experiment over ``MAX_TASKS`` tasks or ``MAX_EPISODES`` episodes before
+    anything is built."""
+    if n_tasks > MAX_TASKS:
+        raise TaskError(f"an experiment has at most {MAX_TASKS:,} tasks, got {n_tasks:,} "
+                        "(worlds × --runs, or rows of the tasks file)")
+    if n_tasks * runs * n_planners > MAX_EPISODES:
+        raise TaskError(f"an experiment has at most {MAX_EPISODES:,} episodes (tasks × runs × "
+                        f"planners), got {n_tasks:,} × {runs:,} × {n_planners}")
+
+
 def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int = 1,
                     seed: int = 0, config: Config | None = None, path_runs: int = 1,
                     description: str = "") -> Experiment:
@@ -155,8 +168,9 @@ def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int
     (``TaskError`` naming the task's origin) and measures each task's shortest path.
     """
     config = config or Config()
-    if runs < 1:
-        raise TaskError(f"runs must be >= 1, got {runs!r}")
+    if not 1 <= runs <= MAX_EPISODES:
+        raise TaskError(f"runs must be in [1, {MAX_EPISODES:,}], got {runs!r}")
+    _check_size(len(tasks), runs, len(planners))
     repeated = sorted(i for i, n in Counter(t.task_id for t in tasks).items() if n > 1)
     if repeated:
         raise TaskError(f"task ids must be unique within an experiment; repeated: "
@@ -182,6 +196,7 @@ def random_experiment(worlds: Sequence[str], planners: Sequence[str], *, n_tasks
     """``n_tasks`` random start/goal pairs in each world (``tasks.sample_tasks``), flown
     once each by every planner (the thesis's Table 5.1 design)."""
     config = config or Config()
+    _check_size(n_tasks * len(worlds), 1, len(planners))
     tasks: list[Task] = []
     for source in worlds:
         world = _world(source)

@@ -176,6 +176,14 @@ class ResultStore:
             "e.experiment_id) AS episodes FROM experiments e ORDER BY created_utc, rowid")
         return [dict(r) for r in rows]
 
+    def experiment(self, experiment_id: str) -> dict:
+        """The stored definition of one experiment (``StoreError`` if it is not here)."""
+        row = self.conn.execute("SELECT * FROM experiments WHERE experiment_id = ?",
+                                (experiment_id,)).fetchone()
+        if row is None:
+            raise StoreError(f"results DB {self.path} has no experiment {experiment_id!r}")
+        return dict(row)
+
     def finished(self, experiment_id: str) -> set[tuple[str, str, int]]:
         """``(planner, task_id, run)`` of every stored episode of the experiment."""
         rows = self.conn.execute("SELECT planner, task_id, run FROM episodes WHERE "

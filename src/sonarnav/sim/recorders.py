@@ -83,6 +83,23 @@ class Trace:
     snapshots: list[Snapshot] = field(default_factory=list)
 
 
+MAX_TRACE_BYTES = 1 << 30   # an in-memory Trace may be expected to grow to 1 GiB at most
+# rough sizes of what a Trace keeps (bytes): a tick's sample, a reading, a decision record
+_TICK_BYTES, _READING_BYTES, _DECISION_BYTES = 200, 250, 6000
+
+
+def trace_bytes(config, grid_cells: int) -> int:
+    """Upper estimate (bytes) of the ``Trace`` of a flight that runs to
+    ``sim.time_limit_s`` with a certainty grid of ``grid_cells`` cells (one byte each)."""
+    sim = config.sim
+    ticks = sim.time_limit_s / sim.physics_dt_s
+    readings = 2 * sim.time_limit_s / config.sonar.period_s
+    decisions = sim.time_limit_s / sim.planner_period_s
+    snapshots = sim.time_limit_s / max(sim.snapshot_interval_s, sim.physics_dt_s) + 2
+    return int(ticks * _TICK_BYTES + readings * _READING_BYTES
+               + decisions * _DECISION_BYTES + snapshots * grid_cells)
+
+
 class TraceRecorder:
     """Keeps the whole episode in memory; ``trace`` is the ``Trace`` once closed.
 

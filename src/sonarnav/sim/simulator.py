@@ -29,7 +29,13 @@ from sonarnav.planning.base import Observation, Planner
 from sonarnav.sensing.array import SonarArray
 from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
-from sonarnav.sim.recorders import DecisionRecord, Recorder, TraceRecorder
+from sonarnav.sim.recorders import (
+    MAX_TRACE_BYTES,
+    DecisionRecord,
+    Recorder,
+    TraceRecorder,
+    trace_bytes,
+)
 from sonarnav.types import Command, VehicleState
 from sonarnav.vehicle.quadrotor import step_altitude, step_planar
 
@@ -39,18 +45,20 @@ class EpisodeError(ValueError):
 
 
 def check_task(world, start: Pose, goal, radius_m: float) -> None:
-    """Raise ``EpisodeError`` unless ``start`` is free for the vehicle and ``goal`` on the map."""
+    """Raise ``EpisodeError`` unless ``start`` and ``goal`` are on the map and free for the
+    vehicle: the clearance (m) at each must exceed the body radius ``radius_m`` (m)."""
     x_min, y_min, x_max, y_max = world.bounds
     for what, (x, y) in (("start", start.xy), ("goal", goal)):
         if not (x_min <= x <= x_max and y_min <= y <= y_max):
             raise EpisodeError(
                 f"{what} ({x:.2f}, {y:.2f}) is outside the map of world {world.name!r}: "
                 f"x in [{x_min:.2f}, {x_max:.2f}], y in [{y_min:.2f}, {y_max:.2f}]")
-    clearance = float(world.clearance(*start.xy))
-    if clearance <= radius_m:
-        raise EpisodeError(
-            f"start ({start.x:.2f}, {start.y:.2f}) is inside or touching an obstacle of world "
-            f"{world.name!r}: clearance {clearance:.2f} m, the vehicle needs > {radius_m:.2f} m")
+        clearance = float(world.clearance(x, y))
+        if clearance <= radius_m:
+            raise EpisodeError(
+                f"{what} ({x:.2f}, {y:.2f}) is inside or touching an obstacle or the map's "
+                f"edge in world {world.name!r}: clearance {clearance:.2f} m, the vehicle "
+                f"needs > {radius_m:.2f} m")
 
 
 class Simulator:
@@ -200,6 +208,12 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
     simulator.reset(rng, start, goal)
     recorder = None
     if record:
+        expected = trace_bytes(config, simulator.grid.counts.size)
+        if expected > MAX_TRACE_BYTES:
+            raise EpisodeError(
+                f"recording this flight could keep {expected / 2**20:,.0f} MiB in memory, at "
+                f"most {MAX_TRACE_BYTES / 2**20:,.0f} MiB are accepted: shorten "
+                "sim.time_limit_s or lengthen sim.snapshot_interval_s")
         dt = config.sim.physics_dt_s
         recorder = TraceRecorder(world, simulator.start, simulator.goal,
                                  config.vehicle.altitude_m,

@@ -22,10 +22,9 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-import yaml
-
 from sonarnav.geometry import Pose
-from sonarnav.world.mapio import read_ascii_map, read_ros_map
+from sonarnav.safeload import InputError, load_yaml, read_text
+from sonarnav.world.mapio import ROS_MAP_KEYS, read_ascii_map, read_ros_map
 from sonarnav.world.shapes import parse_shape_world, read_shape_world
 from sonarnav.world.truth import DEFAULT_RESOLUTION_M, World, WorldError
 
@@ -85,18 +84,23 @@ def load_world(name_or_path: str | Path) -> World:
         raise ValueError(f"unknown world {str(name_or_path)!r}: not a built-in name "
                          f"(accepted: {', '.join(BUILTIN)}) and no such file")
     suffix = path.suffix.lower()
-    if suffix == ".txt":
-        occupied, geometry = read_ascii_map(path.read_text(), ASCII_RESOLUTION_M,
-                                            source=str(path))
-        return World(occupied, geometry, name=path.stem)
-    if suffix not in (".yaml", ".yml"):
+    if suffix not in (".yaml", ".yml", ".txt"):
         raise WorldError(f"{path}: unsupported world file type {path.suffix!r} "
                          f"(accepted: .yaml, .yml, .txt)")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise WorldError(f"{path}: invalid YAML ({exc})") from exc
-    if isinstance(doc, dict) and "image" in doc:
+        text = read_text(path, "world file")
+        if suffix == ".txt":
+            occupied, geometry = read_ascii_map(text, ASCII_RESOLUTION_M, source=str(path))
+            return World(occupied, geometry, name=path.stem)
+        doc = load_yaml(text, str(path))
+    except InputError as exc:
+        raise WorldError(str(exc)) from None
+    except WorldError:
+        raise
+    except ValueError as exc:  # the grid's own limits (GridGeometry)
+        raise WorldError(f"{path}: {exc}") from None
+    # a ROS map is recognised by any of its keys, so one without 'image' says so
+    if isinstance(doc, dict) and set(map(str, doc)) & set(ROS_MAP_KEYS):
         ros_map = read_ros_map(path)
         return World(ros_map.obstacles(), ros_map.geometry, name=path.stem)
     return read_shape_world(path)

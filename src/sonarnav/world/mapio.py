@@ -31,6 +31,7 @@ The writer's default ``free_thresh`` is 0.196 so that the unknown shade 205
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,7 +40,8 @@ import numpy as np
 import yaml
 from PIL import Image, UnidentifiedImageError
 
-from sonarnav.geometry import GridGeometry
+from sonarnav.geometry import MAX_GRID_CELLS, GridGeometry
+from sonarnav.safeload import InputError, load_yaml, read_text
 from sonarnav.world.truth import WorldError
 
 MODES = ("trinary", "scale", "raw")
@@ -52,6 +54,10 @@ _REQUIRED_KEYS = ("image", "resolution", "origin")
 _OPTIONAL_KEYS = {"negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196,
                   "mode": "trinary"}
 _ASCII_OBSTACLE, _ASCII_FREE = "#", "."
+MIN_RESOLUTION_M, MAX_RESOLUTION_M = 1e-3, 10.0   # accepted metres per pixel
+# keys only a ROS map YAML has (a shape world has 'resolution_m', not 'resolution')
+ROS_MAP_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh",
+                "mode")
 
 
 @dataclass(frozen=True)
@@ -106,9 +112,9 @@ def read_map_yaml(yaml_path: str | Path) -> dict[str, Any]:
     if not path.is_file():
         raise _fail(path, "map YAML file not found")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise _fail(path, f"invalid YAML ({exc})") from exc
+        doc = load_yaml(read_text(path, "map YAML"), str(path))
+    except InputError as exc:
+        raise WorldError(str(exc)) from None
     return check_map_meta(doc, path)
 
 
@@ -138,8 +144,9 @@ def check_map_meta(doc: Any, where: Path | str) -> dict[str, Any]:
     if not isinstance(meta["image"], str) or not meta["image"]:
         raise _fail(where, f"key 'image' must be a file name, got {meta['image']!r}")
     meta["resolution"] = _number(where, "resolution", meta["resolution"])
-    if meta["resolution"] <= 0:
-        raise _fail(where, f"key 'resolution' must be > 0 m, got {meta['resolution']!r}")
+    if not MIN_RESOLUTION_M <= meta["resolution"] <= MAX_RESOLUTION_M:
+        raise _fail(where, f"key 'resolution' must be in [{MIN_RESOLUTION_M:g}, "
+                           f"{MAX_RESOLUTION_M:g}] m per pixel, got {meta['resolution']!r}")
     origin = meta["origin"]
     if not isinstance(origin, list | tuple) or len(origin) != 3:
         raise _fail(where, f"key 'origin' must be [x, y, yaw], got {origin!r}")
@@ -168,7 +175,15 @@ def _read_pixels(image_path: Path, yaml_path: Path, mode: str):
     if not image_path.is_file():
         raise _fail(yaml_path, f"key 'image': image file {image_path} not found")
     try:
-        with Image.open(image_path) as opened:
+        # Image.open reads only the header: the size is checked before any decoding
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            opened_image = Image.open(image_path)
+        with opened_image as opened:
+            width, height = opened.size
+            if width * height > MAX_GRID_CELLS:
+                raise _fail(yaml_path, f"key 'image': {image_path} is {width} x {height} "
+                                       f"pixels; at most {MAX_GRID_CELLS:,} are accepted")
             opened.load()
             im: Image.Image = opened
             if im.mode == "P":
@@ -180,10 +195,14 @@ def _read_pixels(image_path: Path, yaml_path: Path, mode: str):
                                        f"{image_path} (accepted: 8-bit grey or colour)")
             data = np.asarray(im, dtype=float)
             has_alpha = im.mode in ("LA", "RGBA")
-    except (OSError, UnidentifiedImageError, SyntaxError, ValueError) as exc:
+    except (OSError, UnidentifiedImageError, SyntaxError, ValueError, EOFError,
+            Image.DecompressionBombError, Image.DecompressionBombWarning) as exc:
         if isinstance(exc, WorldError):
             raise
-        raise _fail(yaml_path, f"key 'image': cannot read image {image_path} ({exc})") from exc
+        why = (f"larger than {MAX_GRID_CELLS:,} pixels"
+               if isinstance(exc, Image.DecompressionBombError | Image.DecompressionBombWarning)
+               else " ".join(str(exc).split()))
+        raise _fail(yaml_path, f"key 'image': cannot read image {image_path} ({why})") from None
     if data.ndim == 2:
         data = data[:, :, None]
     colour = data[:, :, :-1] if has_alpha else data
@@ -246,8 +265,11 @@ def read_ros_map(yaml_path: str | Path) -> RosMap:
     shade, opaque = _read_pixels(image_path, path, meta["mode"])
     occupancy = pixels_to_occupancy(shade[::-1], meta, opaque[::-1])
     height, width = occupancy.shape
-    geometry = GridGeometry(meta["origin"][0], meta["origin"][1], meta["resolution"],
-                            width, height)
+    try:
+        geometry = GridGeometry(meta["origin"][0], meta["origin"][1], meta["resolution"],
+                                width, height)
+    except ValueError as exc:
+        raise _fail(path, f"key 'origin' or 'resolution': {exc}") from None
     meta["yaml_path"] = str(path)
     return RosMap(np.ascontiguousarray(occupancy), geometry, meta)
 
@@ -343,6 +365,9 @@ def read_ascii_map(text: str, resolution: float, *,
     if not lines:
         raise WorldError(f"{source}: empty ASCII map")
     width = len(lines[0])
+    if width * len(lines) > MAX_GRID_CELLS:
+        raise WorldError(f"{source}: {width} x {len(lines)} characters; at most "
+                         f"{MAX_GRID_CELLS:,} cells are accepted")
     for number, line in enumerate(lines, start=1):
         if len(line) != width:
             raise WorldError(f"{source}: line {number} has {len(line)} characters, "

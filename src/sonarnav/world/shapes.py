@@ -28,14 +28,15 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from sonarnav.geometry import GridGeometry, Pose
+from sonarnav.geometry import MAX_COORDINATE_M, MAX_GRID_CELLS, GridGeometry, Pose
+from sonarnav.safeload import InputError, load_yaml, read_text
 from sonarnav.world.truth import DEFAULT_RESOLUTION_M, KINDS, World, WorldError, point_xy
 from sonarnav.world.truth import EDGE_TOLERANCE_M as EPS
 
@@ -48,6 +49,10 @@ _SHAPE_KEYS = {
     "wall": ("from", "to", "thickness"),
 }
 _SHAPE_DEFAULTS = {"thickness": 0.2}
+MAX_SHAPES, MAX_VERTICES = 10_000, 1_000   # per world, per polygon (and route points)
+MIN_CELLS_ACROSS = 4    # the bounds must be at least this many cells wide and high
+# a world name becomes part of output file names: no path separators, no leading dot
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+-]{0,79}")
 
 
 def _unknown_keys(where: str, keys, accepted) -> None:
@@ -63,18 +68,26 @@ def _numbers(where: str, key: str, value: Any, count: int | tuple[int, ...]) -> 
     counts = (count,) if isinstance(count, int) else count
     ok = (isinstance(value, list | tuple) and len(value) in counts
           and all(isinstance(v, int | float) and not isinstance(v, bool)
-                  and math.isfinite(v) for v in value))
+                  and math.isfinite(v) and abs(v) <= MAX_COORDINATE_M for v in value))
     if not ok:
         raise WorldError(f"{where}: key {key!r} must be a list of "
-                         f"{' or '.join(map(str, counts))} numbers, got {value!r}")
+                         f"{' or '.join(map(str, counts))} finite numbers within "
+                         f"±{MAX_COORDINATE_M:g} m, got {_short(value)}")
     return [float(v) for v in value]
 
 
 def _positive(where: str, key: str, value: Any) -> float:
     if (isinstance(value, bool) or not isinstance(value, int | float)
-            or not math.isfinite(value) or value <= 0):
-        raise WorldError(f"{where}: key {key!r} must be a positive number (m), got {value!r}")
+            or not math.isfinite(value) or not 0 < value <= MAX_COORDINATE_M):
+        raise WorldError(f"{where}: key {key!r} must be a positive number of metres, at "
+                         f"most {MAX_COORDINATE_M:g}, got {_short(value)}")
     return float(value)
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters for an error message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 @dataclass(frozen=True)
@@ -144,8 +157,9 @@ def _parse_shape(where: str, item: Any) -> Shape:
                   "radius": _positive(w, "radius", values["radius"])}
     elif kind == "polygon":
         points = values["points"]
-        if not isinstance(points, list) or len(points) < 3:
-            raise WorldError(f"{w}: key 'points' must list at least 3 [x, y] vertices")
+        if not isinstance(points, list) or not 3 <= len(points) <= MAX_VERTICES:
+            raise WorldError(f"{w}: key 'points' must list 3 to {MAX_VERTICES} [x, y] "
+                             "vertices")
         params = {"points": [_numbers(w, "points", p, 2) for p in points]}
     else:
         a, b = _numbers(w, "from", values["from"], 2), _numbers(w, "to", values["to"], 2)
@@ -169,9 +183,15 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
     if not path.is_file():
         raise WorldError(f"{path}: world file not found")
     try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise WorldError(f"{path}: invalid YAML ({exc})") from exc
+        doc = load_yaml(read_text(path, "world file"), str(path))
+    except InputError as exc:
+        raise WorldError(str(exc)) from None
+    return shape_world_from_doc(doc, path)
+
+
+def shape_world_from_doc(doc: Any, path: Path) -> ShapeWorld:
+    """Validate the parsed YAML ``doc`` of the shape-world file ``path`` (see
+    ``parse_shape_world``)."""
     if not isinstance(doc, dict):
         raise WorldError(f"{path}: a shape world must be a mapping with keys "
                          f"{', '.join(_WORLD_KEYS)}")
@@ -186,6 +206,19 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
                          f"min < max, got {list(bounds)}")
     resolution = _positive(where, "resolution_m", doc.get("resolution_m",
                                                           DEFAULT_RESOLUTION_M))
+    if min(x_max - x_min, y_max - y_min) < MIN_CELLS_ACROSS * resolution:
+        raise WorldError(f"{path}: key 'resolution_m' ({resolution:g} m) must leave at least "
+                         f"{MIN_CELLS_ACROSS} cells across 'bounds' {list(bounds)}")
+    cells = math.ceil((x_max - x_min) / resolution) * math.ceil((y_max - y_min) / resolution)
+    if cells > MAX_GRID_CELLS:
+        raise WorldError(f"{path}: 'bounds' {list(bounds)} at 'resolution_m' {resolution:g} m "
+                         f"make {cells:,} cells; at most {MAX_GRID_CELLS:,} are accepted")
+    name = doc.get("name", re.sub(r"[^A-Za-z0-9_.+-]", "_", path.stem).lstrip(".")[:80]
+                   or "world")
+    if not (isinstance(name, str) and NAME_PATTERN.fullmatch(name)):
+        raise WorldError(f"{path}: key 'name' must be 1-80 letters, digits, '_', '.', '+' "
+                         f"or '-' (no path separators, not starting with '.'), "
+                         f"got {_short(name)}")
     kind = doc.get("kind", "map")
     if kind not in KINDS:
         raise WorldError(f"{path}: key 'kind' must be one of {', '.join(KINDS)}, got {kind!r}")
@@ -203,14 +236,16 @@ def parse_shape_world(path: str | Path) -> ShapeWorld:
                 raise WorldError(f"{path}: key {label!r} ({x:g}, {y:g}) lies outside "
                                  f"'bounds' {list(bounds)}")
     route = doc.get("route") or []
-    if not isinstance(route, list):
-        raise WorldError(f"{path}: key 'route' must be a list of [x, y] waypoints (m)")
+    if not isinstance(route, list) or len(route) > MAX_VERTICES:
+        raise WorldError(f"{path}: key 'route' must be a list of at most {MAX_VERTICES} "
+                         "[x, y] waypoints (m)")
     route = tuple(tuple(_numbers(where, f"route[{i}]", p, 2)) for i, p in enumerate(route))
     shapes = doc.get("shapes") or []
-    if not isinstance(shapes, list):
-        raise WorldError(f"{path}: key 'shapes' must be a list of shapes")
+    if not isinstance(shapes, list) or len(shapes) > MAX_SHAPES:
+        raise WorldError(f"{path}: key 'shapes' must be a list of at most {MAX_SHAPES} "
+                         "shapes")
     parsed = tuple(_parse_shape(f"{path}: shapes[{i}]", item) for i, item in enumerate(shapes))
-    return ShapeWorld(name=str(doc.get("name", path.stem)), kind=kind,
+    return ShapeWorld(name=name, kind=kind,
                       description=str(doc.get("description", "")).strip(),
                       bounds=bounds, resolution_m=resolution, start=start,
                       goal=goal, shapes=parsed, route=route)
@@ -221,7 +256,7 @@ def read_shape_world(path: str | Path) -> World:
     spec = parse_shape_world(path)
     try:
         return spec.build()
-    except WorldError as exc:
+    except ValueError as exc:
         raise WorldError(f"{path}: {exc}") from exc
 
 
