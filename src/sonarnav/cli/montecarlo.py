@@ -8,6 +8,7 @@ unreachable Dask scheduler) raises a ``ValueError`` before anything is written t
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import sys
 from pathlib import Path
@@ -33,6 +34,7 @@ from sonarnav.evaluation.experiment import (
 )
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
+from sonarnav.safeload import MAX_FILE_BYTES
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")
@@ -118,6 +120,17 @@ def runs_value(text: str) -> int:
     return bounded_int(text, 1, MAX_EPISODES)
 
 
+def _read_tasks(path: Path) -> list:
+    """``read_tasks_csv`` with the size of the file bounded and CSV errors in one line."""
+    if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+        raise CliError(f"tasks file {path} is {path.stat().st_size} bytes; at most "
+                       f"{MAX_FILE_BYTES} are accepted")
+    try:
+        return read_tasks_csv(path)
+    except csv.Error as exc:
+        raise CliError(f"tasks file {path}: not a readable CSV file ({exc})") from None
+
+
 def _check_executor(args: argparse.Namespace) -> None:
     if args.workers is not None and args.dask not in (None, "local"):
         raise CliError("--workers sets the number of local processes (or of --dask local "
@@ -125,23 +138,27 @@ def _check_executor(args: argparse.Namespace) -> None:
 
 
 def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | None,
-         resume: bool, quiet: bool) -> None:
+         resume: bool, quiet: bool, strict_resume: bool = False) -> None:
     """Check the DB, start the executor, run with a progress bar (on a terminal, not with
-    ``quiet``); the DB is untouched on bad input."""
+    ``quiet``); the DB is untouched on bad input. With ``strict_resume`` (``montecarlo
+    --resume``), the experiment must already be in the DB, or the DB empty: a resume
+    with other settings is refused with what differs."""
     # lazy: tqdm is needed only once an experiment starts, not for `sonarnav --help`
     from tqdm import tqdm
 
     eid = experiment.experiment_id
+    done = 0
     if check_compatible(db):
         with ResultStore(db, create=False) as store:
             done = len(store.finished(eid))
+            if strict_resume:
+                _check_resume(store, experiment)
         if done and not resume:
             raise StoreError(f"results DB {db} already holds {done} episodes of experiment "
                              f"{eid}; add --resume to continue it or choose another --db")
     else:
-        done = 0
         db.parent.mkdir(parents=True, exist_ok=True)
-    total = len(experiment.tasks) * experiment.runs * len(experiment.planners)
+    total = experiment.n_episodes
     tally: dict[str, list[int]] = {p: [0, 0] for p in experiment.planners}
 
     with open_executor(workers, dask) as executor, ResultStore(db) as store, \
@@ -163,9 +180,38 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
             print(f"sonarnav: interrupted; {stored} of {total} episodes are stored in {db}, "
                   "run the same command with --resume to continue", file=sys.stderr)
             raise SystemExit(130) from None
-        except ExperimentError as exc:
-            print(f"sonarnav: error: {exc}", file=sys.stderr)
+        except (ExperimentError, StoreError) as exc:
+            stored = len(store.finished(eid))
+            print(f"sonarnav: error: {exc} ({stored} of {total} episodes are stored)",
+                  file=sys.stderr)
             raise SystemExit(2) from None
+
+
+def _check_resume(store: ResultStore, experiment: Experiment) -> None:
+    """``--resume`` continues an experiment already in the DB with the same settings;
+    refuse anything else, saying what differs from the latest stored experiment."""
+    eid = experiment.experiment_id
+    stored = [e["experiment_id"] for e in store.experiments()]
+    target = eid if eid in stored else (stored[-1] if stored else None)
+    if target is None:
+        return
+    differs = store.differences(target, experiment.definition())
+    if differs:
+        raise StoreError(f"--resume: results DB {store.path} holds experiment {target} with "
+                         f"other settings: {'; '.join(differs[:6])}"
+                         f"{' …' if len(differs) > 6 else ''}; repeat its command to continue "
+                         "it, or give another --db")
+
+
+def _episode_errors(rows: list[dict]) -> str | None:
+    """One line about the episodes that ended in an error, or None."""
+    errors = [r for r in rows if r["outcome"] == "error"]
+    if not errors:
+        return None
+    first = errors[0]
+    return (f"{len(errors)} of {len(rows)} episodes ended in an error; the first, "
+            f"{first['planner']} on task {first['task_id']} run {first['run']}: "
+            f"{' '.join(str(first['message']).split())}")
 
 
 def _summary_json(summary: dict, eid: str, db: Path) -> str:
@@ -185,20 +231,25 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
                                        seed=args.seed, config=config)
     else:
-        experiment = make_experiment(read_tasks_csv(args.tasks), args.planners,
+        experiment = make_experiment(_read_tasks(Path(args.tasks)), args.planners,
                                      runs=args.runs or 1, seed=args.seed, config=config,
                                      description=f"tasks file {args.tasks}")
     db = Path(args.db)
     _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
-         quiet=args.json)
+         quiet=args.json, strict_resume=args.resume)
     with ResultStore(db, create=False) as store:
-        summary = summarize(store.episodes(experiment.experiment_id))
+        rows = store.episodes(experiment.experiment_id)
+    summary = summarize(rows)
     if args.json:
         print(_summary_json(summary, experiment.experiment_id, db))
     else:
         print("\n".join(success_table(summary)))
         print(f"experiment {experiment.experiment_id} in {db}; `sonarnav report {db} --out "
               "DIR` writes the full report and figures")
+    errors = _episode_errors(rows)
+    if errors:
+        print(f"sonarnav: error: {errors}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -216,6 +267,11 @@ def _pick_experiment(store: ResultStore, wanted: str | None) -> str:
     return wanted
 
 
+def _planned(experiment: dict) -> int:
+    """Episodes a stored experiment definition asks for: tasks × runs × planners."""
+    return experiment["n_tasks"] * experiment["runs"] * len(json.loads(experiment["planners"]))
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s), which
     # `sonarnav --help` need not load
@@ -223,6 +279,16 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
+        rows = store.episodes(eid)
+        planned = _planned(store.experiment(eid))
+        if not rows:
+            raise StoreError(f"results DB {store.path}: experiment {eid} has no episodes yet "
+                             f"(0 of {planned} stored); run its `sonarnav montecarlo` "
+                             "command again with --resume to continue it")
+        if len(rows) < planned:
+            print(f"sonarnav: note: experiment {eid} is partial, {len(rows)} of {planned} "
+                  "episodes stored; `sonarnav montecarlo … --resume` continues it",
+                  file=sys.stderr)
         written = []
         if args.config_out:
             params = json.loads(store.experiment(eid)["params"])
@@ -233,8 +299,7 @@ def cmd_report(args: argparse.Namespace) -> int:
             # lazy: sonarnav.plotting imports matplotlib, needed only for the figures
             from sonarnav.plotting.report import write_report
 
-            written = write_report(store, eid, Path(args.out))
-        rows = store.episodes(eid)
+            written += write_report(store, eid, Path(args.out))
         summary = summarize(rows)
         if args.json:
             print(_summary_json(summary, eid, store.path))

@@ -30,6 +30,7 @@ import math
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -126,6 +127,17 @@ class Experiment:
             for t in self.tasks]}
         text = json.dumps(definition, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    def definition(self) -> dict:
+        """What the results store keeps of the experiment (``ResultStore.register``)."""
+        return {"seed": self.seed, "runs": self.runs, "planners": list(self.planners),
+                "n_tasks": len(self.tasks), "params": self.config.to_dict(),
+                "description": self.description}
+
+    @property
+    def n_episodes(self) -> int:
+        """Episodes in all: tasks × runs × planners."""
+        return len(self.tasks) * self.runs * len(self.planners)
 
     def specs(self) -> list[EpisodeSpec]:
         """Every episode, ordered task, run, planner."""
@@ -271,14 +283,23 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
     """
     eid = experiment.experiment_id
+    store.claim(eid)
+    try:
+        return _run_claimed(experiment, store, executor, resume, on_result)
+    finally:
+        store.release(eid)
+
+
+def _run_claimed(experiment: Experiment, store, executor: Executor | None, resume: bool,
+                 on_result: Callable[[dict], None] | None) -> int:
+    """``run_experiment`` once this process holds the experiment's claim."""
+    eid = experiment.experiment_id
     done = store.finished(eid)
     if done and not resume:
         raise StoreError(f"results DB {store.path} already holds {len(done)} episodes of "
                          f"experiment {eid}; add --resume to continue it or choose another "
                          "--db")
-    store.register(eid, seed=experiment.seed, runs=experiment.runs,
-                   planners=experiment.planners, n_tasks=len(experiment.tasks),
-                   params=experiment.config.to_dict(), description=experiment.description)
+    store.register(eid, **experiment.definition())
     todo = [s for s in experiment.specs() if s.key not in done]
 
     def finish(result) -> None:
@@ -318,9 +339,27 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers."""
+def _init_worker(parent_pid: int) -> None:
+    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers; and
+    a worker ends itself within ``PARENT_POLL_S`` once the parent process is gone (even
+    when it was killed with SIGKILL and could stop nobody)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
+                     name="sonarnav-parent-watch").start()
+
+
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL_S)
+        try:
+            os.kill(parent_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:  # the pid was reused by another user's process
+            os._exit(1)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
@@ -357,7 +396,8 @@ def open_executor(workers: int | None = None, dask: str | None = None):
     if n == 1:
         yield None
         return
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint,
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
+                               initargs=(os.getpid(),),
                                mp_context=multiprocessing.get_context("forkserver"))
     try:
         yield pool

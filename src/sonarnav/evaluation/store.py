@@ -22,7 +22,11 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import os
+import socket
 import sqlite3
+import time
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -64,35 +68,83 @@ CREATE TABLE paths (experiment_id TEXT NOT NULL, planner TEXT NOT NULL,
 """
 
 
+TABLES = ("schema_version", "experiments", "episodes", "paths")
+_LOCKS = """CREATE TABLE IF NOT EXISTS run_locks (experiment_id TEXT PRIMARY KEY,
+    host TEXT NOT NULL, pid INTEGER NOT NULL, started_utc TEXT NOT NULL)"""
+BUSY_TIMEOUT_S = 30.0        # SQLite waits this long for another writer's lock ...
+WRITE_RETRY_S = 600.0        # ... and a store write retries for this long in all
+
+
 class StoreError(ValueError):
-    """A results database that cannot be used (other schema version, not a results DB)."""
+    """A results database that cannot be used (other schema version, not a results DB,
+    locked, read-only, not a file); the message names the file and says why."""
+
+
+def _explain(path: Path, exc: sqlite3.Error, doing: str) -> StoreError:
+    """A one-line ``StoreError`` for an SQLite error raised while ``doing`` something."""
+    text = str(exc)
+    if "locked" in text or "busy" in text:
+        why = (f"is locked by another process (waited {BUSY_TIMEOUT_S:g} s); try again when "
+               "it has finished")
+    elif "readonly" in text or "read-only" in text:
+        why = "is read-only (check the file's and its folder's permissions)"
+    elif "unable to open" in text:
+        why = "cannot be opened (check that its folder exists and is writable)"
+    elif "not a database" in text or "malformed" in text:
+        why = "is not an SQLite database (or is damaged); choose another --db"
+    elif "disk" in text and "full" in text:
+        why = "cannot grow: the disk is full"
+    else:
+        why = f"failed ({text})"
+    return StoreError(f"results DB {path} {why}, while {doing}")
+
+
+def _check_path(path: Path) -> None:
+    """Refuse a path that cannot be an SQLite file: a directory, a dangling or looping
+    symbolic link, a special file."""
+    if path.is_symlink() and not path.exists():
+        raise StoreError(f"results DB {path} is a symbolic link that leads nowhere (a loop "
+                         "or a missing target); choose another --db")
+    if path.is_dir():
+        raise StoreError(f"results DB {path} is a directory; give a file name, e.g. "
+                         f"{path / 'results.db'}")
+    if path.exists() and not path.is_file():
+        raise StoreError(f"results DB {path} is not a regular file")
 
 
 def check_compatible(path: str | Path) -> bool:
     """Check an existing results DB without writing to it.
 
-    Returns False if ``path`` does not exist (a new store will be created), True if it
-    is a results DB of ``SCHEMA_VERSION``; raises ``StoreError`` otherwise. The file is
-    opened read-only, so it is never modified.
+    Returns False if ``path`` does not exist or is an empty file (a new store will be
+    created), True if it is a results DB of ``SCHEMA_VERSION``; raises ``StoreError``
+    otherwise (a directory, a looping link, another SQLite file, a partial schema, a
+    locked or unreadable file). The file is opened read-only, so it is never modified.
     """
     path = Path(path)
-    if not path.exists():
+    _check_path(path)
+    if not path.exists() or path.stat().st_size == 0:
         return False
     try:
-        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True,
+                               timeout=BUSY_TIMEOUT_S)
     except sqlite3.Error as exc:
-        raise StoreError(f"results DB {path}: cannot open it ({exc})") from None
+        raise _explain(path, exc, "opening it") from None
     try:
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE "
                                             "type='table'")}
         if not tables:
-            return True  # an empty file: SQLite treats it as an empty database
+            return False  # an SQLite file with no tables: a new store
         if "schema_version" not in tables:
             raise StoreError(f"results DB {path} is an SQLite file but not a sonarnav "
                              "results DB (no schema_version table); choose another --db")
+        missing = [t for t in TABLES if t not in tables]
+        if missing:
+            raise StoreError(f"results DB {path} has a partial schema (no table "
+                             f"{', '.join(missing)}); it was not written by a complete "
+                             "sonarnav run, choose another --db")
         rows = conn.execute("SELECT version FROM schema_version").fetchall()
-    except sqlite3.DatabaseError as exc:
-        raise StoreError(f"results DB {path} is not an SQLite database ({exc})") from None
+    except sqlite3.Error as exc:
+        raise _explain(path, exc, "reading its schema") from None
     finally:
         conn.close()
     version = rows[0][0] if len(rows) == 1 else None
@@ -109,29 +161,82 @@ class ResultStore:
     Parameters
     ----------
     path : str or Path
-        The SQLite file; created with the current schema if it does not exist.
+        The SQLite file; created with the current schema if it does not exist (or is
+        empty). The schema is created in one ``BEGIN IMMEDIATE`` transaction, so two
+        processes creating the same DB at once cannot interleave.
     create : bool
-        If False, a missing file is an error (for reading reports).
+        If False, a missing or empty file is an error (for reading reports).
+
+    SQLite errors become ``StoreError`` (one line naming the file). Writes wait up to
+    ``BUSY_TIMEOUT_S`` for another process's lock and are retried for up to
+    ``WRITE_RETRY_S`` before the store gives up.
     """
 
     def __init__(self, path: str | Path, *, create: bool = True):
         self.path = Path(path)
         exists = check_compatible(self.path)
         if not exists and not create:
+            if self.path.exists():
+                raise StoreError(f"results DB {self.path} is empty: no experiments to report")
             raise StoreError(f"results DB {self.path} does not exist")
-        self.conn = sqlite3.connect(self.path)
+        try:
+            self.conn = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S,
+                                        isolation_level=None)
+        except sqlite3.Error as exc:
+            raise _explain(self.path, exc, "opening it") from None
         self.conn.row_factory = sqlite3.Row
-        if not create and not self._tables():
-            self.conn.close()
-            raise StoreError(f"results DB {self.path} is empty: no experiments to report")
-        if not exists or not self._tables():
-            with self.conn:
-                self.conn.executescript(_SCHEMA)
+        if create:
+            try:
+                self._create_schema()
+            except BaseException:
+                self.conn.close()
+                raise
+
+    def _create_schema(self) -> None:
+        """Create the tables that are missing, atomically (a no-op on a complete DB)."""
+        with self._transaction("creating its schema"):
+            tables = self._tables()
+            if "schema_version" not in tables:
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        self.conn.execute(statement)
                 self.conn.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
+            self.conn.execute(_LOCKS)
 
     def _tables(self) -> set[str]:
         return {r[0] for r in self.conn.execute(
             "SELECT name FROM sqlite_master WHERE type='table'")}
+
+    @contextmanager
+    def _transaction(self, doing: str):
+        """``BEGIN IMMEDIATE`` … ``COMMIT`` (rolled back on error). Taking the write lock
+        and committing are retried while another process holds the DB, for up to
+        ``WRITE_RETRY_S``; SQLite errors become ``StoreError`` naming ``doing``."""
+        deadline = time.monotonic() + WRITE_RETRY_S
+        self._retry("BEGIN IMMEDIATE", deadline, doing)
+        try:
+            yield
+            self._retry("COMMIT", deadline, doing)
+        except BaseException as exc:
+            if self.conn.in_transaction:
+                self.conn.execute("ROLLBACK")
+            if isinstance(exc, sqlite3.Error):
+                raise _explain(self.path, exc, doing) from None
+            raise
+
+    def _retry(self, statement: str, deadline: float, doing: str) -> None:
+        while True:
+            try:
+                self.conn.execute(statement)
+                return
+            except sqlite3.OperationalError as exc:
+                if "locked" not in str(exc) or time.monotonic() > deadline:
+                    if statement == "COMMIT":
+                        raise
+                    raise _explain(self.path, exc, doing) from None
+                time.sleep(0.5)
+            except sqlite3.Error as exc:
+                raise _explain(self.path, exc, doing) from None
 
     def __enter__(self) -> ResultStore:
         return self
@@ -145,28 +250,77 @@ class ResultStore:
     # ------------------------------------------------------------------ writing
     def register(self, experiment_id: str, *, seed: int, runs: int, planners, n_tasks: int,
                  params: dict, description: str) -> None:
-        """Record an experiment definition (kept as first written if already present)
-        with the sonarnav version that ran it."""
-        with self.conn:
-            self.conn.execute(
-                "INSERT OR IGNORE INTO experiments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (experiment_id, _now(), seed, runs, json.dumps(list(planners)), n_tasks,
-                 json.dumps(params, sort_keys=True), description, __version__))
+        """Record an experiment definition with the sonarnav version that ran it.
+
+        The experiment id covers the seed, the parameters and the tasks; an experiment
+        already present and run again with more planners or runs is extended: the stored
+        planner list and run count are updated to what the store will hold.
+        """
+        planners = list(planners)
+        with self._transaction(f"registering experiment {experiment_id}"):
+            row = self.conn.execute("SELECT runs, planners FROM experiments WHERE "
+                                    "experiment_id = ?", (experiment_id,)).fetchone()
+            if row is None:
+                self.conn.execute(
+                    "INSERT INTO experiments VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    (experiment_id, _now(), seed, runs, json.dumps(planners), n_tasks,
+                     json.dumps(params, sort_keys=True), description, __version__))
+                return
+            stored = json.loads(row["planners"])
+            merged = stored + [p for p in planners if p not in stored]
+            self.conn.execute("UPDATE experiments SET runs = ?, planners = ? WHERE "
+                              "experiment_id = ?",
+                              (max(row["runs"], runs), json.dumps(merged), experiment_id))
+
+    def claim(self, experiment_id: str) -> None:
+        """Mark ``experiment_id`` as being run by this process; ``StoreError`` if another
+        live process on this host (or any process on another host) holds it.
+
+        A claim left by a process that no longer exists (killed) is taken over.
+        """
+        host, pid = socket.gethostname(), os.getpid()
+        with self._transaction(f"claiming experiment {experiment_id}"):
+            row = self.conn.execute("SELECT host, pid, started_utc FROM run_locks WHERE "
+                                    "experiment_id = ?", (experiment_id,)).fetchone()
+            if row is not None and (row["host"], row["pid"]) != (host, pid) \
+                    and _alive(row["host"], row["pid"]):
+                raise StoreError(
+                    f"results DB {self.path}: experiment {experiment_id} is being run by "
+                    f"process {row['pid']} on {row['host']} since {row['started_utc']}; "
+                    "two runs may not write one experiment, wait for it or use another --db")
+            self.conn.execute("INSERT OR REPLACE INTO run_locks VALUES (?, ?, ?, ?)",
+                              (experiment_id, host, pid, _now()))
+
+    def release(self, experiment_id: str) -> None:
+        """Drop this process's claim on ``experiment_id`` (see ``claim``)."""
+        with self._transaction(f"releasing experiment {experiment_id}"):
+            self.conn.execute("DELETE FROM run_locks WHERE experiment_id = ? AND host = ? "
+                              "AND pid = ?", (experiment_id, socket.gethostname(),
+                                              os.getpid()))
 
     def add(self, row: dict, path_xy: list | None = None) -> None:
-        """Insert one finished episode (and its path) and commit at once."""
+        """Insert one finished episode (and its path) and commit at once.
+
+        An episode already stored is an error (``StoreError``): rows are never replaced.
+        """
         values = dict(row, finished_utc=row.get("finished_utc") or _now())
         unknown = set(values) - set(COLUMN_NAMES)
         if unknown:
             raise StoreError(f"unknown episode column(s): {', '.join(sorted(unknown))}")
-        with self.conn:
-            self.conn.execute(
-                f"INSERT OR REPLACE INTO episodes ({', '.join(COLUMN_NAMES)}) VALUES "
-                f"({', '.join('?' * len(COLUMN_NAMES))})",
-                [values.get(name) for name in COLUMN_NAMES])
+        key = [values.get(k) for k in KEY_COLUMNS]
+        with self._transaction(f"storing episode {'/'.join(map(str, key))}"):
+            try:
+                self.conn.execute(
+                    f"INSERT INTO episodes ({', '.join(COLUMN_NAMES)}) VALUES "
+                    f"({', '.join('?' * len(COLUMN_NAMES))})",
+                    [values.get(name) for name in COLUMN_NAMES])
+            except sqlite3.IntegrityError:
+                raise StoreError(f"results DB {self.path} already holds episode "
+                                 f"{'/'.join(map(str, key))}; another run is writing the "
+                                 "same experiment") from None
             if path_xy is not None:
                 self.conn.execute("INSERT OR REPLACE INTO paths VALUES (?, ?, ?, ?, ?)",
-                                  [values[k] for k in KEY_COLUMNS] + [json.dumps(path_xy)])
+                                  [*key, json.dumps(path_xy)])
 
     # ------------------------------------------------------------------ reading
     def experiments(self) -> list[dict]:
@@ -183,6 +337,26 @@ class ResultStore:
         if row is None:
             raise StoreError(f"results DB {self.path} has no experiment {experiment_id!r}")
         return dict(row)
+
+    def differences(self, experiment_id: str, definition: dict) -> list[str]:
+        """What differs between the stored experiment ``experiment_id`` and
+        ``definition`` (keys ``seed``, ``runs``, ``planners``, ``n_tasks``, ``params``,
+        ``description``): one phrase per difference, parameters as ``group.key``."""
+        stored = self.experiment(experiment_id)
+        stored_params = json.loads(stored["params"])
+        out = []
+        for key in ("seed", "runs", "n_tasks", "description"):
+            if stored[key] != definition[key]:
+                out.append(f"{key} {stored[key]!r} stored, {definition[key]!r} given")
+        if json.loads(stored["planners"]) != list(definition["planners"]):
+            out.append(f"planners {' '.join(json.loads(stored['planners']))} stored, "
+                       f"{' '.join(definition['planners'])} given")
+        for group, values in definition["params"].items():
+            for key, value in values.items():
+                old = stored_params.get(group, {}).get(key)
+                if old != value:
+                    out.append(f"{group}.{key} {old!r} stored, {value!r} given")
+        return out
 
     def finished(self, experiment_id: str) -> set[tuple[str, str, int]]:
         """``(planner, task_id, run)`` of every stored episode of the experiment."""
@@ -215,6 +389,20 @@ class ResultStore:
             writer.writeheader()
             writer.writerows(rows)
         return out
+
+
+def _alive(host: str, pid: int) -> bool:
+    """Whether process ``pid`` of ``host`` may still be running (always True for another
+    host, which cannot be asked)."""
+    if host != socket.gethostname():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _now() -> str:
