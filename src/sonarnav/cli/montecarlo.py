@@ -227,6 +227,7 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
 
     _check_executor(args)
     config = config_from_args(args)
+    check_compatible(args.db)   # an unusable DB is refused before the tasks are built
     if args.worlds:
         experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
                                        seed=args.seed, config=config)

@@ -1,0 +1,1 @@
+planner: {n_g: 12, max_expansions: 0}

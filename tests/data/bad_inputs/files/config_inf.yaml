@@ -1,0 +1,1 @@
+vehicle: {max_speed_mps: .inf}

@@ -1,0 +1,2 @@
+planner:
+  mu1: ÿ

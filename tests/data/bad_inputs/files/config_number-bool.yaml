@@ -1,0 +1,1 @@
+grid: {devote_on_miss: 7}

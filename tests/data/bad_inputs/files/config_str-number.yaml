@@ -1,0 +1,1 @@
+planner: {mu1: lots}

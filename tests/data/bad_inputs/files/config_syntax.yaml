@@ -1,0 +1,3 @@
+planner:
+  mu1: 5
+ mu2: [

@@ -1,0 +1,1 @@
+planner: {window_cells: 1001}

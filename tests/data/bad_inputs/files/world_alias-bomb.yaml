@@ -1,0 +1,7 @@
+bounds: [0, 0, 6, 6]
+start: [1, 1, 0]
+goal: [5, 5]
+description: &a [x, x, x, x, x, x, x, x, x]
+b: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]
+c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]
+d: [*c, *c, *c, *c, *c, *c, *c, *c]

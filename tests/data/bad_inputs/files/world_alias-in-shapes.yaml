@@ -1,0 +1,6 @@
+bounds: [0, 0, 6, 6]
+start: [1, 1, 0]
+goal: [5, 5]
+shapes:
+  - &s {type: circle, center: [3, 3], radius: 0.5}
+  - *s

@@ -1,0 +1,1 @@
+bounds: [true, 0, 6, 6]

@@ -1,0 +1,1 @@
+bounds: [a, b, c, d]

@@ -1,0 +1,4 @@
+bounds: [0, 0, 6, 6]
+start: [1, 1, 0]
+goal: [5, 5]
+shapes: [{type: circle, center: [3, 3], radius: 1.0e+308}]

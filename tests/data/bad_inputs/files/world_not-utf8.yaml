@@ -1,0 +1,2 @@
+name: café
+bounds: [0, 0, 6, 6]

@@ -1,0 +1,5 @@
+image: ok.pgm
+resolution: 0.05
+origin: [0, 0, 0]
+mode: &m trinary
+negate: *m

@@ -1,0 +1,3 @@
+image: ok.pgm
+resolution: .inf
+origin: [0, 0, 0]

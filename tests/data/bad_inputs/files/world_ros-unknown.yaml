@@ -1,0 +1,4 @@
+image: ok.pgm
+resolution: 0.05
+origin: [0, 0, 0]
+colour: 1

@@ -1,0 +1,3 @@
+image: img_text-as-png.png
+resolution: 0.05
+origin: [0, 0, 0]
