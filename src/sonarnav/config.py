@@ -332,12 +332,53 @@ class SimConfig:
                f"ticks per episode, got {self.time_limit_s!r} / {self.physics_dt_s!r}")
 
 
+STUCK_CHOICES = ("none", "forward", "pan")
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """Sensor faults injected into the simulation (``sensing.faults``) and the on-board
+    monitor that detects them and degrades safely (``sim.failsafe``). With the defaults
+    no fault is injected and the monitor changes nothing."""
+
+    onset_s: float = param(0.0, "s", "time at which every configured fault begins", 0, 36000)
+    stuck_sonar: str = field(default="none", metadata={
+        "unit": "", "range": None, "choices": STUCK_CHOICES,
+        "meaning": "this sonar reports faults.stuck_range_m whatever it sees"})
+    stuck_range_m: float = param(3.0, "m", "the range a stuck sonar keeps reporting",
+                                 0, 20, open_lo=True)
+    dead_pan: bool = param(False, "", "the pan servo is dead: the panning beam stays at "
+                           "faults.pan_stuck_deg from forward")
+    pan_stuck_deg: float = param(0.0, "deg", "where a dead pan servo holds the beam "
+                                 "(+ left)", -180, 180)
+    dropout_rate_hz: float = param(0.0, "1/s", "mean rate of dropout bursts (Poisson), in "
+                                   "which the forward and panning sonars return nothing",
+                                   0, 100)
+    dropout_burst_s: float = param(1.0, "s", "length of one dropout burst", 0, 600)
+    crosstalk_p: float = param(0.0, "", "probability that a horizontal sonar reports the "
+                               "other one's echo (cross-talk)", 0, 1)
+    downward_failed: bool = param(False, "", "the downward (altitude) sonar returns nothing")
+    failsafe: bool = param(True, "", "run the sensor monitor: quarantine a stuck or "
+                           "cross-talking sonar, slow down, hover through dropouts, land "
+                           "in place (outcome failsafe) without altitude")
+
+    def __post_init__(self) -> None:
+        check_ranges("faults", self)
+
+    @property
+    def any(self) -> bool:
+        """Whether any fault is injected."""
+        return (self.stuck_sonar != "none" or self.dead_pan or self.dropout_rate_hz > 0
+                or self.crosstalk_p > 0 or self.downward_failed)
+
+
 GROUPS: dict[str, type] = {
     "vehicle": VehicleConfig,
     "sonar": SonarConfig,
     "grid": GridConfig,
     "planner": PlannerConfig,
     "sim": SimConfig,
+    "faults": FaultConfig,
 }
 
 
@@ -390,13 +431,15 @@ def _build(group: str, cls: type, values: dict[str, Any]):
 
 @dataclass(frozen=True)
 class Config:
-    """All parameters of a flight: vehicle, sonar, grid, planner and simulation."""
+    """All parameters of a flight: vehicle, sonar, grid, planner, simulation and the
+    injected sensor faults."""
 
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
     sonar: SonarConfig = field(default_factory=SonarConfig)
     grid: GridConfig = field(default_factory=GridConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     sim: SimConfig = field(default_factory=SimConfig)
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
         dt = self.sim.physics_dt_s

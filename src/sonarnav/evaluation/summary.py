@@ -91,7 +91,8 @@ def _stats(rows: list[dict]) -> dict:
         "episodes": n, "successes": k, "success_rate": k / n if n else 0.0,
         "ci95": [round(lo, 4), round(hi, 4)],
         "collisions": outcomes.count("collision"), "timeouts": outcomes.count("timeout"),
-        "trapped": outcomes.count("trapped"), "errors": outcomes.count("error"),
+        "trapped": outcomes.count("trapped"), "failsafes": outcomes.count("failsafe"),
+        "errors": outcomes.count("error"),
         "path_ratio_median": round(float(np.median(ratios)), 3) if ratios else None,
     }
 
@@ -248,7 +249,7 @@ def _reasons(summary: dict, planner: str, world: str | None) -> str:
         return "–"
     parts = [f"{stats[key]} {label}" for key, label in (
         ("collisions", "collision"), ("timeouts", "timeout"), ("trapped", "trapped"),
-        ("errors", "error")) if stats[key]]
+        ("failsafes", "failsafe"), ("errors", "error")) if stats.get(key)]
     return " · ".join(parts) or "none"
 
 

@@ -17,7 +17,7 @@ from sonarnav.sensing.sonar import Beam
 
 BEAM_COLOURS = {"forward": "tab:blue", "pan": "tab:orange"}
 OUTCOME_COLOURS = {"reached": "tab:green", "collision": "tab:red", "timeout": "tab:purple",
-                   "trapped": "tab:brown", "error": "black"}
+                   "trapped": "tab:brown", "failsafe": "tab:orange", "error": "black"}
 
 
 def _frame(ax, geometry_extent, title: str) -> None:

@@ -27,7 +27,7 @@ from sonarnav.world import World, load_world
 
 OUTCOME_LABELS = {"reached": "reached the goal", "collision": "collision",
                   "timeout": "time limit", "trapped": "trapped (no progress)",
-                  "error": "error"}
+                  "failsafe": "landed by the fail-safe", "error": "error"}
 
 
 def draw_course_paths(ax, world, rows: list[dict], paths: dict):

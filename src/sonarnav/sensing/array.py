@@ -56,12 +56,15 @@ class SonarArray:
     The forward sonar looks along the body x axis; the panning sonar sweeps
     ``±pan_limit_deg`` about it (:meth:`pan_angle`); the downward sonar measures
     altitude (:meth:`read_altitude`). The forward and panning sonars read together every
-    ``period_s``.
+    ``period_s`` — or, with ``alternate`` set (chaining, the MaxSonar's cure for
+    cross-talk), one after the other, each every second period.
     """
 
     def __init__(self, config: SonarConfig | None = None) -> None:
         self.config = config or SonarConfig()
         self.beam = Beam.from_config(self.config)
+        self.alternate = False
+        self._pings = 0
 
     @property
     def period_s(self) -> float:
@@ -88,7 +91,8 @@ class SonarArray:
         return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
 
     def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
-        """Readings of the forward and the panning sonar (in that order) at ``pose``.
+        """Readings of the forward and the panning sonar (in that order) at ``pose``, or
+        of one of them in turn with ``alternate``.
 
         ``world`` needs only ``surface`` (``World.surface``, or anything
         :func:`nearest_echo` accepts). Draws from ``rng`` as :func:`noisy_range` does,
@@ -96,8 +100,11 @@ class SonarArray:
         """
         surface = world.surface
         readings = []
-        for name, heading in (("forward", pose.yaw),
-                              ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s)))):
+        sonars: tuple[tuple[str, float], ...] = (
+            ("forward", pose.yaw), ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s))))
+        if self.alternate:
+            sonars, self._pings = (sonars[self._pings % 2],), self._pings + 1
+        for name, heading in sonars:
             true = nearest_echo(surface, pose.x, pose.y, heading, self.beam)
             readings.append(Reading(t_s, name, pose.x, pose.y, heading,
                                     noisy_range(true, self.config, rng), true))

@@ -13,7 +13,7 @@ from typing import Any
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.sim.recorders import Trace
 
-OUTCOMES = ("reached", "collision", "timeout", "trapped", "error")
+OUTCOMES = ("reached", "collision", "timeout", "trapped", "failsafe", "error")
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,10 @@ from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Observation, Planner
-from sonarnav.sensing.array import SonarArray
+from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
+from sonarnav.sim.failsafe import Failsafe, SensorMonitor
 from sonarnav.sim.recorders import (
     MAX_TRACE_BYTES,
     DecisionRecord,
@@ -75,12 +76,15 @@ class Simulator:
                  conditions: Sequence[EndCondition] | None = None) -> None:
         self.world, self.planner, self.config = world, planner, config
         self.recorders = list(recorders)
+        self.monitor = SensorMonitor(config) if config.faults.failsafe else None
         self.conditions = (list(conditions) if conditions is not None
                            else standard_conditions(world, config))
+        if self.monitor is not None and conditions is None:
+            self.conditions.append(Failsafe(self.monitor))
         dt = config.sim.physics_dt_s
         self.sonar_every = whole_ticks(config.sonar.period_s, dt, "sonar.period_s")
         self.plan_every = whole_ticks(config.sim.planner_period_s, dt, "sim.planner_period_s")
-        self.sonars = SonarArray(config.sonar)
+        self.sonars = sonar_array(config)
         self.outcome: str | None = None
         self._started = False
 
@@ -99,6 +103,10 @@ class Simulator:
         self.start = start
         self.grid = CertaintyGrid.for_world(self.world, self.config)
         self.planner.reset(rng.spawn(1)[0])
+        if isinstance(self.sonars, FaultySonarArray):   # faults draw from their own stream
+            self.sonars.reset(rng.spawn(1)[0])
+        if self.monitor is not None:
+            self.monitor.reset()
         self.state = VehicleState(start.x, start.y, start.yaw, 0.0, vehicle.altitude_m)
         self.measured_altitude = vehicle.altitude_m
         self.command = Command(heading=start.yaw, speed=0.0)
@@ -153,11 +161,21 @@ class Simulator:
         return self.outcome
 
     def _sense(self, t: float) -> None:
-        for reading in self.sonars.read(self.world, self.state.pose, t, self.rng):
-            self.grid.update(reading)
+        readings = self.sonars.read(self.world, self.state.pose, t, self.rng)
+        used = {id(r) for r in (readings if self.monitor is None else
+                                self.monitor.filter(readings, self.state.pose, self.grid, t))}
+        if self.monitor is not None:
+            self.sonars.alternate = self.monitor.alternate
+        for reading in readings:
+            if id(reading) in used:
+                self.grid.update(reading)
             for recorder in self.recorders:
                 recorder.on_reading(reading)
-        self.measured_altitude = self.sonars.read_altitude(self.state.altitude, self.rng)
+        measured = self.sonars.read_altitude(self.state.altitude, self.rng)
+        usable = (math.isfinite(measured) if self.monitor is None
+                  else self.monitor.altitude_ok(measured, t))
+        if usable:   # a silent downward sonar leaves the altitude loop its last value
+            self.measured_altitude = measured
 
     def _decide(self, t: float) -> None:
         sim = self.config.sim
@@ -169,7 +187,9 @@ class Simulator:
         self.decision_times.append(elapsed)
         self.searches += bool(decision.searched)
         self.trapped_count += bool(decision.trapped)
-        self.command = decision.command
+        self.command = (decision.command if self.monitor is None else
+                        self.monitor.limit(decision.command, self.state, t,
+                                           sim.planner_period_s))
         record = DecisionRecord(t, self.state.pose, decision, elapsed)
         for recorder in self.recorders:
             recorder.on_decision(record)
