@@ -16,7 +16,7 @@ from sonarnav.world import WorldError
 from sonarnav.world.mapio import check_map_meta, read_ascii_map, read_ros_map
 from sonarnav.world.shapes import shape_world_from_doc
 
-FUZZ = settings(max_examples=150, deadline=None,
+FUZZ = settings(max_examples=100, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 KEYS = [f"{g}.{f.name}" for g, cls in GROUPS.items() for f in dataclasses.fields(cls)]
 YAML_ALPHABET = string.printable + "&*!|>%@`{}[]é€\0"

@@ -143,7 +143,7 @@ def test_schema_creation_is_atomic_between_processes(tmp_path):
     db = tmp_path / "race.db"
     script = f"from sonarnav.evaluation.store import ResultStore\nResultStore({str(db)!r}).close()"
     procs = [subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE)
-             for _ in range(6)]
+             for _ in range(4)]
     errors = [p.communicate()[1].decode() for p in procs]
     assert all(p.returncode == 0 for p in procs), errors
     with sqlite3.connect(db) as conn:

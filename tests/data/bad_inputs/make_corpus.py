@@ -223,7 +223,8 @@ def overrides() -> None:
             accepted = f.metadata.get("range")
             if accepted is None:
                 case(f"set-{key}-word", ["fly", "--set", f"{key}=maybe"],
-                     rf"{key} must be true or false")
+                     rf"{key} must be one of" if f.metadata.get("choices")
+                     else rf"{key} must be true or false")
                 continue
             case(f"set-{key}-nan", ["fly", "--set", f"{key}=.nan"],
                  rf"{key} must be an integer" if f.type == "int"
