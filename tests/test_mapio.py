@@ -164,8 +164,8 @@ def test_corrupt_image(tmp_path):
 
 @pytest.mark.parametrize(("key", "value", "match"), [
     ("resolution", "abc", "'resolution' must be a finite number"),
-    ("resolution", "-0.05", "'resolution' must be > 0"),
-    ("resolution", "0", "'resolution' must be > 0"),
+    ("resolution", "-0.05", r"'resolution' must be in \[0.001, 10\] m per pixel"),
+    ("resolution", "0", r"'resolution' must be in \[0.001, 10\]"),
     ("mode", "fuzzy", "'mode' must be one of trinary, scale, raw"),
     ("origin", "[1.0, 2.0, 0.5]", "only yaw 0"),
     ("origin", "[1.0, 2.0]", r"'origin' must be \[x, y, yaw\]"),
