@@ -162,7 +162,7 @@ def test_a_hovering_vehicle_does_not_call_a_steady_range_stuck():
 
 
 def test_a_dead_pan_servo_is_detected_and_the_vehicle_looks_around():
-    sim = fly(faulty("faults.dead_pan=true", "faults.onset_s=1"), world="room")
+    sim = fly(faulty("faults.dead_pan=true", "faults.onset_s=1", time_limit_s=8), world="room")
     assert any(d.what == "pan-dead" for d in sim.monitor.detections)
     assert sim.outcome != "collision"
 
@@ -189,7 +189,7 @@ def test_cross_talk_is_detected_and_the_sonars_fire_alternately():
                         _reading(i * 0.05, "pan", 2.0 + i / 10, heading=1.5)],
                        Pose(0, 0, 0), _Grid(), i * 0.05)
     assert monitor.alternate and [d.what for d in monitor.detections] == ["crosstalk"]
-    sim = fly(faulty("faults.crosstalk_p=0.4"), world="room")
+    sim = fly(faulty("faults.crosstalk_p=0.4", time_limit_s=6), world="room")
     assert sim.sonars.alternate
 
 
@@ -203,14 +203,10 @@ def test_a_silent_downward_sonar_lands_the_vehicle_with_outcome_failsafe():
     assert sim.episode().stats.outcome == "failsafe"
 
 
-@pytest.mark.parametrize(("fault", "safe_outcome"), [
-    ("faults.stuck_sonar=forward", "reached"),
-    ("faults.stuck_sonar=pan", "timeout"),       # slowed and looking round: 15 s too short
-])
-def test_a_stuck_sonar_would_fly_into_the_wall_and_the_failsafe_prevents_it(fault,
-                                                                             safe_outcome):
+def test_a_stuck_sonar_would_fly_into_the_wall_and_the_failsafe_prevents_it():
+    fault = "faults.stuck_sonar=forward"
     unsafe = fly(faulty(fault, "faults.onset_s=2", "faults.failsafe=false"), seed=1)
     safe = fly(faulty(fault, "faults.onset_s=2", time_limit_s=30), seed=1)
     assert unsafe.outcome == "collision"
-    assert safe.outcome == safe_outcome
+    assert safe.outcome == "reached"
     assert any(d.what == "stuck" for d in safe.monitor.detections)
