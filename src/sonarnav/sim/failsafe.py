@@ -13,9 +13,10 @@ sonars and the certainty grid (``filter``) and between the planner and the vehic
 * **dead pan servo** — over the last ``PAN_WINDOW`` readings the pan feedback moved less
   than ``PAN_STILL_DEG`` while the commanded sweep moved more than ``PAN_SWEEP_DEG``;
 * **dropout burst** — ``DROPOUT_READINGS`` readings in a row without a return although
-  the map holds an occupied cell on the beam within range: until a sonar returns again
-  (and ``DROPOUT_HOLD_S`` after), returns-nothing readings are dropped (they would erase
-  the map) and the vehicle hovers;
+  the map holds an occupied cell on the beam within range: the vehicle hovers until a
+  sonar returns again (and ``DROPOUT_HOLD_S`` after), and from then on readings without
+  a return are dropped — silence from a sonar known to drop out proves nothing, and
+  would erase the map and declare unexplored space free;
 * **cross-talk** — of the last ``CROSSTALK_WINDOW`` reading pairs whose beams do not
   overlap, ``CROSSTALK_COINCIDENT`` or more report the same range: from then on the
   sonars fire one after the other (``alternate``: each at half rate, neither can hear
@@ -113,6 +114,7 @@ class SensorMonitor:
         self.pan_dead = False
         self.silent = {"forward": 0, "pan": 0}
         self.hold_until_s = -math.inf
+        self.flaky = False                 # a dropout has been seen: silence is distrusted
         self.pairs: deque[bool] = deque(maxlen=CROSSTALK_WINDOW)
         self.crosstalk = False
         self.altitude_silent = 0
@@ -144,9 +146,9 @@ class SensorMonitor:
             self._detect(t_s, "both", "stuck")
         self._watch_crosstalk(readings)
         self._watch_dropouts(readings, grid, t_s)
-        holding = t_s < self.hold_until_s
+        distrust = self.flaky or t_s < self.hold_until_s
         return [r for r in readings if r.sonar not in self.quarantined
-                and not (holding and not math.isfinite(r.range_m))]
+                and not (distrust and not math.isfinite(r.range_m))]
 
     @property
     def alternate(self) -> bool:
@@ -191,6 +193,7 @@ class SensorMonitor:
                     if t_s >= self.hold_until_s:
                         self._detect(t_s, reading.sonar, "dropout")
                     self.hold_until_s = t_s + DROPOUT_HOLD_S
+                    self.flaky = True
 
     def altitude_ok(self, measured_m: float, t_s: float) -> bool:
         """Count a downward reading; False (and ``landed``) once it has been silent for
