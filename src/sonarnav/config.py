@@ -1,9 +1,13 @@
 """Typed, validated parameter sets with units in their names, and presets.
 
-(Over 400 lines: the five parameter groups, each a short dataclass, belong together.)
+(Over 500 lines: the six parameter groups, each a short dataclass whose fields carry
+their unit, range and meaning, belong together with the range checks they share.)
 
 Every group is a frozen dataclass; derived values (turn radius, r_obs, …) are properties,
-never stored defaults. ``Config.from_dict`` rejects unknown keys with a suggestion, and
+never stored defaults. Every field is a ``param`` with its unit, accepted range and
+one-line meaning; ``check_ranges`` refuses values outside the range (or not finite)
+whenever a group is built, and ``sonarnav config show`` prints all three.
+``Config.from_dict`` rejects unknown keys with a suggestion, and
 ``Config.with_overrides(["planner.mu1=6"])`` is what the command line uses.
 
 The defaults are the ``thesis`` preset (DESIGN.md, "Defaults"). Where the thesis is
