@@ -8,6 +8,7 @@ unreachable Dask scheduler) raises a ``ValueError`` before anything is written t
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import sys
 from pathlib import Path
@@ -16,10 +17,14 @@ from sonarnav.cli.common import (
     CliError,
     add_config_options,
     add_executor_options,
+    bounded_int,
     config_from_args,
+    seed_value,
+    write_config,
 )
-from sonarnav.config import PRESETS
+from sonarnav.config import PRESETS, Config
 from sonarnav.evaluation.experiment import (
+    MAX_EPISODES,
     Experiment,
     ExperimentError,
     make_experiment,
@@ -30,6 +35,7 @@ from sonarnav.evaluation.experiment import (
 from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import read_tasks_csv
+from sonarnav.safeload import MAX_FILE_BYTES
 from sonarnav.sim.mcap_recorder import require_mcap
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
@@ -52,6 +58,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     rep.add_argument("--json", action="store_true", help="print the JSON summary")
     rep.add_argument("--out", metavar="DIR", help="write report.md, summary.json, "
                      "episodes.csv, params.yaml and the figures into DIR")
+    rep.add_argument("--config-out", metavar="FILE",
+                     help="write the experiment's parameters as a --config file (TOML if "
+                          "FILE ends .toml, else YAML; - for stdout), to reproduce it")
     rep.set_defaults(func=cmd_report)
 
     rp = sub.add_parser(
@@ -64,8 +73,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                     "run.")
     rp.add_argument("--out", default="reproduce", metavar="DIR",
                     help="output folder (default ./reproduce); holds results.db")
-    rp.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
-    rp.add_argument("--runs", type=int, default=25, metavar="N",
+    rp.add_argument("--seed", type=seed_value, default=0,
+                    help="experiment seed in [0, 2**63 - 1] (default 0)")
+    rp.add_argument("--runs", type=runs_value, default=25, metavar="N",
                     help="random tasks per course (default 25, as the thesis)")
     add_executor_options(rp)
     rp.add_argument("--json", action="store_true", help="print the JSON summary")
@@ -89,10 +99,11 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
                              "kept")
     mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
                     metavar="NAME", help="planners to compare (default: vfh vfh-star)")
-    mc.add_argument("--runs", type=int, metavar="N",
+    mc.add_argument("--runs", type=runs_value, metavar="N",
                     help="with --worlds: random tasks per world (default 25); with --tasks: "
                          "runs of each task with fresh sensor noise (default 1)")
-    mc.add_argument("--seed", type=int, default=0, help="experiment seed (default 0)")
+    mc.add_argument("--seed", type=seed_value, default=0,
+                    help="experiment seed in [0, 2**63 - 1] (default 0)")
     mc.add_argument("--db", default="montecarlo.db", metavar="FILE",
                     help="SQLite results DB (default ./montecarlo.db)")
     add_executor_options(mc)
@@ -109,36 +120,50 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
 
 # --------------------------------------------------------------------------- running
 
-def _positive(value: int | None, option: str) -> None:
-    if value is not None and value < 1:
-        raise CliError(f"{option} must be >= 1, got {value}")
+def runs_value(text: str) -> int:
+    """``--runs``: an integer in [1, MAX_EPISODES]."""
+    return bounded_int(text, 1, MAX_EPISODES)
+
+
+def _read_tasks(path: Path) -> list:
+    """``read_tasks_csv`` with the size of the file bounded and CSV errors in one line."""
+    if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
+        raise CliError(f"tasks file {path} is {path.stat().st_size} bytes; at most "
+                       f"{MAX_FILE_BYTES} are accepted")
+    try:
+        return read_tasks_csv(path)
+    except csv.Error as exc:
+        raise CliError(f"tasks file {path}: not a readable CSV file ({exc})") from None
 
 
 def _check_executor(args: argparse.Namespace) -> None:
-    _positive(args.workers, "--workers")
     if args.workers is not None and args.dask not in (None, "local"):
         raise CliError("--workers sets the number of local processes (or of --dask local "
                        "workers); a remote Dask cluster has its own workers, drop --workers")
 
 
 def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | None,
-         resume: bool, quiet: bool) -> None:
+         resume: bool, quiet: bool, strict_resume: bool = False) -> None:
     """Check the DB, start the executor, run with a progress bar (on a terminal, not with
-    ``quiet``); the DB is untouched on bad input."""
+    ``quiet``); the DB is untouched on bad input. With ``strict_resume`` (``montecarlo
+    --resume``), the experiment must already be in the DB, or the DB empty: a resume
+    with other settings is refused with what differs."""
     # lazy: tqdm is needed only once an experiment starts, not for `sonarnav --help`
     from tqdm import tqdm
 
     eid = experiment.experiment_id
+    done = 0
     if check_compatible(db):
         with ResultStore(db, create=False) as store:
             done = len(store.finished(eid))
+            if strict_resume:
+                _check_resume(store, experiment)
         if done and not resume:
             raise StoreError(f"results DB {db} already holds {done} episodes of experiment "
                              f"{eid}; add --resume to continue it or choose another --db")
     else:
-        done = 0
         db.parent.mkdir(parents=True, exist_ok=True)
-    total = len(experiment.tasks) * experiment.runs * len(experiment.planners)
+    total = experiment.n_episodes
     tally: dict[str, list[int]] = {p: [0, 0] for p in experiment.planners}
 
     with open_executor(workers, dask) as executor, ResultStore(db) as store, \
@@ -160,9 +185,38 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
             print(f"sonarnav: interrupted; {stored} of {total} episodes are stored in {db}, "
                   "run the same command with --resume to continue", file=sys.stderr)
             raise SystemExit(130) from None
-        except ExperimentError as exc:
-            print(f"sonarnav: error: {exc}", file=sys.stderr)
+        except (ExperimentError, StoreError) as exc:
+            stored = len(store.finished(eid))
+            print(f"sonarnav: error: {exc} ({stored} of {total} episodes are stored)",
+                  file=sys.stderr)
             raise SystemExit(2) from None
+
+
+def _check_resume(store: ResultStore, experiment: Experiment) -> None:
+    """``--resume`` continues an experiment already in the DB with the same settings;
+    refuse anything else, saying what differs from the latest stored experiment."""
+    eid = experiment.experiment_id
+    stored = [e["experiment_id"] for e in store.experiments()]
+    target = eid if eid in stored else (stored[-1] if stored else None)
+    if target is None:
+        return
+    differs = store.differences(target, experiment.definition())
+    if differs:
+        raise StoreError(f"--resume: results DB {store.path} holds experiment {target} with "
+                         f"other settings: {'; '.join(differs[:6])}"
+                         f"{' …' if len(differs) > 6 else ''}; repeat its command to continue "
+                         "it, or give another --db")
+
+
+def _episode_errors(rows: list[dict]) -> str | None:
+    """One line about the episodes that ended in an error, or None."""
+    errors = [r for r in rows if r["outcome"] == "error"]
+    if not errors:
+        return None
+    first = errors[0]
+    return (f"{len(errors)} of {len(rows)} episodes ended in an error; the first, "
+            f"{first['planner']} on task {first['task_id']} run {first['run']}: "
+            f"{' '.join(str(first['message']).split())}")
 
 
 def _summary_json(summary: dict, eid: str, db: Path) -> str:
@@ -176,21 +230,21 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     # `sonarnav --help` need not load
     from sonarnav.evaluation.summary import success_table, summarize
 
-    _positive(args.runs, "--runs")
     _check_executor(args)
     config = config_from_args(args)
+    check_compatible(args.db)   # an unusable DB is refused before the tasks are built
     if args.worlds:
         experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
                                        seed=args.seed, config=config)
     else:
-        experiment = make_experiment(read_tasks_csv(args.tasks), args.planners,
+        experiment = make_experiment(_read_tasks(Path(args.tasks)), args.planners,
                                      runs=args.runs or 1, seed=args.seed, config=config,
                                      description=f"tasks file {args.tasks}")
     db = Path(args.db)
     if args.record_failures is not None:   # the optional extra: fail before the run
         require_mcap("--record-failures")
     _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
-         quiet=args.json)
+         quiet=args.json, strict_resume=args.resume)
     with ResultStore(db, create=False) as store:
         rows = store.episodes(experiment.experiment_id)
     summary = summarize(rows)
@@ -206,6 +260,10 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
               "DIR` writes the full report and figures")
         for path in recorded:
             print(f"wrote {path}")
+    errors = _episode_errors(rows)
+    if errors:
+        print(f"sonarnav: error: {errors}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -223,6 +281,11 @@ def _pick_experiment(store: ResultStore, wanted: str | None) -> str:
     return wanted
 
 
+def _planned(experiment: dict) -> int:
+    """Episodes a stored experiment definition asks for: tasks × runs × planners."""
+    return experiment["n_tasks"] * experiment["runs"] * len(json.loads(experiment["planners"]))
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     # lazy: sonarnav.evaluation.summary imports scipy.stats (~0.5 s), which
     # `sonarnav --help` need not load
@@ -230,13 +293,27 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
+        rows = store.episodes(eid)
+        planned = _planned(store.experiment(eid))
+        if not rows:
+            raise StoreError(f"results DB {store.path}: experiment {eid} has no episodes yet "
+                             f"(0 of {planned} stored); run its `sonarnav montecarlo` "
+                             "command again with --resume to continue it")
+        if len(rows) < planned:
+            print(f"sonarnav: note: experiment {eid} is partial, {len(rows)} of {planned} "
+                  "episodes stored; `sonarnav montecarlo … --resume` continues it",
+                  file=sys.stderr)
         written = []
+        if args.config_out:
+            params = json.loads(store.experiment(eid)["params"])
+            path = write_config(Config.from_dict(params), args.config_out)
+            if args.config_out != "-":
+                written.append(path)
         if args.out:
             # lazy: sonarnav.plotting imports matplotlib, needed only for the figures
             from sonarnav.plotting.report import write_report
 
-            written = write_report(store, eid, Path(args.out))
-        rows = store.episodes(eid)
+            written += write_report(store, eid, Path(args.out))
         summary = summarize(rows)
         if args.json:
             print(_summary_json(summary, eid, store.path))
@@ -254,7 +331,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from sonarnav.evaluation.summary import preset_table, summarize
     from sonarnav.plotting.report import write_report
 
-    _positive(args.runs, "--runs")
     _check_executor(args)
     names = [args.preset] if args.preset else list(REPRODUCE_PRESETS)
     configs = {name: config_from_args(args, name) for name in names}   # refuse bad input first

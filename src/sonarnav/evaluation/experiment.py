@@ -30,6 +30,7 @@ import math
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -49,6 +50,8 @@ from sonarnav.sim import check_task, run_episode
 from sonarnav.world import load_world
 
 TASK_STREAM, EPISODE_STREAM = 0, 1
+MAX_TASKS = 10_000        # tasks of one experiment
+MAX_EPISODES = 100_000    # tasks × runs × planners of one experiment
 PATH_SAMPLE_S = 0.2  # recorded paths keep one pose every 0.2 s
 
 
@@ -125,6 +128,17 @@ class Experiment:
         text = json.dumps(definition, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:12]
 
+    def definition(self) -> dict:
+        """What the results store keeps of the experiment (``ResultStore.register``)."""
+        return {"seed": self.seed, "runs": self.runs, "planners": list(self.planners),
+                "n_tasks": len(self.tasks), "params": self.config.to_dict(),
+                "description": self.description}
+
+    @property
+    def n_episodes(self) -> int:
+        """Episodes in all: tasks × runs × planners."""
+        return len(self.tasks) * self.runs * len(self.planners)
+
     def specs(self) -> list[EpisodeSpec]:
         """Every episode, ordered task, run, planner."""
         eid = self.experiment_id
@@ -146,6 +160,17 @@ def canonical_planners(names: Sequence[str], config: Config) -> list[str]:
     return out
 
 
+def _check_size(n_tasks: int, runs: int, n_planners: int) -> None:
+    """Refuse an experiment over ``MAX_TASKS`` tasks or ``MAX_EPISODES`` episodes before
+    anything is built."""
+    if n_tasks > MAX_TASKS:
+        raise TaskError(f"an experiment has at most {MAX_TASKS:,} tasks, got {n_tasks:,} "
+                        "(worlds × --runs, or rows of the tasks file)")
+    if n_tasks * runs * n_planners > MAX_EPISODES:
+        raise TaskError(f"an experiment has at most {MAX_EPISODES:,} episodes (tasks × runs × "
+                        f"planners), got {n_tasks:,} × {runs:,} × {n_planners}")
+
+
 def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int = 1,
                     seed: int = 0, config: Config | None = None, path_runs: int = 1,
                     description: str = "") -> Experiment:
@@ -155,8 +180,9 @@ def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int
     (``TaskError`` naming the task's origin) and measures each task's shortest path.
     """
     config = config or Config()
-    if runs < 1:
-        raise TaskError(f"runs must be >= 1, got {runs!r}")
+    if not 1 <= runs <= MAX_EPISODES:
+        raise TaskError(f"runs must be in [1, {MAX_EPISODES:,}], got {runs!r}")
+    _check_size(len(tasks), runs, len(planners))
     repeated = sorted(i for i, n in Counter(t.task_id for t in tasks).items() if n > 1)
     if repeated:
         raise TaskError(f"task ids must be unique within an experiment; repeated: "
@@ -182,6 +208,7 @@ def random_experiment(worlds: Sequence[str], planners: Sequence[str], *, n_tasks
     """``n_tasks`` random start/goal pairs in each world (``tasks.sample_tasks``), flown
     once each by every planner (the thesis's Table 5.1 design)."""
     config = config or Config()
+    _check_size(n_tasks * len(worlds), 1, len(planners))
     tasks: list[Task] = []
     for source in worlds:
         world = _world(source)
@@ -256,14 +283,23 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
     """
     eid = experiment.experiment_id
+    store.claim(eid)
+    try:
+        return _run_claimed(experiment, store, executor, resume, on_result)
+    finally:
+        store.release(eid)
+
+
+def _run_claimed(experiment: Experiment, store, executor: Executor | None, resume: bool,
+                 on_result: Callable[[dict], None] | None) -> int:
+    """``run_experiment`` once this process holds the experiment's claim."""
+    eid = experiment.experiment_id
     done = store.finished(eid)
     if done and not resume:
         raise StoreError(f"results DB {store.path} already holds {len(done)} episodes of "
                          f"experiment {eid}; add --resume to continue it or choose another "
                          "--db")
-    store.register(eid, seed=experiment.seed, runs=experiment.runs,
-                   planners=experiment.planners, n_tasks=len(experiment.tasks),
-                   params=experiment.config.to_dict(), description=experiment.description)
+    store.register(eid, **experiment.definition())
     todo = [s for s in experiment.specs() if s.key not in done]
 
     def finish(result) -> None:
@@ -303,9 +339,27 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def _ignore_sigint() -> None:
-    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers."""
+def _init_worker(parent_pid: int) -> None:
+    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers; and
+    a worker ends itself within ``PARENT_POLL_S`` once the parent process is gone (even
+    when it was killed with SIGKILL and could stop nobody)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
+                     name="sonarnav-parent-watch").start()
+
+
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent(parent_pid: int) -> None:
+    while True:
+        time.sleep(PARENT_POLL_S)
+        try:
+            os.kill(parent_pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except PermissionError:  # the pid was reused by another user's process
+            os._exit(1)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
@@ -342,7 +396,8 @@ def open_executor(workers: int | None = None, dask: str | None = None):
     if n == 1:
         yield None
         return
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint,
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
+                               initargs=(os.getpid(),),
                                mp_context=multiprocessing.get_context("forkserver"))
     try:
         yield pool

@@ -25,10 +25,17 @@ from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Observation, Planner
-from sonarnav.sensing.array import SonarArray
+from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
-from sonarnav.sim.recorders import DecisionRecord, Recorder, TraceRecorder
+from sonarnav.sim.failsafe import Failsafe, SensorMonitor
+from sonarnav.sim.recorders import (
+    MAX_TRACE_BYTES,
+    DecisionRecord,
+    Recorder,
+    TraceRecorder,
+    trace_bytes,
+)
 from sonarnav.types import Command, VehicleState
 from sonarnav.vehicle.quadrotor import step_altitude, step_planar
 
@@ -38,18 +45,20 @@ class EpisodeError(ValueError):
 
 
 def check_task(world, start: Pose, goal, radius_m: float) -> None:
-    """Raise ``EpisodeError`` unless ``start`` is free for the vehicle and ``goal`` on the map."""
+    """Raise ``EpisodeError`` unless ``start`` and ``goal`` are on the map and free for the
+    vehicle: the clearance (m) at each must exceed the body radius ``radius_m`` (m)."""
     x_min, y_min, x_max, y_max = world.bounds
     for what, (x, y) in (("start", start.xy), ("goal", goal)):
         if not (x_min <= x <= x_max and y_min <= y <= y_max):
             raise EpisodeError(
                 f"{what} ({x:.2f}, {y:.2f}) is outside the map of world {world.name!r}: "
                 f"x in [{x_min:.2f}, {x_max:.2f}], y in [{y_min:.2f}, {y_max:.2f}]")
-    clearance = float(world.clearance(*start.xy))
-    if clearance <= radius_m:
-        raise EpisodeError(
-            f"start ({start.x:.2f}, {start.y:.2f}) is inside or touching an obstacle of world "
-            f"{world.name!r}: clearance {clearance:.2f} m, the vehicle needs > {radius_m:.2f} m")
+        clearance = float(world.clearance(x, y))
+        if clearance <= radius_m:
+            raise EpisodeError(
+                f"{what} ({x:.2f}, {y:.2f}) is inside or touching an obstacle or the map's "
+                f"edge in world {world.name!r}: clearance {clearance:.2f} m, the vehicle "
+                f"needs > {radius_m:.2f} m")
 
 
 class Simulator:
@@ -66,12 +75,15 @@ class Simulator:
                  conditions: Sequence[EndCondition] | None = None) -> None:
         self.world, self.planner, self.config = world, planner, config
         self.recorders = list(recorders)
+        self.monitor = SensorMonitor(config) if config.faults.failsafe else None
         self.conditions = (list(conditions) if conditions is not None
                            else standard_conditions(world, config))
+        if self.monitor is not None and conditions is None:
+            self.conditions.append(Failsafe(self.monitor))
         dt = config.sim.physics_dt_s
         self.sonar_every = whole_ticks(config.sonar.period_s, dt, "sonar.period_s")
         self.plan_every = whole_ticks(config.sim.planner_period_s, dt, "sim.planner_period_s")
-        self.sonars = SonarArray(config.sonar)
+        self.sonars = sonar_array(config)
         self.outcome: str | None = None
         self._started = False
 
@@ -90,6 +102,10 @@ class Simulator:
         self.start = start
         self.grid = CertaintyGrid.for_world(self.world, self.config)
         self.planner.reset(rng.spawn(1)[0])
+        if isinstance(self.sonars, FaultySonarArray):   # faults draw from their own stream
+            self.sonars.reset(rng.spawn(1)[0])
+        if self.monitor is not None:
+            self.monitor.reset()
         self.state = VehicleState(start.x, start.y, start.yaw, 0.0, vehicle.altitude_m)
         self.measured_altitude = vehicle.altitude_m
         self.command = Command(heading=start.yaw, speed=0.0)
@@ -143,11 +159,21 @@ class Simulator:
         return self.outcome
 
     def _sense(self, t: float) -> None:
-        for reading in self.sonars.read(self.world, self.state.pose, t, self.rng):
-            self.grid.update(reading)
+        readings = self.sonars.read(self.world, self.state.pose, t, self.rng)
+        used = {id(r) for r in (readings if self.monitor is None else
+                                self.monitor.filter(readings, self.state.pose, self.grid, t))}
+        if self.monitor is not None:
+            self.sonars.alternate = self.monitor.alternate
+        for reading in readings:
+            if id(reading) in used:
+                self.grid.update(reading)
             for recorder in self.recorders:
                 recorder.on_reading(reading)
-        self.measured_altitude = self.sonars.read_altitude(self.state.altitude, self.rng)
+        measured = self.sonars.read_altitude(self.state.altitude, self.rng)
+        usable = (math.isfinite(measured) if self.monitor is None
+                  else self.monitor.altitude_ok(measured, t))
+        if usable:   # a silent downward sonar leaves the altitude loop its last value
+            self.measured_altitude = measured
 
     def _decide(self, t: float) -> None:
         sim = self.config.sim
@@ -159,7 +185,9 @@ class Simulator:
         self.decision_times.append(elapsed)
         self.searches += bool(decision.searched)
         self.trapped_count += bool(decision.trapped)
-        self.command = decision.command
+        self.command = (decision.command if self.monitor is None else
+                        self.monitor.limit(decision.command, self.state, t,
+                                           sim.planner_period_s))
         record = DecisionRecord(t, self.state.pose, decision, elapsed)
         for recorder in self.recorders:
             recorder.on_decision(record)
@@ -201,6 +229,12 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
     simulator.reset(rng, start, goal)
     recorder = None
     if record:
+        expected = trace_bytes(config, simulator.grid.counts.size)
+        if expected > MAX_TRACE_BYTES:
+            raise EpisodeError(
+                f"recording this flight could keep {expected / 2**20:,.0f} MiB in memory, at "
+                f"most {MAX_TRACE_BYTES / 2**20:,.0f} MiB are accepted: shorten "
+                "sim.time_limit_s or lengthen sim.snapshot_interval_s")
         dt = config.sim.physics_dt_s
         recorder = TraceRecorder(world, simulator.start, simulator.goal,
                                  config.vehicle.altitude_m,
