@@ -26,7 +26,9 @@ from sonarnav.types import Command, Reading, VehicleState
 
 
 def faulty(*overrides: str, time_limit_s: float = 15) -> Config:
-    return Config().with_overrides([*overrides, f"sim.time_limit_s={time_limit_s}"])
+    """The monitor on (it is off by default), then ``overrides``."""
+    return Config().with_overrides(["faults.failsafe=true", *overrides,
+                                    f"sim.time_limit_s={time_limit_s}"])
 
 
 def fly(config: Config, world: str = "perpendicular-wall", seed: int = 0) -> Simulator:

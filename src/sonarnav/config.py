@@ -391,9 +391,11 @@ class FaultConfig:
     crosstalk_p: float = param(0.0, "", "probability that a horizontal sonar reports the "
                                "other one's echo (cross-talk)", 0, 1)
     downward_failed: bool = param(False, "", "the downward (altitude) sonar returns nothing")
-    failsafe: bool = param(True, "", "run the sensor monitor: quarantine a stuck or "
+    failsafe: bool = param(False, "", "run the sensor monitor: quarantine a stuck or "
                            "cross-talking sonar, slow down, hover through dropouts, land "
-                           "in place (outcome failsafe) without altitude")
+                           "in place (outcome failsafe) without altitude (off by default: "
+                           "on healthy sensors its cross-talk watch can fire and alter a "
+                           "flight)")
 
     def __post_init__(self) -> None:
         check_ranges("faults", self)
