@@ -100,7 +100,7 @@ def test_non_utf8_files_are_named(tmp_path, capsys):
 @pytest.mark.parametrize(("name", "image"), [
     ("big.png", png_header(9000, 9000)),
     ("big.pgm", b"P5\n100000 100000\n255\n\0\0\0\0"),
-    ("wide.pgm", b"P5\n8000001 1\n255\n\0"),
+    ("wide.pgm", f"P5\n{MAX_GRID_CELLS + 1} 1\n255\n".encode() + b"\0"),
 ])
 def test_image_size_is_checked_from_the_header(name, image, tmp_path):
     path = ros_map(tmp_path, name, image)
@@ -116,8 +116,9 @@ def test_a_truncated_image_is_refused_with_its_name(tmp_path):
 
 
 def test_grid_geometry_refuses_too_many_cells():
+    GridGeometry(0, 0, 0.05, 4000, 4000)          # a 200 m square at 0.05 m is fine
     with pytest.raises(ValueError, match="too large"):
-        GridGeometry(0, 0, 0.05, 4000, 4000)
+        GridGeometry(0, 0, 0.05, 5001, 5000)
     with pytest.raises(ValueError, match="finite"):
         GridGeometry.covering(0, 0, float("inf"), 1, 0.1)
 

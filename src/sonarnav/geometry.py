@@ -124,7 +124,7 @@ class Pose:
 
 
 MAX_COORDINATE_M = 1e5       # |x|, |y| of any map coordinate (m)
-MAX_GRID_CELLS = 8_000_000   # cells of one grid: ≈ 140 m square at 0.05 m (truth or map)
+MAX_GRID_CELLS = 25_000_000  # cells of one grid: a 250 m square at 0.05 m (truth or map)
 
 
 @dataclass(frozen=True)
