@@ -1,6 +1,6 @@
 """Typed, validated parameter sets with units in their names, and presets.
 
-(Over 500 lines: the six parameter groups, each a short dataclass whose fields carry
+(Over 600 lines: the seven parameter groups, each a short dataclass whose fields carry
 their unit, range and meaning, belong together with the range checks they share.)
 
 Every group is a frozen dataclass; derived values (turn radius, r_obs, …) are properties,

@@ -1,5 +1,7 @@
 """Monte Carlo experiments: planners × tasks × runs, seeded, on any executor.
 
+(Over 400 lines: building, running and resuming an experiment share its seeds, specs and executors.)
+
 An ``Experiment`` is a list of tasks, the planners that fly each of them, a number of
 runs per task (fresh sensor noise each run), a seed and one parameter set. It is a
 **paired** design: every planner flies the same tasks with the same noise seed.

@@ -1,5 +1,8 @@
 """SQLite results store: one row per episode, committed as each episode finishes.
 
+(Over 400 lines: the schema, its checks and every fault the store survives belong to
+one file format.)
+
 Tables (``SCHEMA_VERSION`` 1):
 
 * ``schema_version(version)``: one row; a file of another version is refused, unchanged.

@@ -1,5 +1,8 @@
 """The certainty grid of chapter 3: voting and de-voting on a Cartesian grid.
 
+(Over 400 lines: the grid keeps the NumPy reference of its compiled vote beside it, and
+its export and quality score.)
+
 Every cell holds an integer certainty ``c`` in ``[0, c_max]`` (default 20); a cell is
 occupied when ``c >= threshold`` (10). All cells start at ``initial`` (9), just below the
 threshold, so unexplored space is "probably free, quick to confirm" (§3.2).

@@ -1,5 +1,7 @@
 """Polar-histogram machinery shared by VFH, VFH+ and VFH* (thesis §4.1–4.2, eq. 4.4–4.18).
 
+(Over 400 lines: one function per equation of §4.1–4.2, the references of the compiled polar view.)
+
 Algorithm at a glance
 ---------------------
 0. ``ActiveWindow``: tables computed once per parameter set for the ``w_s × w_s`` cells

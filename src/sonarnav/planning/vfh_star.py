@@ -1,5 +1,7 @@
 """VFH* (thesis §4.2, eq. 4.19–4.24): VFH+ candidates with an A* look-ahead.
 
+(Over 400 lines: the search keeps the Python reference of its compiled children beside it.)
+
 Algorithm at a glance
 ---------------------
 1. Root: the VFH+ view at the vehicle (``vfh_plus.polar_view``); no candidate → trapped.
