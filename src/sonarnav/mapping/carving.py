@@ -57,6 +57,7 @@ import math
 import numpy as np
 
 from sonarnav.jit import kernel
+from sonarnav.mapping.kernels import beam_block, beam_rho
 
 SEEN_MAX = 255  # free_seen and arc_seen are uint8
 
@@ -75,47 +76,22 @@ def carve_reading(counts, explored, echoed, free_seen, arc_seen, grid, x: float,
     de-votes (a reading's free sweep never touches its own arc, so the order of the cells
     does not matter).
     """
-    ox, oy, res = grid[0], grid[1], grid[2]
-    width, height = int(grid[3]), int(grid[4])
-    x_lo = x + min(0.0, limit * c) - half_w * abs(s)
-    x_hi = x + max(0.0, limit * c) + half_w * abs(s)
-    y_lo = y + min(0.0, limit * s) - half_w * abs(c)
-    y_hi = y + max(0.0, limit * s) + half_w * abs(c)
-    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
-    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
-    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
-    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
+    ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
     hit = not math.isnan(r)
-    arc_from = r - 0.5 * res
+    arc_from = r - 0.5 * grid[2]
     any_open = False
     if hit:
         for iy in range(iy0, iy1 + 1):
-            dy = oy + (iy + 0.5) * res - y
             for ix in range(ix0, ix1 + 1):
-                dx = ox + (ix + 0.5) * res - x
-                forward = dx * c + dy * s
-                if not forward > 0:
-                    continue
-                lateral = dy * c - dx * s
-                if not abs(lateral) <= min(forward * tan_a, half_w):
-                    continue
-                rho = math.hypot(dx, dy)
-                if rho <= limit and rho >= arc_from:
+                rho = beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, limit)
+                if rho >= 0 and rho >= arc_from:       # a beam cell on the arc
                     f = int(free_seen[iy, ix])
                     if not (f >= carve_free and carve_ratio * f >= int(arc_seen[iy, ix])):
                         any_open = True
     for iy in range(iy0, iy1 + 1):
-        dy = oy + (iy + 0.5) * res - y
         for ix in range(ix0, ix1 + 1):
-            dx = ox + (ix + 0.5) * res - x
-            forward = dx * c + dy * s
-            if not forward > 0:
-                continue
-            lateral = dy * c - dx * s
-            if not abs(lateral) <= min(forward * tan_a, half_w):
-                continue
-            rho = math.hypot(dx, dy)
-            if not rho <= limit:
+            rho = beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, limit)
+            if rho < 0:
                 continue
             explored[iy, ix] = True
             if hit and rho >= arc_from:

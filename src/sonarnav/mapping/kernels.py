@@ -9,6 +9,43 @@ from sonarnav.jit import kernel
 
 
 @kernel
+def beam_block(grid, x: float, y: float, c: float, s: float, half_w: float,
+               limit: float) -> tuple[int, int, int, int]:
+    """The cells ``ix0 … ix1``, ``iy0 … iy1`` (inclusive, clipped to the grid) of the
+    bounding box of a beam from ``(x, y)`` (m) along ``(c, s)``, ``half_w`` (m) at full
+    width, cut at ``limit`` (m): ``CertaintyGrid._beam_block``'s box, same arithmetic."""
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    x_lo = x + min(0.0, limit * c) - half_w * abs(s)
+    x_hi = x + max(0.0, limit * c) + half_w * abs(s)
+    y_lo = y + min(0.0, limit * s) - half_w * abs(c)
+    y_hi = y + max(0.0, limit * s) + half_w * abs(c)
+    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
+    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
+    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
+    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
+    return ix0, ix1, iy0, iy1
+
+
+@kernel
+def beam_rho(grid, ix: int, iy: int, x: float, y: float, c: float, s: float, tan_a: float,
+             half_w: float, limit: float) -> float:
+    """Distance (m) from the sensor at ``(x, y)`` to the centre of cell ``(ix, iy)`` when
+    the centre lies in the beam (``Beam.contains``: forward > 0, |lateral| <= the beam's
+    half width there, rho <= ``limit``), else −1; the arithmetic of ``Beam.contains``."""
+    dx = grid[0] + (ix + 0.5) * grid[2] - x
+    dy = grid[1] + (iy + 0.5) * grid[2] - y
+    forward = dx * c + dy * s
+    if not forward > 0:
+        return -1.0
+    lateral = dy * c - dx * s
+    if not abs(lateral) <= min(forward * tan_a, half_w):
+        return -1.0
+    rho = math.hypot(dx, dy)
+    return rho if rho <= limit else -1.0
+
+
+@kernel
 def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s: float,
                  tan_a: float, half_w: float, limit: float, r: float, vote_up: int,
                  vote_down: int, c_max: int) -> None:
@@ -22,30 +59,13 @@ def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s
     clamped to ``[0, c_max]``. The cells, their centres and the beam test are those of
     ``CertaintyGrid._beam_block`` and ``Beam.contains``, in the same arithmetic.
     """
-    ox, oy, res = grid[0], grid[1], grid[2]
-    width, height = int(grid[3]), int(grid[4])
-    x_lo = x + min(0.0, limit * c) - half_w * abs(s)
-    x_hi = x + max(0.0, limit * c) + half_w * abs(s)
-    y_lo = y + min(0.0, limit * s) - half_w * abs(c)
-    y_hi = y + max(0.0, limit * s) + half_w * abs(c)
-    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
-    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
-    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
-    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
+    ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
     hit = not math.isnan(r)
-    arc_from = r - 0.5 * res
+    arc_from = r - 0.5 * grid[2]
     for iy in range(iy0, iy1 + 1):
-        dy = oy + (iy + 0.5) * res - y
         for ix in range(ix0, ix1 + 1):
-            dx = ox + (ix + 0.5) * res - x
-            forward = dx * c + dy * s
-            if not forward > 0:
-                continue
-            lateral = dy * c - dx * s
-            if not abs(lateral) <= min(forward * tan_a, half_w):
-                continue
-            rho = math.hypot(dx, dy)
-            if not rho <= limit:
+            rho = beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, limit)
+            if rho < 0:
                 continue
             explored[iy, ix] = True
             if hit and rho >= arc_from:
