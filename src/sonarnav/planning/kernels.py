@@ -13,6 +13,18 @@ MASK_EPS = 1e-9   # tolerance (rad) of the turn limits in the masked histogram (
 
 
 @kernel
+def vehicle_cell(grid, x: float, y: float) -> tuple[int, int, float, float]:
+    """The grid cell ``(ix, iy)`` holding ``(x, y)`` (m) and the offset (m) of its centre
+    from the point: ``world_to_cell``, then ``cell_to_world`` minus the point, as the
+    references (``cell_offsets``) measure window cells from the true position. ``grid`` =
+    (origin_x, origin_y, resolution, width, height)."""
+    ox, oy, res = grid[0], grid[1], grid[2]
+    ix = math.floor((x - ox) / res)
+    iy = math.floor((y - oy) / res)
+    return ix, iy, (ox + (ix + 0.5) * res) - x, (oy + (iy + 0.5) * res) - y
+
+
+@kernel
 def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: int,
                       factor, run_first, run_count, table_dx, table_dy, r_t: float,
                       reach: float, tau_low: float, tau_high: float, previous):
@@ -33,12 +45,8 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
     size = factor.shape[0]
     n_sectors = previous.size
     half = size // 2
-    ox, oy, res = grid[0], grid[1], grid[2]
     width, height = int(grid[3]), int(grid[4])
-    ix = math.floor((x - ox) / res)
-    iy = math.floor((y - oy) / res)
-    shift_x = (ox + (ix + 0.5) * res) - x
-    shift_y = (oy + (iy + 0.5) * res) - y
+    ix, iy, shift_x, shift_y = vehicle_cell(grid, x, y)
     sin_h, cos_h = math.sin(yaw), math.cos(yaw)
     rx, ry = r_t * sin_h, -r_t * cos_h         # right turning centre (4.14)
     lx, ly = -r_t * sin_h, r_t * cos_h         # left turning centre
@@ -168,12 +176,8 @@ def window_free_distance(counts, explored, echoed, grid, x: float, y: float, siz
     offsets and arithmetic are those of ``cell_offsets`` and ``free_distance``.
     """
     half = size // 2
-    ox, oy, res = grid[0], grid[1], grid[2]
     width, height = int(grid[3]), int(grid[4])
-    ix = math.floor((x - ox) / res)
-    iy = math.floor((y - oy) / res)
-    shift_x = (ox + (ix + 0.5) * res) - x
-    shift_y = (oy + (iy + 0.5) * res) - y
+    ix, iy, shift_x, shift_y = vehicle_cell(grid, x, y)
     ux, uy = math.cos(heading), math.sin(heading)
     best = math.inf
     for j in range(size):

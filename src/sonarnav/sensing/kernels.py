@@ -12,33 +12,35 @@ from sonarnav.world.kernels import bucket_range
 
 
 @kernel
+def slab(o: float, u: float, lo: float, hi: float, t0: float,
+         t1: float) -> tuple[float, float]:
+    """One axis of Liang–Barsky: ``[t0, t1]`` narrowed to the parameters where
+    ``o + t·u`` lies in ``[lo, hi]``; an empty interval (t0 > t1) when a segment parallel
+    to the axis lies outside it."""
+    if u != 0.0:
+        ta = (lo - o) / u
+        tb = (hi - o) / u
+        if ta > tb:
+            ta, tb = tb, ta
+        if ta > t0:
+            t0 = ta
+        if tb < t1:
+            t1 = tb
+    elif o < lo or o > hi:
+        return 1.0, 0.0
+    return t0, t1
+
+
+@kernel
 def ray_entry(ox: float, oy: float, ux: float, uy: float, length: float, x0: float,
               x1: float, y0: float, y1: float) -> float:
     """Parameter (m) where the segment ``o + t·u``, 0 <= t <= length, enters the box
-    ``[x0, x1] × [y0, y1]``; ``math.inf`` if it misses it (Liang–Barsky)."""
-    t0, t1 = 0.0, length
-    if ux != 0.0:
-        ta = (x0 - ox) / ux
-        tb = (x1 - ox) / ux
-        if ta > tb:
-            ta, tb = tb, ta
-        if ta > t0:
-            t0 = ta
-        if tb < t1:
-            t1 = tb
-    elif ox < x0 or ox > x1:
+    ``[x0, x1] × [y0, y1]``; ``math.inf`` if it misses it (Liang–Barsky, axis by axis as
+    ``sonar._ray_entry``)."""
+    t0, t1 = slab(ox, ux, x0, x1, 0.0, length)
+    if t0 > t1:
         return math.inf
-    if uy != 0.0:
-        ta = (y0 - oy) / uy
-        tb = (y1 - oy) / uy
-        if ta > tb:
-            ta, tb = tb, ta
-        if ta > t0:
-            t0 = ta
-        if tb < t1:
-            t1 = tb
-    elif oy < y0 or oy > y1:
-        return math.inf
+    t0, t1 = slab(oy, uy, y0, y1, t0, t1)
     return t0 if t0 <= t1 else math.inf
 
 
