@@ -252,6 +252,34 @@ class SearchResult:
 Child = tuple[Pose, float, float, float, float]   # pose, speed, k_e, edge cost, h
 
 
+@dataclass(frozen=True, eq=False)
+class Expansion:
+    """What every expansion of one search shares: k_{d,n−1} (``previous``, sector), the
+    ``goal`` (m), the step d_s (m) and the ``config``, and the same as arrays for
+    ``search_children`` — (μ1, μ2, μ3, μ1', μ2', μ3') of eq. 4.20 and 4.22, λ^i for
+    i = 0 … n_g + 1 each as ``discount**i`` (as 4.22 and 4.24 compute it), and (d_s,
+    v_max, ω_max, a_max, R, slow_off_nose, K) with R as ``project_step`` computes it —
+    built once per search."""
+
+    previous: float
+    goal: tuple[float, float]
+    d_s: float
+    config: Config
+    weights: np.ndarray
+    discounts: np.ndarray
+    motion: np.ndarray
+
+    @classmethod
+    def of(cls, previous: float, goal, d_s: float, config: Config) -> Expansion:
+        p, v = config.planner, config.vehicle
+        r = max(v.max_speed_mps / v.max_yaw_rate, v.max_speed_mps**2 / v.max_accel_mps2)
+        return cls(previous, (float(goal[0]), float(goal[1])), d_s, config,
+                   np.array([p.mu1, p.mu2, p.mu3, p.mu1_proj, p.mu2_proj, p.mu3_proj]),
+                   np.array([p.discount**i for i in range(p.n_g + 2)]),
+                   np.array([d_s, v.max_speed_mps, v.max_yaw_rate, v.max_accel_mps2, r,
+                             float(p.slow_off_nose), p.n_sectors]))
+
+
 def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult:
     """Steps 3–4: A* to depth n_g from the root view (candidates already known).
 
@@ -269,6 +297,7 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
                  -1, None, None, context.speed, None, False)]
     heap = [(tree[0].h, 0)]
     expansions = 0
+    shared = Expansion.of(previous, goal, d_s, config)
     while heap:
         _, index = heapq.heappop(heap)
         node = tree[index]
@@ -281,7 +310,7 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
         node.expanded = True
         view = root if index == 0 else _node_view(context, node, config)
         depth = node.depth + 1
-        children = _children(node, view, previous, goal, d_s, config)
+        children = _children(node, view, shared)
         for c, (child_pose, child_speed, ke, cost, h) in zip(view.candidates, children,
                                                               strict=True):
             is_goal = depth >= p.n_g or child_pose.distance_to(goal) <= goal_radius
@@ -295,12 +324,12 @@ def lookahead(context: Context, root: PolarView, config: Config) -> SearchResult
     return SearchResult(_first_step(tree, index), tree, _branch(tree, index), True)
 
 
-def _children_reference(node: Node, view: PolarView, previous: float, goal, d_s: float,
-                        config: Config) -> list[Child]:
+def _children_reference(node: Node, view: PolarView, shared: Expansion) -> list[Child]:
     """For each candidate of the node's view: the projected step (3b), its effective
     direction k_e (4.23, sector), its edge cost (4.20 from the root, 4.22 below it) and
     the heuristic at the child (4.24, used unless the child is a goal node)."""
-    p, v = config.planner, config.vehicle
+    p, v = shared.config.planner, shared.config.vehicle
+    previous, goal, d_s = shared.previous, shared.goal, shared.d_s
     k, kt = p.n_sectors, view.target_sector
     out = []
     for c in view.candidates:
@@ -320,36 +349,17 @@ def _children_reference(node: Node, view: PolarView, previous: float, goal, d_s:
     return out
 
 
-def _children(node: Node, view: PolarView, previous: float, goal, d_s: float,
-              config: Config) -> list[Child]:
+def _children(node: Node, view: PolarView, shared: Expansion) -> list[Child]:
     """:func:`_children_reference` by the compiled ``planning.kernels.search_children``."""
     if not view.candidates:
         return []
-    p, v = config.planner, config.vehicle
     node_sector = math.nan if node.sector is None else node.sector
     rows = search_children(node.pose.x, node.pose.y, node.pose.yaw, node.speed,
                            node_sector, node.depth, np.array(view.candidates),
-                           view.target_sector, previous, float(goal[0]), float(goal[1]),
-                           _weights(p), _discounts(p), _motion(p, v, d_s)).tolist()
+                           view.target_sector, shared.previous, shared.goal[0],
+                           shared.goal[1], shared.weights, shared.discounts,
+                           shared.motion).tolist()
     return [(Pose(x, y, yaw), speed, ke, cost, h) for x, y, yaw, speed, ke, cost, h in rows]
-
-
-def _weights(p: PlannerConfig) -> np.ndarray:
-    """(μ1, μ2, μ3, μ1', μ2', μ3') of eq. 4.20 and 4.22."""
-    return np.array([p.mu1, p.mu2, p.mu3, p.mu1_proj, p.mu2_proj, p.mu3_proj])
-
-
-def _discounts(p: PlannerConfig) -> np.ndarray:
-    """λ^i for i = 0 … n_g + 1, each as ``p.discount**i`` (as eq. 4.22 and 4.24 do)."""
-    return np.array([p.discount**i for i in range(p.n_g + 2)])
-
-
-def _motion(p: PlannerConfig, v, d_s: float) -> np.ndarray:
-    """(d_s, v_max, ω_max, a_max, R, slow_off_nose, K) for ``search_children``; R as
-    ``project_step`` computes it."""
-    r = max(v.max_speed_mps / v.max_yaw_rate, v.max_speed_mps**2 / v.max_accel_mps2)
-    return np.array([d_s, v.max_speed_mps, v.max_yaw_rate, v.max_accel_mps2, r,
-                     float(p.slow_off_nose), p.n_sectors])
 
 
 def _node_view(context: Context, node: Node, config: Config) -> PolarView:
