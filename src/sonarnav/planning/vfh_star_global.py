@@ -90,13 +90,13 @@ class GlobalVFHStarPlanner:
         """Replan if due, pick the sub-goal, and let VFH* steer for it."""
         grid, pose = observation.grid, observation.pose
         self._visit(grid, pose.x, pose.y)
-        reason = self._replan_reason(observation)
+        reason, subgoal = self._replan_reason(observation)
         if reason:
             self.route = plan_route(grid, pose.xy, observation.goal, self.config.route,
                                     self.config.vehicle.radius_m, observation.t_s,
                                     previous=self.route, visits=self.visits)
-        assert self.route is not None
-        subgoal = self._subgoal(observation)
+            subgoal = self._subgoal(observation)
+        assert self.route is not None and subgoal is not None
         narrow = self._narrow_ahead(grid)
         decision = self.local.decide(dataclasses.replace(observation, goal=subgoal))
         self._trapped = decision.trapped and not narrow
@@ -196,27 +196,30 @@ class GlobalVFHStarPlanner:
                     stopping_speed(distance, v.max_accel_mps2, observation.period_s))
         return Command(pose.bearing_to(goal), speed)
 
-    def _replan_reason(self, observation: Observation) -> str:
+    def _replan_reason(self, observation: Observation
+                       ) -> tuple[str, tuple[float, float] | None]:
+        """Why the route is replanned now ("" if it is kept), and the kept route's
+        sub-goal when it was looked at (None otherwise)."""
         route = self.route
         if route is None:
-            return "first"
+            return "first", None
         if self._trapped:
-            return "trapped"
+            return "trapped", None
         if 0 <= self._look_until <= observation.t_s:
             self._look_until = -1.0
-            return "looked"
+            return "looked", None
         if observation.t_s - route.t_s >= self.config.route.replan_s - 1e-9:
-            return "period"
-        if not self._subgoal_seen(observation):
-            return "sub-goal lost"
-        return ""
+            return "period", None
+        subgoal = self._subgoal(observation)
+        if not self._subgoal_seen(observation, subgoal):
+            return "sub-goal lost", subgoal
+        return "", subgoal
 
-    def _subgoal_seen(self, observation: Observation) -> bool:
-        """True while the current sub-goal is still in sight: across neither the cells the
-        last plan blocked nor cells occupied since."""
+    def _subgoal_seen(self, observation: Observation, subgoal: tuple[float, float]) -> bool:
+        """True while the ``subgoal`` is still in sight: across neither the cells the last
+        plan blocked nor cells occupied since."""
         assert self.route is not None
         grid, pose = observation.grid, observation.pose
-        subgoal = self._subgoal(observation)
         blocked = ~np.isfinite(self.route.cost) | grid.occupied
         g = grid.geometry
         return bool(line_open(blocked, pose.x, pose.y, subgoal[0], subgoal[1], g.origin_x,
