@@ -94,6 +94,39 @@ def test_no_return_devotes_to_max_range():
     assert np.all(kept.counts == 9)
 
 
+@pytest.mark.parametrize("update", ["update", "update_reference"])
+def test_a_miss_with_miss_shadow_stops_behind_occupied_cells(update):
+    """A wall across the beam at i = 10 (|j| <= 3, count 15) with a hole at j = 0, every
+    cell voted by some return before (``echoed``). A miss de-votes the cells in front of
+    the wall and the wall itself (each the first occupied cell on its own line of sight)
+    by one, and the line through the hole (j = 0) out to max range. Just behind the wall
+    (i = 11 … 15) every line of sight to |j| >= 1 crosses a wall cell — at column 10 it
+    is at least 0.95·0.1/(0.1·15) > 0.05 m, half a cell, off the hole's row — so those
+    cells keep their count. Cells no return has voted keep theirs too."""
+    geometry = GridGeometry(0.0, 0.0, 0.1, 70, 11)
+    grid = CertaintyGrid(geometry, GridConfig(miss_shadow=True))
+    wall = [(5 + j, 10) for j in range(-3, 4) if j != 0]
+    for c in wall:
+        grid.counts[c] = 15
+    never = (5, 30)                        # on the line through the hole, never echoed
+    grid.echoed[:] = True
+    grid.echoed[never] = False
+    getattr(grid, update)(reading(math.nan))
+    assert {grid.counts[c] for c in FRONT} == {8}
+    assert {grid.counts[c] for c in wall} == {14}
+    through = grid.counts[5, 10:61]
+    assert through[30 - 10] == 9 and np.all(np.delete(through, 30 - 10) == 8)
+    assert grid.counts[5, 61] == 9                      # beyond max range
+    behind = [(5 + j, i) for i in range(11, 16) for j in (-3, -2, -1, 1, 2, 3)]
+    assert all(grid.explored[c] for c in behind)
+    assert {grid.counts[c] for c in behind} == {9}
+    plain = CertaintyGrid(geometry)
+    for c in wall:
+        plain.counts[c] = 15
+    plain.update(reading(math.nan))
+    assert {plain.counts[c] for c in behind} == {8}      # without it: through the wall
+
+
 def test_update_rejects_bad_range():
     grid = CertaintyGrid(SMALL)
     for bad in (math.inf, -0.5):

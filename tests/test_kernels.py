@@ -140,13 +140,17 @@ def test_nearest_echo_kernel_on_bare_points():
                                                                              beam)
 
 
-def test_certainty_vote_kernel_equals_the_reference():
+@pytest.mark.parametrize("overrides, n", [((), 3000),
+                                          (("grid.miss_shadow=true",), 600),
+                                          (("grid.miss_shadow=true", "grid.model=carving"), 300)])
+def test_certainty_vote_kernel_equals_the_reference(overrides, n):
     world = load_world("course-c")
-    fast = CertaintyGrid.for_world(world, CONFIG)
-    slow = CertaintyGrid.for_world(world, CONFIG)
+    config = CONFIG.with_overrides(overrides)
+    fast = CertaintyGrid.for_world(world, config)
+    slow = CertaintyGrid.for_world(world, config)
     rng = np.random.default_rng(6)
     x0, y0, x1, y1 = world.bounds
-    for _ in range(3000):
+    for _ in range(n):
         r = math.nan if rng.random() < 0.2 else float(rng.uniform(0.0, 6.5))
         reading = Reading(0.0, "pan", float(rng.uniform(x0 - 1, x1 + 1)),
                           float(rng.uniform(y0 - 1, y1 + 1)), float(rng.uniform(-4, 4)), r, r)

@@ -198,7 +198,7 @@ class GridConfig:
     """Certainty grid of chapter 3 (voting and de-voting)."""
 
     cell_m: float = param(0.15, "m", "cell side (thesis silent): a quarter of the 2 ft beam "
-                          "width", 0.02, 2)
+                          "width (vfh-star-global: route.map_cell_m)", 0.02, 2)
     vote_up: int = param(1, "votes", "votes added to each cell on the return arc", 0, 127)
     vote_down: int = param(1, "votes", "votes removed from each cell in front of the arc",
                            0, 127)
@@ -211,6 +211,10 @@ class GridConfig:
     # marks the cells it covers as explored either way
     devote_on_miss: bool = param(True, "", "with no return, de-vote the beam out to max "
                                  "range (an addition)")
+    # not in the thesis; off by default and in thesis-literal (vfh-star-global: on)
+    miss_shadow: bool = param(False, "", "with devote_on_miss: a missed echo de-votes only "
+                              "cells a return has voted that no occupied cell hides from the "
+                              "sonar (a room behind a wall stays unknown)")
     margin_m: float = param(1.0, "m", "the grid extends this far beyond the world bounds",
                             0, 50)
     model: str = param("voting", "", "inverse sensor model: voting (the thesis's, §3.1–3.2) "
@@ -413,6 +417,14 @@ class RouteConfig:
     vehicle's own certainty grid and the sub-goal handed to the local planner; and its
     narrow-passage mode. Not used by the thesis's planners."""
 
+    # the map the route and its local planner use: finer cells and carving keep 0.9-1.2 m
+    # doors open through the jambs' smear, and a missed echo no longer declares the space
+    # behind a wall free (the route would cut through the wall's first unmapped cell)
+    map_cell_m: float = param(0.075, "m", "vfh-star-global maps on cells of this side "
+                              "(instead of grid.cell_m)", 0.02, 2)
+    map_miss_shadow: bool = param(True, "", "vfh-star-global: grid.miss_shadow for its map")
+    map_model: str = param("carving", "", "vfh-star-global: grid.model for its map (carving "
+                           "keeps doors open that the jambs' arcs would close)")
     replan_s: float = param(1.0, "s", "replan at least this often, and at once when the "
                             "local planner is trapped or the sub-goal is lost", 0.1, 60)
     carrot_m: float = param(3.0, "m", "sub-goal: the farthest seen path point within this",
@@ -444,6 +456,9 @@ class RouteConfig:
 
     def __post_init__(self) -> None:
         check_ranges("route", self)
+        _check(self.map_model in GRID_MODELS,
+               f"route.map_model must be one of {', '.join(GRID_MODELS)}, got "
+               f"{self.map_model!r}")
 
 
 GROUPS: dict[str, type] = {

@@ -38,7 +38,7 @@ from scipy.spatial import cKDTree
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.carving import carve_reading, carve_reference
-from sonarnav.mapping.kernels import vote_reading
+from sonarnav.mapping.kernels import devote_miss_unhidden, vote_reading
 from sonarnav.sensing.sonar import Beam
 from sonarnav.world.mapio import read_ros_map, write_ros_map
 
@@ -79,19 +79,21 @@ class CertaintyGrid:
         self.arc_seen = np.zeros(seen_shape, dtype=np.uint8)
 
     @classmethod
-    def for_world(cls, world, config) -> CertaintyGrid:
-        """A grid of ``config.grid.cell_m`` cells covering ``world.bounds`` plus the margin.
+    def for_world(cls, world, config, grid: GridConfig | None = None) -> CertaintyGrid:
+        """A grid of ``grid.cell_m`` cells covering ``world.bounds`` plus the margin.
 
         ``world`` needs only ``bounds`` = ``(x_min, y_min, x_max, y_max)`` (m); ``config`` is
-        a :class:`~sonarnav.config.Config` (grid and sonar groups are used). The margin
-        (``grid.margin_m``) leaves room for the boundary walls the sonars see (§3.1:
-        overestimating the environment is preferred).
+        a :class:`~sonarnav.config.Config` (its sonar group gives the beam); ``grid`` the
+        grid's parameters, ``config.grid`` by default. The margin (``grid.margin_m``)
+        leaves room for the boundary walls the sonars see (§3.1: overestimating the
+        environment is preferred).
         """
+        grid = grid or config.grid
         x_min, y_min, x_max, y_max = world.bounds
-        m = config.grid.margin_m
+        m = grid.margin_m
         geometry = GridGeometry.covering(x_min - m, y_min - m, x_max + m, y_max + m,
-                                         config.grid.cell_m)
-        return cls(geometry, config.grid, Beam.from_config(config.sonar))
+                                         grid.cell_m)
+        return cls(geometry, grid, Beam.from_config(config.sonar))
 
     @property
     def threshold(self) -> int:
@@ -214,6 +216,13 @@ class CertaintyGrid:
             raise ValueError(f"reading.range_m must be a range >= 0 m or nan (no "
                              f"return), got {reading.range_m!r}")
         heading = reading.heading
+        if math.isnan(r) and cfg.miss_shadow and vote_down:
+            devote_miss_unhidden(self.counts, self.explored, self.echoed, self._grid_params,
+                                 reading.x,
+                                 reading.y, math.cos(heading), math.sin(heading),
+                                 self.beam._shape.tan_a, self.beam.max_half_width_m, limit,
+                                 vote_down, cfg.threshold)
+            return
         if cfg.model == "carving":
             carve_reading(self.counts, self.explored, self.echoed, self.free_seen,
                           self.arc_seen, self._grid_params, reading.x, reading.y,
@@ -242,7 +251,8 @@ class CertaintyGrid:
         r = float(reading.range_m)
         half = 0.5 * self.geometry.resolution
         cfg = self.config
-        if cfg.model == "carving":
+        # a missed echo changes nothing but counts, so carving and voting agree on it
+        if cfg.model == "carving" and not (math.isnan(r) and cfg.miss_shadow):
             self._carve_reference(reading, r, half)
             return
         if math.isnan(r):
@@ -254,6 +264,9 @@ class CertaintyGrid:
             self.explored[rows, cols] |= mask
             if not cfg.devote_on_miss or cfg.vote_down == 0:
                 return
+            if cfg.miss_shadow:
+                mask = mask & self.echoed[rows, cols] & ~self._hidden_reference(reading,
+                                                                                rows, cols)
             delta = mask * np.int16(-cfg.vote_down)
         else:
             if not (math.isfinite(r) and r >= 0):
@@ -271,6 +284,28 @@ class CertaintyGrid:
         sub += delta
         np.maximum(sub, 0, out=sub)
         np.minimum(sub, cfg.c_max, out=sub)
+
+    def _hidden_reference(self, reading, rows: slice, cols: slice) -> np.ndarray:
+        """For each cell of the block: is an occupied cell other than itself on the line of
+        sight from the sensor to its centre (sampled every half cell, the sensor's end
+        included, the centre excluded; ``mapping.kernels.hidden``)? Counts before the
+        reading."""
+        g = self.geometry
+        res, threshold = g.resolution, self.config.threshold
+        out = np.zeros((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+        for iy in range(rows.start, rows.stop):
+            for ix in range(cols.start, cols.stop):
+                dx = g.origin_x + (ix + 0.5) * res - reading.x
+                dy = g.origin_y + (iy + 0.5) * res - reading.y
+                n = max(1, math.ceil(math.hypot(dx, dy) / (0.5 * res)))
+                for k in range(n):
+                    jx = math.floor((reading.x + k / n * dx - g.origin_x) / res)
+                    jy = math.floor((reading.y + k / n * dy - g.origin_y) / res)
+                    if (jx, jy) != (ix, iy) and g.contains_cell(jx, jy) \
+                            and self.counts[jy, jx] >= threshold:
+                        out[iy - rows.start, ix - cols.start] = True
+                        break
+        return out
 
     def _carve_reference(self, reading, r: float, half: float) -> None:
         """:meth:`update_reference` for ``model == "carving"`` (``carving.carve_reference``)."""

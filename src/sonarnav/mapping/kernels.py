@@ -1,9 +1,12 @@
-"""Compiled kernel of the certainty grid (``sonarnav.jit``): one reading's votes and
-de-votes, cell by cell; the reference is ``CertaintyGrid.update_reference``."""
+"""Compiled kernels of the certainty grid (``sonarnav.jit``): one reading's votes and
+de-votes, cell by cell, and a missed echo's de-votes that stop behind occupied cells;
+the reference is ``CertaintyGrid.update_reference``."""
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from sonarnav.jit import kernel
 
@@ -75,3 +78,52 @@ def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s
                 delta = -vote_down
             value = counts[iy, ix] + delta
             counts[iy, ix] = min(max(value, 0), c_max)
+
+
+@kernel
+def hidden(counts, grid, x: float, y: float, ix: int, iy: int, threshold: int) -> bool:
+    """True when an occupied cell (count >= ``threshold``) other than ``(ix, iy)`` lies on
+    the line from the sensor at ``(x, y)`` (m) to the centre of cell ``(ix, iy)``: the
+    cell is hidden behind it. The line is sampled every half cell, the sensor's end
+    included and the cell's centre excluded."""
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    dx = ox + (ix + 0.5) * res - x
+    dy = oy + (iy + 0.5) * res - y
+    n = max(1, math.ceil(math.hypot(dx, dy) / (0.5 * res)))
+    for k in range(n):
+        jx = math.floor((x + k / n * dx - ox) / res)
+        jy = math.floor((y + k / n * dy - oy) / res)
+        if (jx == ix and jy == iy) or jx < 0 or jy < 0 or jx >= width or jy >= height:
+            continue
+        if counts[jy, jx] >= threshold:
+            return True
+    return False
+
+
+@kernel
+def devote_miss_unhidden(counts, explored, echoed, grid, x: float, y: float, c: float,
+                         s: float, tan_a: float, half_w: float, limit: float, vote_down: int,
+                         threshold: int) -> None:
+    """A reading with no return (``grid.miss_shadow``): mark every beam cell out to
+    ``limit`` (m) explored and de-vote by ``vote_down`` those a return has voted before
+    (``echoed``) that no occupied cell hides from the sensor (``hidden``, judged on the
+    counts before this reading). The first occupied cell on a line of sight is de-voted,
+    the cells behind it are not, and cells no return ever voted keep their count: a lost
+    echo clears an arc smeared across a door, but does not declare the room behind a
+    wall free."""
+    ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
+    if ix0 > ix1 or iy0 > iy1:
+        return
+    free = np.zeros((iy1 - iy0 + 1, ix1 - ix0 + 1), dtype=np.bool_)
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, limit) < 0:
+                continue
+            explored[iy, ix] = True
+            free[iy - iy0, ix - ix0] = (echoed[iy, ix]
+                                        and not hidden(counts, grid, x, y, ix, iy, threshold))
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if free[iy - iy0, ix - ix0]:
+                counts[iy, ix] = max(counts[iy, ix] - vote_down, 0)

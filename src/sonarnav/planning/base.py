@@ -22,7 +22,7 @@ from sonarnav.geometry import Pose, angle_diff
 from sonarnav.types import Command, VehicleState
 
 if TYPE_CHECKING:
-    from sonarnav.config import Config
+    from sonarnav.config import Config, GridConfig
     from sonarnav.mapping.certainty import CertaintyGrid
 
 
@@ -72,7 +72,12 @@ class Decision:
 
 
 class Planner(Protocol):
-    """What the simulation needs of a planner (register one with ``@register``)."""
+    """What the simulation needs of a planner (register one with ``@register``).
+
+    A planner may also name the certainty-grid parameters of the map it plans on, as an
+    attribute ``grid_config`` (a ``GridConfig``); the simulator then builds the vehicle's
+    map with them instead of ``config.grid`` (see ``map_config``).
+    """
 
     name: str
 
@@ -82,6 +87,13 @@ class Planner(Protocol):
 
     def decide(self, observation: Observation) -> Decision:
         """Choose the next command."""
+
+
+def map_config(planner: Planner, config: Config) -> GridConfig:
+    """The certainty-grid parameters the vehicle maps with when flown by ``planner``: the
+    planner's own ``grid_config`` if it names one (``vfh-star-global`` maps on finer
+    cells), else ``config.grid`` (the thesis's planners)."""
+    return getattr(planner, "grid_config", None) or config.grid
 
 
 def cruise_speed(heading: float, yaw: float, max_speed: float) -> float:

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sonarnav.config import Config
+from sonarnav.config import Config, GridConfig
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.clearance import window_free_distance
@@ -74,9 +74,18 @@ class GlobalVFHStarPlanner:
     name = "vfh-star-global"
 
     def __init__(self, config: Config) -> None:
-        self.config = config
-        self.local = VFHStarPlanner(config.with_overrides(["planner.brake_travel=true"]))
+        route = config.route
+        self.config = config.with_overrides([f"grid.cell_m={route.map_cell_m!r}",
+                                             f"grid.miss_shadow={route.map_miss_shadow}",
+                                             f"grid.model={route.map_model}"])
+        self.local = VFHStarPlanner(self.config.with_overrides(["planner.brake_travel=true"]))
         self.reset()
+
+    @property
+    def grid_config(self) -> GridConfig:
+        """The map this planner flies on (``planning.base.map_config``): ``config.grid``
+        with ``route.map_cell_m``, ``route.map_miss_shadow`` and ``route.map_model``."""
+        return self.config.grid
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Forget the route, the visits and the local planner's state."""

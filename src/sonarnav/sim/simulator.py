@@ -24,7 +24,7 @@ import numpy as np
 from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning.base import Observation, Planner
+from sonarnav.planning.base import Observation, Planner, map_config
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
@@ -100,7 +100,8 @@ class Simulator:
         check_task(self.world, start, self.goal, vehicle.radius_m)
         self.rng = rng
         self.start = start
-        self.grid = CertaintyGrid.for_world(self.world, self.config)
+        self.grid = CertaintyGrid.for_world(self.world, self.config,
+                                            map_config(self.planner, self.config))
         self.planner.reset(rng.spawn(1)[0])
         if isinstance(self.sonars, FaultySonarArray):   # faults draw from their own stream
             self.sonars.reset(rng.spawn(1)[0])
