@@ -13,6 +13,7 @@ from scipy.sparse.csgraph import dijkstra
 from helpers import open_grid
 from sonarnav.config import Config, RouteConfig
 from sonarnav.planning import check_planner, make_planner
+from sonarnav.planning.base import map_config
 from sonarnav.planning.histogram_planner import HistogramRecord
 from sonarnav.planning.route import (
     carrot,
@@ -25,6 +26,7 @@ from sonarnav.planning.route import (
 )
 from sonarnav.planning.vfh_star_global import RouteRecord
 from sonarnav.sim import run_episode
+from sonarnav.sim.simulator import Simulator
 from sonarnav.world import load_world
 
 DEAD_END = Path(__file__).parent / "data" / "dead_end.yaml"
@@ -170,3 +172,25 @@ def test_vfh_star_global_leaves_a_dead_end_room_the_thesis_vfh_star_cannot():
     assert all(r.subgoal is not None and r.route is not None for r in records)
     # it left through the door in the south wall (y = 4 m) before turning north
     assert min(d.pose.y for d in ours.trace.decisions) < 4.0
+
+
+@pytest.mark.parametrize("name, overrides, cell, model, shadow", [
+    ("vfh-star", (), 0.15, "voting", False),
+    ("vfh-star-global", (), 0.075, "carving", True),
+    ("vfh-star-global", ("route.map_cell_m=0.1", "route.map_model=voting",
+                         "route.map_miss_shadow=false"), 0.1, "voting", False),
+])
+def test_the_vehicle_maps_with_the_grid_its_planner_names(name, overrides, cell, model, shadow):
+    """The simulator builds the map a planner asks for (``grid_config``): the thesis's
+    planners use ``config.grid``, vfh-star-global its ``route.map_*`` grid; the planner's
+    own parameters (its local VFH*'s cell size) agree with the map it is given."""
+    config = Config().with_overrides(overrides)
+    planner = make_planner(name, config)
+    simulator = Simulator(load_world(DEAD_END), planner, config)
+    simulator.reset(np.random.default_rng(0))
+    grid = simulator.grid
+    assert grid.geometry.resolution == cell
+    assert (grid.config.model, grid.config.miss_shadow) == (model, shadow)
+    assert map_config(planner, config) is grid.config
+    if name == "vfh-star-global":
+        assert planner.local.config.grid.cell_m == cell

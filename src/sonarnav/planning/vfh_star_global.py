@@ -1,6 +1,13 @@
 """``vfh-star-global``: VFH* steering for the sub-goal of a global route on the vehicle's
 own map, with a narrow-passage mode (not in the thesis; ``vfh-star`` stays the thesis's).
 
+Its map (``grid_config``, which the simulator builds the vehicle's map with) is the
+thesis's certainty grid on finer cells (``route.map_cell_m``, 0.075 m), with arc carving
+(``route.map_model``) and misses that stop behind occupied cells
+(``route.map_miss_shadow``): on the thesis's 0.15 m voting grid the jambs' arcs close
+0.9-1.2 m doors, and a lost echo declares the room behind a wall free, so that the route
+cuts through the wall's first unmapped cell.
+
 Each decision:
 
 1. **Route** (``planning.route``): replanned every ``route.replan_s``, and at once when
