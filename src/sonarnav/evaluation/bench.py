@@ -36,6 +36,7 @@ from sonarnav.evaluation.bench_corpus import (
 from sonarnav.evaluation.experiment import open_executor, random_experiment, run_experiment
 from sonarnav.evaluation.store import ResultStore
 from sonarnav.planning import make_planner, planner_names
+from sonarnav.planning.base import map_config
 from sonarnav.sensing.sonar import Beam, nearest_echo
 from sonarnav.sim.conditions import Collision, Tick
 from sonarnav.types import VehicleState
@@ -261,8 +262,12 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
     corpus = build_corpus(config, plan.corpus_s, plan.per_world, step)
     decisions = {}
     for name in planner_names():
+        # a planner that maps on a grid of its own is timed on states of its own flights
+        own = map_config(make_planner(name, config), config) != config.grid
+        states = (build_corpus(config, plan.corpus_s, plan.per_world, step, planner=name)
+                  if own else corpus)
         step(f"decide {name}")
-        decisions[name] = percentiles(decision_times(corpus, name, config, plan.passes), 1e3)
+        decisions[name] = percentiles(decision_times(states, name, config, plan.passes), 1e3)
     step("decide vfh-star, A* forced")
     forced = config.with_overrides(["planner.always_search=true"])
     depth = {}

@@ -150,19 +150,21 @@ def fly(world: World, planner: str, config: Config, seed: int, seconds: float,
 
 
 def build_corpus(config: Config, seconds: float, per_world: int,
-                 step: Callable[[str], object] = lambda _n: None) -> Corpus:
-    """VFH* flights of ``seconds`` on the four courses and the posts world; up to
-    ``per_world`` evenly spaced decision states of each are kept."""
+                 step: Callable[[str], object] = lambda _n: None,
+                 planner: str = "vfh-star") -> Corpus:
+    """``planner`` flights (VFH*'s by default) of ``seconds`` on the four courses and the
+    posts world, on the map that planner flies with; up to ``per_world`` evenly spaced
+    decision states of each are kept."""
     worlds = {name: load_world(name) for name in COURSES}
     dense = posts_world()
     worlds[dense.name] = dense
     states: list[DecisionState] = []
     readings: list[tuple[str, Reading]] = []
     for name, world in worlds.items():
-        step(f"corpus {name}")
+        step(f"corpus {name}" + ("" if planner == "vfh-star" else f" ({planner})"))
         assert world.goal is not None
         recorder = _CorpusRecorder(name, world.goal)
-        fly(world, "vfh-star", config, 0, seconds, [recorder])
+        fly(world, planner, config, 0, seconds, [recorder])
         picks = np.unique(np.linspace(0, len(recorder.states) - 1, per_world).astype(int))
         states += [recorder.states[i] for i in picks]
         every = max(1, len(recorder.readings) // (4 * per_world))
