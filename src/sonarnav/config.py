@@ -72,12 +72,14 @@ class Range:
 
 
 def param(default: Any, unit: str, meaning: str, lo: float | None = None,
-          hi: float | None = None, *, open_lo: bool = False, open_hi: bool = False) -> Any:
-    """A config field with its unit, one-line meaning and accepted range (for numbers);
-    ``check_ranges`` enforces the range and ``sonarnav config show`` prints all three."""
+          hi: float | None = None, *, open_lo: bool = False, open_hi: bool = False,
+          choices: tuple[str, ...] | None = None) -> Any:
+    """A config field with its unit, one-line meaning and accepted range (for numbers) or
+    ``choices`` (for words); ``check_ranges`` enforces them and ``sonarnav config show``
+    prints all three."""
     accepted = None if isinstance(default, bool | str) else Range(lo, hi, open_lo, open_hi)
     return field(default=default, metadata={"unit": unit, "meaning": meaning,
-                                            "range": accepted})
+                                            "range": accepted, "choices": choices})
 
 
 def describe(f: dataclasses.Field) -> dict[str, Any]:
@@ -219,7 +221,7 @@ class GridConfig:
                             0, 50)
     model: str = param("voting", "", "inverse sensor model: voting (the thesis's, §3.1–3.2) "
                        "or carving (votes only the part of a return arc not seen free by "
-                       "other beams, mapping/carving.py)")
+                       "other beams, mapping/carving.py)", choices=GRID_MODELS)
     carve_free: int = param(2, "returns", "carving: an arc cell is no longer voted once seen "
                             "free by at least this many returns' beams ...", 1, 255)
     carve_ratio: int = param(8, "", "... and by at least one per carve_ratio returns that "
@@ -234,8 +236,6 @@ class GridConfig:
         _check(self.initial < self.threshold,
                f"grid.initial must be below grid.threshold={self.threshold} (unknown cells "
                f"start just below it, thesis §3.2), got {self.initial!r}")
-        _check(self.model in GRID_MODELS,
-               f"grid.model must be one of {', '.join(GRID_MODELS)}, got {self.model!r}")
         _check(isinstance(self.carve_free, int) and 1 <= self.carve_free <= 255,
                f"grid.carve_free must be a whole number in [1, 255], got "
                f"{self.carve_free!r}")
@@ -379,9 +379,8 @@ class FaultConfig:
     no fault is injected and the monitor changes nothing."""
 
     onset_s: float = param(0.0, "s", "time at which every configured fault begins", 0, 36000)
-    stuck_sonar: str = field(default="none", metadata={
-        "unit": "", "range": None, "choices": STUCK_CHOICES,
-        "meaning": "this sonar reports faults.stuck_range_m whatever it sees"})
+    stuck_sonar: str = param("none", "", "this sonar reports faults.stuck_range_m whatever "
+                             "it sees", choices=STUCK_CHOICES)
     stuck_range_m: float = param(3.0, "m", "the range a stuck sonar keeps reporting",
                                  0, 20, open_lo=True)
     dead_pan: bool = param(False, "", "the pan servo is dead: the panning beam stays at "
@@ -424,7 +423,8 @@ class RouteConfig:
                               "(instead of grid.cell_m)", 0.02, 2)
     map_miss_shadow: bool = param(True, "", "vfh-star-global: grid.miss_shadow for its map")
     map_model: str = param("carving", "", "vfh-star-global: grid.model for its map (carving "
-                           "keeps doors open that the jambs' arcs would close)")
+                           "keeps doors open that the jambs' arcs would close)",
+                           choices=GRID_MODELS)
     replan_s: float = param(1.0, "s", "replan at least this often, and at once when the "
                             "local planner is trapped or the sub-goal is lost", 0.1, 60)
     carrot_m: float = param(3.0, "m", "sub-goal: the farthest seen path point within this",
@@ -456,9 +456,6 @@ class RouteConfig:
 
     def __post_init__(self) -> None:
         check_ranges("route", self)
-        _check(self.map_model in GRID_MODELS,
-               f"route.map_model must be one of {', '.join(GRID_MODELS)}, got "
-               f"{self.map_model!r}")
 
 
 GROUPS: dict[str, type] = {
