@@ -218,8 +218,7 @@ class CertaintyGrid:
         heading = reading.heading
         if math.isnan(r) and cfg.miss_shadow and vote_down:
             devote_miss_unhidden(self.counts, self.explored, self.echoed, self._grid_params,
-                                 reading.x,
-                                 reading.y, math.cos(heading), math.sin(heading),
+                                 reading.x, reading.y, math.cos(heading), math.sin(heading),
                                  self.beam._shape.tan_a, self.beam.max_half_width_m, limit,
                                  vote_down, cfg.threshold)
             return

@@ -123,7 +123,6 @@ class FlightAnimator:
         self._readings: dict[str, Reading] = {}
         self._decision: DecisionRecord | None = None
         self._last: tuple[int, float, VehicleState, CertaintyGrid] | None = None
-        self.grid: CertaintyGrid | None = None
 
     # ------------------------------------------------------------------ recording
 
@@ -135,7 +134,6 @@ class FlightAnimator:
                 grid: CertaintyGrid) -> None:
         self.path_xy.append((state.x, state.y))
         self._last = (tick, t_s, state, grid)
-        self.grid = grid
         if tick % self.every == 0:
             self._keep(t_s, state, grid)
             if len(self.frames) > 2 * self.max_frames:
@@ -237,7 +235,8 @@ class _Scene:
         truth.add_patch(self.disc)
         (self.nose,) = truth.plot([], [], color="black", lw=1.2, zorder=6)
         # the vehicle's map as the simulator built it (a planner may map on cells of its own)
-        grid = animator.grid or CertaintyGrid.for_world(world, config)
+        grid = (animator._last[3] if animator._last is not None
+                else CertaintyGrid.for_world(world, config))
         self.grid_config = grid.config
         (self.image,) = draw_certainty(certainty, grid.counts, grid.geometry, grid.config)
         x0, x1, y0, y1 = world.geometry.extent
