@@ -120,16 +120,17 @@ def cmd_generate(args: argparse.Namespace) -> int:
         shown = [(i.world, i.tasks) for i in items if i.index < SHEET_WORLDS_PER_FAMILY]
         sheet = save_figure(suite_figure(shown, min_detour=MIN_DETOUR), out / "worlds.png")
     tasks = [t for i in items for t in i.tasks]
+    families = {f: sum(i.family == f for i in items) for f in dict.fromkeys(args.family)}
     summary = {
         "out": str(out), "tasks_csv": str(tasks_csv), "sheet": None if sheet is None
         else str(sheet), "worlds": len(items), "tasks": len(tasks),
         "detour_tasks": sum(t.extra["detour"] >= MIN_DETOUR for t in tasks),
         "away_tasks": sum(t.extra["away_m"] > 0 for t in tasks),
-        "families": {f: sum(i.family == f for i in items) for f in dict.fromkeys(args.family)}}
+        "families": families}
     if args.json:
         print(json.dumps(summary))
         return 0
-    counts = ", ".join(f"{n} {f}" for f, n in summary["families"].items())
+    counts = ", ".join(f"{n} {f}" for f, n in families.items())
     print(f"wrote {len(items)} worlds ({counts}) and {len(tasks)} tasks to {out}: "
           f"{summary['detour_tasks']} with shortest path >= "
           f"{MIN_DETOUR} x the straight line, {summary['away_tasks']} that first move away "
