@@ -16,7 +16,8 @@ import numpy as np
 from sonarnav import Config, load_world, make_planner, run_episode
 
 CASES = [(world, planner) for world in ("fig3-1", "close-quarters", "perpendicular-wall")
-         for planner in ("vff", "vfh", "vfh-plus", "vfh-star")]
+         for planner in ("vff", "vfh", "vfh-plus", "vfh-star")] + [
+    ("fig3-1", "bendy-ruler"), ("room", "vfh-star-global")]
 TIME_LIMIT_S = 25.0
 SEED = 0
 PATH = Path(__file__).parent / "data" / "golden_episodes.json"

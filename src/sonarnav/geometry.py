@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -116,11 +118,11 @@ class Pose:
 
     def distance_to(self, point) -> float:
         """Euclidean distance (m) to a point ``(x, y)``."""
-        return math.hypot(point[0] - self.x, point[1] - self.y)
+        return detmath.hypot(point[0] - self.x, point[1] - self.y)
 
     def bearing_to(self, point) -> float:
         """Direction (rad, map frame) from this pose to the point ``(x, y)``."""
-        return math.atan2(point[1] - self.y, point[0] - self.x)
+        return detmath.atan2(point[1] - self.y, point[0] - self.x)
 
 
 MAX_COORDINATE_M = 1e5       # |x|, |y| of any map coordinate (m)

@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sonarnav import detmath
 from sonarnav.config import Config, VehicleConfig
 from sonarnav.evaluation.tasks import sample_tasks
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
@@ -180,7 +181,7 @@ class SonarNavEnv(gym.Env):
         self.beam = Beam.from_config(self.config.sonar)
         sonar, vehicle = self.config.sonar, self.config.vehicle
         size = self.config.planner.window_cells
-        reach = float(math.hypot(*self.world.size_m))
+        reach = float(detmath.hypot(*self.world.size_m))
         pan = math.radians(sonar.pan_limit_deg)
         self.observation_space = spaces.Dict({
             "ranges": spaces.Box(0.0, sonar.max_range_m, (2,), np.float32),
@@ -285,7 +286,7 @@ class SonarNavEnv(gym.Env):
         ranges = [self._latest.readings.get(name) for name in ("forward", "pan")]
         pan = ranges[1]
         dx, dy = self.sim.goal[0] - state.x, self.sim.goal[1] - state.y
-        c, s = math.cos(state.yaw), math.sin(state.yaw)
+        c, s = detmath.cos(state.yaw), detmath.sin(state.yaw)
         window = self.sim.grid.window(state.x, state.y, self.config.planner.window_cells)
         return {
             "ranges": np.array([r.range_m if r is not None and math.isfinite(r.range_m)

@@ -10,7 +10,6 @@ cell size are timed end to end. Targets, from the thesis (§5.3): one VFH* decis
 from __future__ import annotations
 
 import copy
-import math
 import os
 import platform
 import subprocess
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.evaluation.bench_corpus import (
     Corpus,
@@ -158,8 +158,8 @@ def kernel_times(corpus: Corpus, config: Config, passes: int) -> dict[str, dict]
     collision = {n: Collision(w, config.vehicle.radius_m) for n, w in corpus.worlds.items()}
     ticks = []
     for s in corpus.states:
-        after = VehicleState(s.state.x + step_m * math.cos(s.state.yaw),
-                             s.state.y + step_m * math.sin(s.state.yaw), s.state.yaw)
+        after = VehicleState(s.state.x + step_m * detmath.cos(s.state.yaw),
+                             s.state.y + step_m * detmath.sin(s.state.yaw), s.state.yaw)
         ticks.append(partial(collision_tick, corpus.worlds[s.world], collision[s.world],
                              s.state, after, step_m, config.vehicle.radius_m))
     return {"sonar_us": percentiles(_timed(sonar, passes), 1e6),

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -47,7 +48,8 @@ def posts_world(size_m: float = 14.0, spacing_m: float = 1.1, seed: int = 7) -> 
     for gx in np.arange(spacing_m, size_m - spacing_m / 2, spacing_m):
         for gy in np.arange(spacing_m, size_m - spacing_m / 2, spacing_m):
             x, y = gx + rng.uniform(-0.3, 0.3), gy + rng.uniform(-0.3, 0.3)
-            if min(math.hypot(x - 1, y - 1), math.hypot(x - size_m + 1, y - size_m + 1)) < 1.2:
+            if min(detmath.hypot(x - 1, y - 1),
+                   detmath.hypot(x - size_m + 1, y - size_m + 1)) < 1.2:
                 continue
             shapes.append(Shape("circle", {"center": [x, y], "radius": POST_RADIUS_M}))
     return ShapeWorld("bench-posts", "map", "dense 0.15 m posts", (0.0, 0.0, size_m, size_m),

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.evaluation.tasks import (
     CLEARANCE_CAP_M,
@@ -50,10 +51,10 @@ def _away_m(free: FreeSpace, predecessors: np.ndarray, s: int, g: int) -> float:
     ``s`` gets than ``s`` itself is, walking the ``predecessors`` of a Dijkstra from ``s``;
     0 when every step of it gets closer."""
     xg, yg = free.xc[g], free.yc[g]
-    d0 = math.hypot(free.xc[s] - xg, free.yc[s] - yg)
+    d0 = detmath.hypot(free.xc[s] - xg, free.yc[s] - yg)
     worst, i = 0.0, g
     while i != s and i >= 0:
-        worst = max(worst, math.hypot(free.xc[i] - xg, free.yc[i] - yg) - d0)
+        worst = max(worst, detmath.hypot(free.xc[i] - xg, free.yc[i] - yg) - d0)
         i = int(predecessors[i])
     return worst
 
@@ -113,7 +114,7 @@ def indoor_tasks(world: World, n: int, rng: np.random.Generator, config: Config,
             s = int(candidates[rng.integers(candidates.size)])
             dist, pred = (a[0] for a in dijkstra(free.graph, indices=[s],
                                                   return_predecessors=True))
-            straight = np.hypot(free.xc[candidates] - free.xc[s],
+            straight = detmath.hypot_array(free.xc[candidates] - free.xc[s],
                                 free.yc[candidates] - free.yc[s])
             ok = np.isfinite(dist[candidates]) & (straight >= min_separation_m)
             if i < n_detour:
@@ -131,7 +132,8 @@ def indoor_tasks(world: World, n: int, rng: np.random.Generator, config: Config,
         yaw = math.radians(round(float(rng.uniform(-180.0, 180.0)), 1))
         tasks.append(Task(source, Pose(*start, yaw), goal, f"{world.name}#{i}",
                           extra={**(extra or {}),
-                                 "detour": round(path_m / math.dist(start, goal), 3),
+                                 "detour": round(path_m / detmath.hypot(goal[0] - start[0],
+                                                                   goal[1] - start[1]), 3),
                                  "path_m": round(path_m, 3),
                                  "away_m": round(_away_m(free, pred, s, g), 3)},
                           origin=f"task {i} of world {world.name!r}"))

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.evaluation.survey import RouteFollower
 from sonarnav.geometry import Pose
@@ -61,7 +62,7 @@ def door_routes() -> list[tuple[Pose, list[tuple[float, float]]]]:
     routes = []
     for dx in (-2.0, -1.0, 0.0, 1.0, 2.0):
         start = (DOOR_X_M + dx, 2.0)
-        routes.append((Pose(*start, math.atan2(y - start[1], x - start[0])), look))
+        routes.append((Pose(*start, detmath.atan2(y - start[1], x - start[0])), look))
     y = WALL_Y_M - 1.5
     routes.append((Pose(1.0, y, 0.0), [(7.0, y)]))
     routes.append((Pose(7.0, y, math.pi), [(1.0, y)]))
@@ -163,12 +164,12 @@ def post_size(grid: CertaintyGrid, near_m: float = 1.0) -> PostSize:
     g = grid.geometry
     iy, ix = np.nonzero(grid.occupied)
     x, y = g.cell_to_world(ix, iy)
-    near = np.hypot(x - POST_XY_M[0], y - POST_XY_M[1]) <= near_m
+    near = detmath.hypot_array(x - POST_XY_M[0], y - POST_XY_M[1]) <= near_m
     x, y = np.asarray(x)[near], np.asarray(y)[near]
     if len(x) == 0:
         extent = 0.0
     else:
-        d = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+        d = detmath.hypot_array(x[:, None] - x[None, :], y[:, None] - y[None, :])
         extent = float(d.max()) + g.resolution
     px, py = g.world_to_cell(*POST_XY_M)
     found = bool(grid.occupied[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2].any())

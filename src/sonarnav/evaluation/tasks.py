@@ -33,6 +33,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.jit import kernel
@@ -165,7 +166,7 @@ class FreeSpace:
             src = index[ok]
             rows.append(src)
             cols.append(src + dy * w + dx)
-            weights.append(np.full(src.size, math.hypot(dx, dy) * res))
+            weights.append(np.full(src.size, detmath.hypot(dx, dy) * res))
         return csr_matrix((np.concatenate(weights), (np.concatenate(rows),
                                                      np.concatenate(cols))), shape=(h * w,) * 2)
 
@@ -189,14 +190,14 @@ class FreeSpace:
         i0 = self.cell_index(*start)
         if i0 is None or not self.free.flat[i0]:
             return math.inf
-        inside = np.hypot(self.xc - goal[0], self.yc - goal[1]) <= tolerance_m
+        inside = detmath.hypot_array(self.xc - goal[0], self.yc - goal[1]) <= tolerance_m
         i_goal = self.cell_index(*goal)
         if i_goal is not None:
             inside[i_goal] = True
         if not inside.any():
             return math.inf
         best = float(np.min(dijkstra(self.graph, indices=[i0])[0][inside]))
-        return best + math.hypot(start[0] - self.xc[i0], start[1] - self.yc[i0])
+        return best + detmath.hypot(start[0] - self.xc[i0], start[1] - self.yc[i0])
 
 
 # --------------------------------------------------------------------------- sampling
@@ -211,7 +212,7 @@ def goal_choices(component, xc, yc, s: int, separation: float):
     n = 0
     for i in range(component.size):
         if (component[i] == component[s]
-                and math.hypot(xc[i] - xc[s], yc[i] - yc[s]) >= separation):
+                and detmath.hypot(xc[i] - xc[s], yc[i] - yc[s]) >= separation):
             out[n] = i
             n += 1
     return out[:n]

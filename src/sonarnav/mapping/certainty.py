@@ -35,6 +35,7 @@ from PIL import Image
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from sonarnav import detmath
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.carving import carve_reading, carve_reference
@@ -150,7 +151,7 @@ class CertaintyGrid:
         when the box misses the grid.
         """
         g = self.geometry
-        c, s = math.cos(heading), math.sin(heading)
+        c, s = detmath.cos(heading), detmath.sin(heading)
         w = self.beam.max_half_width_m
         x_lo = x + min(0.0, max_range * c) - w * abs(s)
         x_hi = x + max(0.0, max_range * c) + w * abs(s)
@@ -218,19 +219,19 @@ class CertaintyGrid:
         heading = reading.heading
         if math.isnan(r) and cfg.miss_shadow and vote_down:
             devote_miss_unhidden(self.counts, self.explored, self.echoed, self._grid_params,
-                                 reading.x, reading.y, math.cos(heading), math.sin(heading),
+                                 reading.x, reading.y, detmath.cos(heading), detmath.sin(heading),
                                  self.beam._shape.tan_a, self.beam.max_half_width_m, limit,
                                  vote_down, cfg.threshold)
             return
         if cfg.model == "carving":
             carve_reading(self.counts, self.explored, self.echoed, self.free_seen,
                           self.arc_seen, self._grid_params, reading.x, reading.y,
-                          math.cos(heading), math.sin(heading), self.beam._shape.tan_a,
+                          detmath.cos(heading), detmath.sin(heading), self.beam._shape.tan_a,
                           self.beam.max_half_width_m, limit, r, cfg.vote_up, vote_down,
                           cfg.c_max, cfg.carve_free, cfg.carve_ratio)
             return
         vote_reading(self.counts, self.explored, self.echoed, self._grid_params,
-                     reading.x, reading.y, math.cos(heading), math.sin(heading),
+                     reading.x, reading.y, detmath.cos(heading), detmath.sin(heading),
                      self.beam._shape.tan_a, self.beam.max_half_width_m, limit, r,
                      cfg.vote_up, vote_down, cfg.c_max)
 
@@ -296,7 +297,7 @@ class CertaintyGrid:
             for ix in range(cols.start, cols.stop):
                 dx = g.origin_x + (ix + 0.5) * res - reading.x
                 dy = g.origin_y + (iy + 0.5) * res - reading.y
-                n = max(1, math.ceil(math.hypot(dx, dy) / (0.5 * res)))
+                n = max(1, math.ceil(detmath.hypot(dx, dy) / (0.5 * res)))
                 for k in range(n):
                     jx = math.floor((reading.x + k / n * dx - g.origin_x) / res)
                     jy = math.floor((reading.y + k / n * dy - g.origin_y) / res)

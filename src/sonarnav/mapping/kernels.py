@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.jit import kernel
 
 
@@ -44,7 +45,7 @@ def beam_rho(grid, ix: int, iy: int, x: float, y: float, c: float, s: float, tan
     lateral = dy * c - dx * s
     if not abs(lateral) <= min(forward * tan_a, half_w):
         return -1.0
-    rho = math.hypot(dx, dy)
+    rho = detmath.hypot(dx, dy)
     return rho if rho <= limit else -1.0
 
 
@@ -90,7 +91,7 @@ def hidden(counts, grid, x: float, y: float, ix: int, iy: int, threshold: int) -
     width, height = int(grid[3]), int(grid[4])
     dx = ox + (ix + 0.5) * res - x
     dy = oy + (iy + 0.5) * res - y
-    n = max(1, math.ceil(math.hypot(dx, dy) / (0.5 * res)))
+    n = max(1, math.ceil(detmath.hypot(dx, dy) / (0.5 * res)))
     for k in range(n):
         jx = math.floor((x + k / n * dx - ox) / res)
         jy = math.floor((y + k / n * dy - oy) / res)

@@ -12,12 +12,12 @@ localisation, as the thesis does (§2.1).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.geometry import Pose, angle_diff
 from sonarnav.types import Command, VehicleState
 
@@ -103,7 +103,7 @@ def cruise_speed(heading: float, yaw: float, max_speed: float) -> float:
     in place) when the heading lies more than 90° off the nose: the quadrotor can yaw in
     place, so it never flies sideways into unmapped space.
     """
-    return max_speed * max(0.0, math.cos(angle_diff(heading, yaw)))
+    return max_speed * max(0.0, detmath.cos(angle_diff(heading, yaw)))
 
 
 def nominal_speed(heading: float, yaw: float, config: Config) -> float:

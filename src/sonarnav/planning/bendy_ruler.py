@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.jit import angle_diff as wrapped
@@ -113,7 +114,7 @@ def probe_margin(x: float, y: float, bearing: float, length: float, px, py,
     """Margin (m) of one probe from ``(x, y)`` along ``bearing`` (rad) out to ``length``
     (m): the distance from the segment to the nearest of the points ``(px, py)`` (m)
     minus ``body_radius`` (m); ``inf`` without points. A probe of length 0 is its start."""
-    ux, uy = length * math.cos(bearing), length * math.sin(bearing)
+    ux, uy = length * detmath.cos(bearing), length * detmath.sin(bearing)
     length2 = ux * ux + uy * uy
     best = math.inf
     for m in range(px.size):
@@ -151,9 +152,9 @@ def step2_margins(x: float, y: float, goal_x: float, goal_y: float, bearings, ma
     lengths = np.empty(rows.size)
     for r in range(rows.size):
         b = bearings[rows[r]]
-        ex, ey = x + step1 * math.cos(b), y + step1 * math.sin(b)
-        lengths[r] = min(lookahead, math.hypot(goal_x - ex, goal_y - ey))
-        to_goal = math.atan2(goal_y - ey, goal_x - ex)
+        ex, ey = x + step1 * detmath.cos(b), y + step1 * detmath.sin(b)
+        lengths[r] = min(lookahead, detmath.hypot(goal_x - ex, goal_y - ey))
+        to_goal = detmath.atan2(goal_y - ey, goal_x - ex)
         for m in range(offsets.size):
             b2 = wrapped(to_goal + offsets[m], 0.0)                  # in (−π, π]
             out_bearings[r, m] = b2

@@ -23,6 +23,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -52,7 +53,7 @@ def check_grids(config: Config) -> dict[str, CertaintyGrid]:
             grid.counts[centre - half:centre + half + 1, centre + round(1.5 / res)] = 20
         elif kind == "ring":
             iy, ix = np.mgrid[0:SIZE_CELLS, 0:SIZE_CELLS]
-            r = np.hypot(ix - centre, iy - centre) * res
+            r = detmath.hypot_array(ix - centre, iy - centre) * res
             grid.counts[(r >= 0.55) & (r <= 0.75)] = config.grid.c_max
         grids[kind] = grid
     return grids
@@ -67,7 +68,7 @@ def check_observations(config: Config) -> list[Observation]:
         centre = (SIZE_CELLS // 2 + 0.5) * config.grid.cell_m
         for speed in (0.0, v.max_speed_mps):
             for bearing in (0.0, math.pi / 2, math.pi):
-                goal = (centre + 5.0 * math.cos(bearing), centre + 5.0 * math.sin(bearing))
+                goal = (centre + 5.0 * detmath.cos(bearing), centre + 5.0 * detmath.sin(bearing))
                 state = VehicleState(centre, centre, 0.0, speed, v.altitude_m)
                 out.append(Observation(grid, state, goal, 0.2 * len(out), sim.planner_period_s,
                                        sim.goal_tolerance_m))

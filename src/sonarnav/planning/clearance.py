@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.geometry import Pose
 from sonarnav.planning import kernels
 from sonarnav.planning.histogram import ActiveWindow
@@ -47,13 +48,14 @@ def free_distance(dx: np.ndarray, dy: np.ndarray, heading: float, radius: float)
     inside, and the cell is ahead). ``dx``, ``dy`` are the cells' offsets from the vehicle
     (m), e.g. ``obstacle_offsets``.
     """
-    ux, uy = math.cos(heading), math.sin(heading)
+    ux, uy = detmath.cos(heading), detmath.sin(heading)
     along = np.asarray(dx) * ux + np.asarray(dy) * uy
     across = np.abs(np.asarray(dy) * ux - np.asarray(dx) * uy)
     crossing = (along > 0) & (across < radius)
     if not crossing.any():
         return math.inf
-    return float(np.min(along[crossing] - np.sqrt(radius**2 - across[crossing] ** 2)))
+    return float(np.min(along[crossing]
+                        - np.sqrt(radius * radius - across[crossing] * across[crossing])))
 
 
 def window_free_distance(grid, table: ActiveWindow, pose: Pose, heading: float,
@@ -65,7 +67,7 @@ def window_free_distance(grid, table: ActiveWindow, pose: Pose, heading: float,
     undeclared_from = max(grid.config.initial, 1) if unknown_blocks else -1
     return kernels.window_free_distance(
         grid.counts, grid.explored, grid.echoed, grid._grid_params, pose.x, pose.y,
-        table.size, grid.threshold, undeclared_from, heading, radius, radius**2, table.dx,
+        table.size, grid.threshold, undeclared_from, heading, radius, radius * radius, table.dx,
         table.dy)
 
 

@@ -35,6 +35,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config, ConfigError
 from sonarnav.geometry import angle_diff, sector_delta, sector_of, sector_width
 
@@ -60,7 +61,7 @@ def magnitude_constants(d_max: float) -> tuple[float, float]:
     the edge of the active window (257 … 1 for the default w_s = 33, d_max = 16).
     """
     b = 1.0
-    a = 1.0 + b * d_max**2
+    a = 1.0 + b * d_max * d_max
     return a, b
 
 
@@ -87,11 +88,12 @@ def thresholds(config: Config, period_s: float) -> Thresholds:
     l/(2l+1) of its magnitude, so its threshold is τ_high·l/(2l+1).
     """
     p, v = config.planner, config.vehicle
-    reach_m = (v.max_speed_mps**2 / (2 * v.max_accel_mps2)
+    reach_m = (v.max_speed_mps * v.max_speed_mps / (2 * v.max_accel_mps2)
                + v.max_speed_mps * period_s + config.r_obs_m)
     a, b = magnitude_constants(d_max_cells(p.window_cells))
     d_cells = reach_m / config.grid.cell_m
-    high = p.tau_high or config.grid.threshold**2 * max(a - b * d_cells**2, 1.0)
+    c = config.grid.threshold
+    high = p.tau_high or c * c * max(a - b * d_cells * d_cells, 1.0)
     low = p.tau_low or high / 2
     vfh = p.vfh_threshold or high * p.smoothing_l / (2 * p.smoothing_l + 1)
     if low > high:
@@ -109,7 +111,7 @@ def enlargement_angle(distance_m, r_obs: float):
     d = np.asarray(distance_m, dtype=float)
     with np.errstate(divide="ignore"):
         ratio = np.where(d > r_obs, r_obs / np.maximum(d, 1e-12), 1.0)
-    gamma = np.arcsin(np.clip(ratio, 0.0, 1.0))
+    gamma = detmath.asin_array(np.clip(ratio, 0.0, 1.0))
     if np.ndim(gamma) == 0:
         return float(gamma)
     return gamma
@@ -173,12 +175,12 @@ class ActiveWindow:
                              f"{resolution!r} and {r_obs!r}")
         ox, oy = window_offsets(size)
         d2_cells = ox * ox + oy * oy              # whole numbers: exact in float64
-        distance_cells = np.hypot(ox, oy)                              # eq. 4.7
+        distance_cells = detmath.hypot_array(ox, oy)                   # eq. 4.7
         distance_m = distance_cells * resolution
-        direction = np.arctan2(oy, ox)                                 # eq. 4.12
+        direction = detmath.atan2_array(oy, ox)                        # eq. 4.12
         d_max = d_max_cells(size)
         a, b = magnitude_constants(d_max)
-        inside = (d2_cells > 0) & (d2_cells <= d_max**2)
+        inside = (d2_cells > 0) & (d2_cells <= d_max * d_max)
         # a − b·d² from the integer d² (not hypot²): every magnitude c²·(a − b·d²) is then
         # a whole number, so histogram sums are exact in any summation order
         factor = np.where(inside, a - b * d2_cells, 0.0)               # eq. 4.4
@@ -256,7 +258,7 @@ def cell_magnitudes(window: np.ndarray, threshold: int, table: ActiveWindow) -> 
     """
     c = window.astype(float)
     c_star = np.where(c >= threshold, c, 0.0)
-    return np.asarray(c_star**2 * table.factor)
+    return np.asarray(c_star * c_star * table.factor)
 
 
 def polar_density(magnitudes: np.ndarray, table: ActiveWindow) -> np.ndarray:
@@ -286,11 +288,13 @@ def smoothed_density(density: np.ndarray, l: int) -> np.ndarray:  # noqa: E741 (
 def primary_histogram(magnitudes: np.ndarray, table: ActiveWindow) -> np.ndarray:
     """Eq. 4.10–4.11: H^p_k = Σ m_{i,j}·h'_{i,j} with the enlarged cells; shape (K,).
 
-    One matrix product of the occupied cells' magnitudes with the incidence table.
+    One matrix product of the occupied cells' magnitudes with the incidence table: the
+    magnitudes are whole numbers and the table 0 or 1, so every sum is exact, whatever
+    order the BLAS library adds in.
     """
     m = magnitudes.ravel()
     nz = np.flatnonzero(m)
-    return np.asarray(m[nz] @ table.incidence[nz])
+    return np.asarray(m[nz] @ table.incidence[nz])  # exact in any order
 
 
 def binary_histogram(primary: np.ndarray, tau_low: float, tau_high: float,
@@ -315,7 +319,7 @@ def turning_centres(heading: float, r_t: float) -> tuple[tuple[float, float],
     left at heading + 90°. The thesis's Δy signs are those of image coordinates (y
     down); the geometry, not the signs, is implemented here.
     """
-    s, c = math.sin(heading), math.cos(heading)
+    s, c = detmath.sin(heading), detmath.cos(heading)
     return (r_t * s, -r_t * c), (-r_t * s, r_t * c)
 
 
@@ -336,15 +340,12 @@ def turn_limits(obstacle_dx: np.ndarray, obstacle_dy: np.ndarray, heading: float
     if dx.size == 0:
         return math.pi, math.pi
     (rx, ry), (lx, ly) = turning_centres(heading, r_t)
-    reach = (r_t + r_obs) ** 2
-    # math.atan2 (the C library's), element by element: NumPy's vectorised arctan2 can
-    # differ from it in the last bit, and the compiled polar view uses the C library's
-    beta = np.array([math.atan2(b, a) for a, b in zip(dx.tolist(), dy.tolist(),
-                                                       strict=True)])
+    reach = (r_t + r_obs) * (r_t + r_obs)
+    beta = detmath.atan2_array(dy, dx)
     ccw = np.atleast_1d(angle_diff(beta, heading))      # in (−π, π]; behind gives +π
     cw = np.atleast_1d(angle_diff(heading, beta))
-    left = (ccw >= 0) & ((lx - dx) ** 2 + (ly - dy) ** 2 < reach)         # eq. 4.16
-    right = (cw >= 0) & ((rx - dx) ** 2 + (ry - dy) ** 2 < reach)         # eq. 4.17
+    left = (ccw >= 0) & ((lx - dx) * (lx - dx) + (ly - dy) * (ly - dy) < reach)  # eq. 4.16
+    right = (cw >= 0) & ((rx - dx) * (rx - dx) + (ry - dy) * (ry - dy) < reach)  # 4.17
     left_span = float(np.min(ccw[left], initial=math.pi))
     right_span = float(np.min(cw[right], initial=math.pi))
     return left_span, right_span

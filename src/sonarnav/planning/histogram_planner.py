@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import (
     Pose,
@@ -130,7 +131,8 @@ def stopping_speed(distance: float, max_accel: float, reaction_s: float) -> floa
         return 0.0
     if math.isinf(distance):
         return math.inf
-    return max_accel * (math.sqrt(reaction_s**2 + 2 * distance / max_accel) - reaction_s)
+    return max_accel * (math.sqrt(reaction_s * reaction_s + 2 * distance / max_accel)
+                        - reaction_s)
 
 
 def goal_reach_speed(distance: float, bearing_error: float, max_yaw_rate: float) -> float:
@@ -142,7 +144,7 @@ def goal_reach_speed(distance: float, bearing_error: float, max_yaw_rate: float)
     through the vehicle). Keeping the goal outside gives v ≤ ω_max·d / (2·|sin e|);
     inf when the goal is straight ahead or behind (sin e = 0).
     """
-    s = abs(math.sin(bearing_error))
+    s = abs(detmath.sin(bearing_error))
     if s == 0.0:
         return math.inf
     return max_yaw_rate * max(distance, 0.0) / (2.0 * s)

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.jit import TWO_PI, angle_diff, kernel
 
 MASK_EPS = 1e-9   # tolerance (rad) of the turn limits in the masked histogram (4.18)
@@ -47,7 +48,7 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
     half = size // 2
     width, height = int(grid[3]), int(grid[4])
     ix, iy, shift_x, shift_y = vehicle_cell(grid, x, y)
-    sin_h, cos_h = math.sin(yaw), math.cos(yaw)
+    sin_h, cos_h = detmath.sin(yaw), detmath.cos(yaw)
     rx, ry = r_t * sin_h, -r_t * cos_h         # right turning centre (4.14)
     lx, ly = -r_t * sin_h, r_t * cos_h         # left turning centre
     magnitudes = np.zeros((size, size))
@@ -80,7 +81,7 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
             near_right = (rx - dx) * (rx - dx) + (ry - dy) * (ry - dy) < reach
             if not (near_left or near_right):
                 continue                         # on neither turning circle's reach
-            beta = math.atan2(dy, dx)
+            beta = detmath.atan2(dy, dx)
             if near_left:
                 ccw = angle_diff(beta, yaw)
                 if ccw >= 0:
@@ -178,7 +179,7 @@ def window_free_distance(counts, explored, echoed, grid, x: float, y: float, siz
     half = size // 2
     width, height = int(grid[3]), int(grid[4])
     ix, iy, shift_x, shift_y = vehicle_cell(grid, x, y)
-    ux, uy = math.cos(heading), math.sin(heading)
+    ux, uy = detmath.cos(heading), detmath.sin(heading)
     best = math.inf
     for j in range(size):
         gy = iy - half + j
@@ -236,37 +237,37 @@ def search_children(x: float, y: float, yaw: float, speed: float, node_sector: f
         s = 1.0 if e0 >= 0 else -1.0
         if slow_off_nose:                                           # project_step
             u_a = min(abs(e0), math.pi / 2)
-            turn_path = r * math.sin(u_a)
+            turn_path = r * detmath.sin(u_a)
             if turn_path >= d_s:
-                u_b = math.asin(max(math.sin(u_a) - d_s / r, 0.0))
+                u_b = detmath.asin(max(detmath.sin(u_a) - d_s / r, 0.0))
                 straight = 0.0
             else:
                 u_b = 0.0
                 straight = d_s - turn_path
-            dx = 0.5 * r * ((u_a - u_b) * math.cos(heading)
-                            + (math.sin(heading - 2 * s * u_b)
-                               - math.sin(heading - 2 * s * u_a)) / (2 * s))
-            dy = 0.5 * r * ((u_a - u_b) * math.sin(heading)
-                            + (math.cos(heading - 2 * s * u_a)
-                               - math.cos(heading - 2 * s * u_b)) / (2 * s))
-            dx += straight * math.cos(heading)
-            dy += straight * math.sin(heading)
-            end_speed = v_max * math.cos(u_b)
+            dx = 0.5 * r * ((u_a - u_b) * detmath.cos(heading)
+                            + (detmath.sin(heading - 2 * s * u_b)
+                               - detmath.sin(heading - 2 * s * u_a)) / (2 * s))
+            dy = 0.5 * r * ((u_a - u_b) * detmath.sin(heading)
+                            + (detmath.cos(heading - 2 * s * u_a)
+                               - detmath.cos(heading - 2 * s * u_b)) / (2 * s))
+            dx += straight * detmath.cos(heading)
+            dy += straight * detmath.sin(heading)
+            end_speed = v_max * detmath.cos(u_b)
             child_yaw = heading - s * u_b
         else:                                                       # project_arc
             phi = min(abs(e0), d_s / r)
-            dx = s * r * (math.sin(yaw + s * phi) - math.sin(yaw))
-            dy = s * r * (math.cos(yaw) - math.cos(yaw + s * phi))
+            dx = s * r * (detmath.sin(yaw + s * phi) - detmath.sin(yaw))
+            dy = s * r * (detmath.cos(yaw) - detmath.cos(yaw + s * phi))
             if phi >= abs(e0):
                 straight = d_s - r * phi
-                dx += straight * math.cos(heading)
-                dy += straight * math.sin(heading)
+                dx += straight * detmath.cos(heading)
+                dy += straight * detmath.sin(heading)
             end_speed = v_max
             child_yaw = yaw + s * phi
         end_speed = min(end_speed, math.sqrt(speed * speed + 2 * a_max * d_s))
         cx, cy = x + dx, y + dy
         child_yaw = math.pi - (math.pi - child_yaw) % TWO_PI       # Pose wraps its yaw
-        ke = (math.atan2(cy - y, cx - x) / alpha) % k               # eq. 4.23
+        ke = (detmath.atan2(cy - y, cx - x) / alpha) % k               # eq. 4.23
         node_heading = yaw / alpha
         if math.isnan(node_sector):                                 # eq. 4.20 (root)
             cost = (weights[0] * sector_delta(c, target, k)
@@ -277,7 +278,7 @@ def search_children(x: float, y: float, yaw: float, speed: float, node_sector: f
             cost = discounts[depth] * (weights[3] * deviation
                                        + weights[4] * sector_delta(c, node_heading, k)
                                        + weights[5] * sector_delta(c, node_sector, k))
-        child_target = (math.atan2(goal_y - cy, goal_x - cx) / alpha) % k
+        child_target = (detmath.atan2(goal_y - cy, goal_x - cx) / alpha) % k
         child_heading = child_yaw / alpha                           # eq. 4.24
         h = discounts[depth + 1] * (weights[4] * sector_delta(child_target, child_heading, k)
                                     + weights[5] * sector_delta(child_target, c, k))

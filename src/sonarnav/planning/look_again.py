@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import angle_diff, wrap_angle
 from sonarnav.planning.base import Decision, Observation
@@ -89,7 +90,7 @@ class LookAgainPlanner(VFHStarPlanner):
         if not decision.trapped or len(self._looks) >= MAX_LOOKS:
             return decision
         pose = observation.pose
-        near = any(math.hypot(pose.x - x, pose.y - y) < LOOK_RADIUS_M
+        near = any(detmath.hypot(pose.x - x, pose.y - y) < LOOK_RADIUS_M
                    for x, y in self._looks)
         if near and not self._start_probe(observation):
             return decision                      # nowhere to probe: the thesis's turn
@@ -128,8 +129,8 @@ class LookAgainPlanner(VFHStarPlanner):
                                         unknown_blocks=True)
             if free < PROBE_M + PROBE_MARGIN_M:
                 continue
-            end = (pose.x + PROBE_M * math.cos(heading), pose.y + PROBE_M * math.sin(heading))
-            novelty = min(math.hypot(end[0] - x, end[1] - y) for x, y in self._looks)
+            end = (pose.x + PROBE_M * detmath.cos(heading), pose.y + PROBE_M * detmath.sin(heading))
+            novelty = min(detmath.hypot(end[0] - x, end[1] - y) for x, y in self._looks)
             score = (round(novelty, 6), -abs(angle_diff(heading, goal_bearing)), heading)
             if best is None or score > best:
                 best = score
@@ -163,7 +164,7 @@ class LookAgainPlanner(VFHStarPlanner):
                 return None
             return Command(heading=self._targets[0], speed=0.0)
         if self._phase == "probe":
-            gone = math.hypot(pose.x - self._probe_from[0], pose.y - self._probe_from[1])
+            gone = detmath.hypot(pose.x - self._probe_from[0], pose.y - self._probe_from[1])
             grid = observation.grid
             reach = self.config.vehicle.radius_m + grid.geometry.resolution / math.sqrt(2.0)
             ahead = window_free_distance(grid, self.active_window(grid.geometry.resolution),

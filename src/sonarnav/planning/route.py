@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from sonarnav import detmath
 from sonarnav.config import RouteConfig
 from sonarnav.jit import kernel
 
@@ -67,7 +68,7 @@ class Route:
         """Length of the path (m)."""
         if len(self.path) < 2:
             return 0.0
-        return float(np.sum(np.hypot(*np.diff(self.path, axis=0).T)))
+        return float(np.sum(detmath.hypot_array(*np.diff(self.path, axis=0).T)))
 
 
 def clearance_field(mask: np.ndarray, resolution: float) -> np.ndarray:
@@ -100,7 +101,7 @@ def cost_map(grid, clearance: np.ndarray, route: RouteConfig, radius_m: float, *
     # beside the path may not be mapped yet)
     margin = np.minimum(clearance, clearance_field(unknown & ~grid.occupied, res) + block_m)
     near = np.clip((block_m + route.soft_m - margin) / route.soft_m, 0.0, 1.0)
-    cost = 1.0 + route.soft_weight * near**2
+    cost = 1.0 + route.soft_weight * near * near
     cost += route.unknown_cost * unknown
     if visits is not None:
         cost += route.visit_cost * visits
@@ -185,7 +186,7 @@ def line_open(blocked, x0: float, y0: float, x1: float, y1: float, origin_x: flo
     """True if the segment (m) crosses no ``blocked`` cell (sampled every quarter cell;
     points beyond the grid count as blocked)."""
     h, w = blocked.shape
-    length = math.hypot(x1 - x0, y1 - y0)
+    length = detmath.hypot(x1 - x0, y1 - y0)
     n = max(1, math.ceil(length / (0.25 * resolution)))
     for k in range(n + 1):
         t = k / n
@@ -226,7 +227,7 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
         reachable[sy, sx] = False
         if reachable.any():
             cx, cy = g.cell_to_world(*np.meshgrid(np.arange(g.width), np.arange(g.height)))
-            score = np.hypot(cx - goal[0], cy - goal[1])
+            score = detmath.hypot_array(cx - goal[0], cy - goal[1])
             if visits is not None:
                 score = score + route.visit_m * visits
             ty, tx = np.unravel_index(np.argmin(np.where(reachable, score, np.inf)),
@@ -258,7 +259,8 @@ def _entry_cell(dist: np.ndarray, ix: int, iy: int, reach: int = 3) -> tuple[int
     y0, x0 = max(iy - reach, 0), max(ix - reach, 0)
     window = dist[y0:iy + reach + 1, x0:ix + reach + 1]
     jy, jx = np.nonzero(np.isfinite(window))
-    k = int(np.argmin((jx + x0 - ix) ** 2 + (jy + y0 - iy) ** 2))
+    ox, oy = jx + x0 - ix, jy + y0 - iy
+    k = int(np.argmin(ox * ox + oy * oy))
     return int(jx[k] + x0), int(jy[k] + y0)
 
 
@@ -283,7 +285,7 @@ def carrot(route: Route, grid, start_xy, goal, carrot_m: float) -> tuple[float, 
         return route.target if route.reachable is False else (float(goal[0]), float(goal[1]))
     g = grid.geometry
     blocked = ~np.isfinite(route.cost) | undeclared(grid)
-    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    along = np.concatenate([[0.0], np.cumsum(detmath.hypot_array(*np.diff(path, axis=0).T))])
     best = 1
     for k in range(1, len(path)):
         if along[k] > carrot_m:
@@ -305,7 +307,7 @@ def narrowest_gap_m(route: Route, grid, ahead_m: float, reach_m: float = 2.0) ->
     path = route.path
     if len(path) < 2:
         return math.inf
-    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    along = np.concatenate([[0.0], np.cumsum(detmath.hypot_array(*np.diff(path, axis=0).T))])
     g = grid.geometry
     return gap_along(grid.occupied, path[along <= ahead_m + 1e-9], g.origin_x, g.origin_y,
                      g.resolution, reach_m)
@@ -323,7 +325,7 @@ def gap_along(occupied, path, origin_x: float, origin_y: float, resolution: floa
     for k in range(n):
         a, b = max(k - 1, 0), min(k + 1, n - 1)
         tx, ty = path[b, 0] - path[a, 0], path[b, 1] - path[a, 1]
-        norm = math.hypot(tx, ty)
+        norm = detmath.hypot(tx, ty)
         if norm == 0.0:
             continue
         nx, ny = -ty / norm, tx / norm

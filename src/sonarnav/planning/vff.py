@@ -13,11 +13,11 @@ Algorithm at a glance
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.planning.base import Decision, Observation, nominal_speed
 from sonarnav.planning.histogram import window_offsets
@@ -34,8 +34,8 @@ def repulsive_force(window: np.ndarray, threshold: int) -> np.ndarray:
     size = window.shape[0]
     dx, dy = window_offsets(size)
     c_star = np.where(window >= threshold, window, 0).astype(float)
-    d2 = dx**2 + dy**2
-    magnitude = np.exp(-d2 / size) * c_star                       # eq. 4.1
+    d2 = dx * dx + dy * dy
+    magnitude = detmath.exp_array(-d2 / size) * c_star                       # eq. 4.1
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.sqrt(d2)
         ux = np.where(d > 0, -dx / d, 0.0)                         # cell → vehicle
@@ -72,9 +72,9 @@ class VFFPlanner:
         window = grid.window(pose.x, pose.y, p.window_cells)
         f_r = repulsive_force(window, grid.threshold)
         bearing = pose.bearing_to(observation.goal)
-        f_a = p.vff_attraction * np.array([math.cos(bearing), math.sin(bearing)])
+        f_a = p.vff_attraction * np.array([detmath.cos(bearing), detmath.sin(bearing)])
         f = f_a + p.vff_repulsion * f_r                                # eq. 4.3
-        heading = math.atan2(f[1], f[0])
+        heading = detmath.atan2(f[1], f[0])
         speed = nominal_speed(heading, pose.yaw, self.config)
         return Decision(command=Command(heading=heading, speed=speed), direction=heading,
                         record=VFFRecord(window, f_a, f_r, f))

@@ -94,7 +94,7 @@ def polar_view(grid, table: ActiveWindow, pose: Pose, goal, speed: float, config
     m, primary, binary, masked, left, right = polar_view_kernel(
         grid.counts, grid._grid_params, pose.x, pose.y, pose.yaw, grid.threshold,
         table.factor, *table.incidence_runs, table.dx, table.dy, r_t,
-        (r_t + table.r_obs) ** 2, tau.low, tau.high, previous)
+        (r_t + table.r_obs) * (r_t + table.r_obs), tau.low, tau.high, previous)
     kt = target_sector(pose, goal, p.n_sectors)
     candidates = tuple(candidate_sectors(~masked, kt, p.s_max).tolist())
     return PolarView(m, primary, binary, masked, left, right, r_t, kt, candidates)

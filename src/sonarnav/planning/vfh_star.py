@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config, PlannerConfig
 from sonarnav.geometry import (
     Pose,
@@ -85,23 +86,23 @@ def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
     e0 = float(angle_diff(heading, pose.yaw))
     s = 1.0 if e0 >= 0 else -1.0          # error e = s·u, u ≥ 0; yaw ψ = heading − s·u
     u_a = min(abs(e0), math.pi / 2)
-    r = max(max_speed / max_yaw_rate, max_speed**2 / max_accel)
-    turn_path = r * math.sin(u_a)
+    r = max(max_speed / max_yaw_rate, max_speed * max_speed / max_accel)
+    turn_path = r * detmath.sin(u_a)
     if turn_path >= d_s:
-        u_b = math.asin(max(math.sin(u_a) - d_s / r, 0.0))
+        u_b = detmath.asin(max(detmath.sin(u_a) - d_s / r, 0.0))
         straight = 0.0
     else:
         u_b = 0.0
         straight = d_s - turn_path
     c = heading
     # ∫ R·cos u·(cos ψ, sin ψ) du over u in [u_b, u_a], with ψ = c − s·u
-    dx = 0.5 * r * ((u_a - u_b) * math.cos(c)
-                    + (math.sin(c - 2 * s * u_b) - math.sin(c - 2 * s * u_a)) / (2 * s))
-    dy = 0.5 * r * ((u_a - u_b) * math.sin(c)
-                    + (math.cos(c - 2 * s * u_a) - math.cos(c - 2 * s * u_b)) / (2 * s))
-    dx += straight * math.cos(c)
-    dy += straight * math.sin(c)
-    end_speed = max_speed * math.cos(u_b)
+    dx = 0.5 * r * ((u_a - u_b) * detmath.cos(c)
+                    + (detmath.sin(c - 2 * s * u_b) - detmath.sin(c - 2 * s * u_a)) / (2 * s))
+    dy = 0.5 * r * ((u_a - u_b) * detmath.sin(c)
+                    + (detmath.cos(c - 2 * s * u_a) - detmath.cos(c - 2 * s * u_b)) / (2 * s))
+    dx += straight * detmath.cos(c)
+    dy += straight * detmath.sin(c)
+    end_speed = max_speed * detmath.cos(u_b)
     if speed is not None:
         end_speed = min(end_speed, math.sqrt(speed * speed + 2 * max_accel * d_s))
     return Pose(pose.x + dx, pose.y + dy, c - s * u_b), end_speed
@@ -117,15 +118,15 @@ def project_arc(pose: Pose, heading: float, d_s: float, max_speed: float,
     relative to the start. The end speed is V, or less as ``project_step`` says."""
     e0 = float(angle_diff(heading, pose.yaw))
     s = 1.0 if e0 >= 0 else -1.0
-    r = max(max_speed / max_yaw_rate, max_speed**2 / max_accel)
+    r = max(max_speed / max_yaw_rate, max_speed * max_speed / max_accel)
     phi = min(abs(e0), d_s / r)
     psi0 = pose.yaw
-    dx = s * r * (math.sin(psi0 + s * phi) - math.sin(psi0))
-    dy = s * r * (math.cos(psi0) - math.cos(psi0 + s * phi))
+    dx = s * r * (detmath.sin(psi0 + s * phi) - detmath.sin(psi0))
+    dy = s * r * (detmath.cos(psi0) - detmath.cos(psi0 + s * phi))
     if phi >= abs(e0):
         straight = d_s - r * phi
-        dx += straight * math.cos(heading)
-        dy += straight * math.sin(heading)
+        dx += straight * detmath.cos(heading)
+        dy += straight * detmath.sin(heading)
     end_speed = max_speed
     if speed is not None:
         end_speed = min(end_speed, math.sqrt(speed * speed + 2 * max_accel * d_s))
@@ -134,7 +135,7 @@ def project_arc(pose: Pose, heading: float, d_s: float, max_speed: float,
 
 def effective_direction(p0: Pose, p1: Pose) -> float:
     """Eq. 4.23: k_e, the direction (rad, map frame) of the step from ``p0`` to ``p1``."""
-    return math.atan2(p1.y - p0.y, p1.x - p0.x)
+    return detmath.atan2(p1.y - p0.y, p1.x - p0.x)
 
 
 def projected_cost(c, target: float, effective: float, yaw: float, previous: float,
@@ -151,9 +152,9 @@ def projected_cost(c, target: float, effective: float, yaw: float, previous: flo
         deviation = max(sector_delta(c, target, k), sector_delta(effective, target, k))
     else:
         deviation = np.maximum(sector_delta(c, target, k), sector_delta(effective, target, k))
-    return p.discount**depth * (p.mu1_proj * deviation
-                                + p.mu2_proj * sector_delta(c, heading, k)
-                                + p.mu3_proj * sector_delta(c, previous, k))
+    return detmath.powi(p.discount, depth) * (p.mu1_proj * deviation
+                                                + p.mu2_proj * sector_delta(c, heading, k)
+                                                + p.mu3_proj * sector_delta(c, previous, k))
 
 
 def heuristic(target: float, yaw: float, previous: float, depth: int,
@@ -169,8 +170,9 @@ def heuristic(target: float, yaw: float, previous: float, depth: int,
     if depth == 0:
         return float(p.mu2 * sector_delta(target, heading, k)
                      + p.mu3 * sector_delta(target, previous, k))
-    return float(p.discount**depth * (p.mu2_proj * sector_delta(target, heading, k)
-                                      + p.mu3_proj * sector_delta(target, previous, k)))
+    return float(detmath.powi(p.discount, depth)
+                 * (p.mu2_proj * sector_delta(target, heading, k)
+                    + p.mu3_proj * sector_delta(target, previous, k)))
 
 
 def path_blocked(grid, table: ActiveWindow, pose: Pose, goal, r_obs: float) -> bool:
@@ -272,10 +274,11 @@ class Expansion:
     @classmethod
     def of(cls, previous: float, goal, d_s: float, config: Config) -> Expansion:
         p, v = config.planner, config.vehicle
-        r = max(v.max_speed_mps / v.max_yaw_rate, v.max_speed_mps**2 / v.max_accel_mps2)
+        r = max(v.max_speed_mps / v.max_yaw_rate,
+                v.max_speed_mps * v.max_speed_mps / v.max_accel_mps2)
         return cls(previous, (float(goal[0]), float(goal[1])), d_s, config,
                    np.array([p.mu1, p.mu2, p.mu3, p.mu1_proj, p.mu2_proj, p.mu3_proj]),
-                   np.array([p.discount**i for i in range(p.n_g + 2)]),
+                   np.array([detmath.powi(p.discount, i) for i in range(p.n_g + 2)]),
                    np.array([d_s, v.max_speed_mps, v.max_yaw_rate, v.max_accel_mps2, r,
                              float(p.slow_off_nose), p.n_sectors]))
 

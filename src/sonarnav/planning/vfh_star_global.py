@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config, GridConfig
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
@@ -136,7 +137,7 @@ class GlobalVFHStarPlanner:
         assert self.route is not None
         pose, goal = observation.pose, observation.goal
         x, y = carrot(self.route, observation.grid, pose.xy, goal, self.config.route.carrot_m)
-        distance = math.hypot(x - pose.x, y - pose.y)
+        distance = detmath.hypot(x - pose.x, y - pose.y)
         reach = self.config.route.carrot_min_m
         if (x, y) == (float(goal[0]), float(goal[1])) or distance >= reach or distance == 0:
             return x, y
@@ -165,8 +166,8 @@ class GlobalVFHStarPlanner:
         assert self.route is not None
         pose, grid = observation.pose, observation.grid
         path = self.route.path
-        nearest = int(np.argmin(np.hypot(path[:, 0] - pose.x, path[:, 1] - pose.y)))
-        along = np.cumsum(np.hypot(*np.diff(path[nearest:], axis=0).T))
+        nearest = int(np.argmin(detmath.hypot_array(path[:, 0] - pose.x, path[:, 1] - pose.y)))
+        along = np.cumsum(detmath.hypot_array(*np.diff(path[nearest:], axis=0).T))
         ahead = int(np.searchsorted(along, 0.25 * self.config.route.carrot_min_m))
         x, y = path[min(nearest + ahead + 1, len(path) - 1)]
         heading = pose.bearing_to((float(x), float(y)))
@@ -179,7 +180,7 @@ class GlobalVFHStarPlanner:
                    window_free_distance(grid, table, pose, pose.yaw, reach,
                                         unknown_blocks=True))
         error = abs(angle_diff(heading, pose.yaw))
-        speed = min(route.narrow_speed_mps * max(math.cos(error), 0.0),
+        speed = min(route.narrow_speed_mps * max(detmath.cos(error), 0.0),
                     stopping_speed(free, v.max_accel_mps2, observation.period_s))
         return Command(heading, speed)
 
@@ -190,7 +191,7 @@ class GlobalVFHStarPlanner:
         away from it."""
         error = abs(angle_diff(pose.bearing_to(subgoal), pose.yaw))
         v = self.config.vehicle.max_speed_mps
-        return max(v * math.cos(error), 0.25 * self.config.route.narrow_speed_mps)
+        return max(v * detmath.cos(error), 0.25 * self.config.route.narrow_speed_mps)
 
     def _final_approach(self, observation: Observation) -> Command | None:
         """Within ``route.final_m`` of the goal and in sight of it across the occupied cells

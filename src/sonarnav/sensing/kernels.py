@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.jit import kernel
 from sonarnav.world.kernels import bucket_range
 
@@ -110,7 +111,7 @@ def nearest_echo2(x: float, y: float, c: float, s: float, shape, stretches, half
     near = 0.0
     for end in stretches:
         mid = 0.5 * (near + end)
-        radius = math.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + slack
+        radius = detmath.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + slack
         cx, cy = x + mid * c, y + mid * s
         ix0, ix1 = bucket_range(cx - radius, cx + radius, bx0, size, nx)
         iy0, iy1 = bucket_range(cy - radius, cy + radius, by0, size, ny)

@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from sonarnav import detmath
 from sonarnav.config import SonarConfig
 from sonarnav.sensing.kernels import nearest_echo2
 from sonarnav.world.surface import Surface
@@ -86,7 +87,7 @@ class Beam:
         ``min(r·tan(half_angle), max_width_m / 2)``; 0 for ``r <= 0``. Scalar or array.
         """
         r = np.clip(np.asarray(r, dtype=float), 0.0, None)
-        out = np.minimum(r * math.tan(self.half_angle), self.max_half_width_m)
+        out = np.minimum(r * detmath.tan(self.half_angle), self.max_half_width_m)
         if np.ndim(out) == 0:
             return float(out)
         return out
@@ -121,11 +122,11 @@ class Beam:
         limit = self.max_range_m if max_range is None else max_range
         dx = np.asarray(dx, dtype=float)
         dy = np.asarray(dy, dtype=float)
-        c, s = math.cos(heading), math.sin(heading)
+        c, s = detmath.cos(heading), detmath.sin(heading)
         forward = dx * c + dy * s
         lateral = dy * c - dx * s
-        rho = np.hypot(dx, dy)
-        half = np.minimum(forward * math.tan(self.half_angle), self.max_half_width_m)
+        rho = detmath.hypot_array(dx, dy)
+        half = np.minimum(forward * detmath.tan(self.half_angle), self.max_half_width_m)
         mask = (forward > 0) & (np.abs(lateral) <= half) & (rho <= limit)
         return mask, rho
 
@@ -147,10 +148,10 @@ class _BeamShape(NamedTuple):
         a = beam.half_angle
         half_w = beam.max_half_width_m
         far = beam.max_range_m
-        shoulder = half_w / math.tan(a)
+        shoulder = half_w / detmath.tan(a)
         ends = [e for e in (min(shoulder, 1.0), 1.5, 3.0) if e < far]
-        return cls(math.tan(a), math.cos(a), math.sin(a), half_w, shoulder,
-                   min(math.hypot(shoulder, half_w), far), far, (*ends, far))
+        return cls(detmath.tan(a), detmath.cos(a), detmath.sin(a), half_w, shoulder,
+                   min(detmath.hypot(shoulder, half_w), far), far, (*ends, far))
 
     def rays(self, c: float, s: float) -> list[tuple[float, float, float, float, float, float]]:
         """The edges of the beam along ``(c, s)``, relative to the sensor.
@@ -182,7 +183,7 @@ def nearest_echo(surface, x: float, y: float, heading: float, beam: Beam) -> flo
         return 0.0
     constants, stretches = beam._kernel_shape
     b = squares.buckets
-    best2 = nearest_echo2(x, y, math.cos(heading), math.sin(heading), constants, stretches,
+    best2 = nearest_echo2(x, y, detmath.cos(heading), detmath.sin(heading), constants, stretches,
                           squares.half, b.params, b.start, b.xs, b.ys)
     far = beam.max_range_m
     return math.sqrt(best2) if best2 <= far * far else math.inf
@@ -234,7 +235,7 @@ def nearest_echo_reference(surface, x: float, y: float, heading: float,
     if squares.solid_at(x, y, TOUCH_M):
         return 0.0
     shape = beam._shape
-    c, s = math.cos(heading), math.sin(heading)
+    c, s = detmath.cos(heading), detmath.sin(heading)
     best2 = math.inf    # squared distance of the nearest echo so far
     near = 0.0
     for end in shape.stretches:
@@ -258,7 +259,7 @@ def _scan_stretch(squares: Surface, x: float, y: float, c: float, s: float,
     diag_cone = diag / shape.cos_a
     xs, ys = squares.xs, squares.ys
     mid = 0.5 * (near + end)
-    radius = math.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + _SLACK_M
+    radius = detmath.hypot(0.5 * (end - near), min(end * tan_a, half_w)) + diag + _SLACK_M
     pending = []
     for i in squares.tree.query_ball_point((x + mid * c, y + mid * s), radius,
                                            return_sorted=False):

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from sonarnav import detmath
 from sonarnav.types import VehicleState
 
 
@@ -39,7 +40,7 @@ class Tick:
     @property
     def goal_distance_m(self) -> float:
         """Distance from the vehicle to the goal after the tick (m)."""
-        return math.hypot(self.goal[0] - self.after.x, self.goal[1] - self.after.y)
+        return detmath.hypot(self.goal[0] - self.after.x, self.goal[1] - self.after.y)
 
 
 class EndCondition(Protocol):
@@ -104,7 +105,7 @@ class Progress:
         self.last_tick = 0
 
     def reset(self, state: VehicleState, goal: tuple[float, float]) -> None:
-        self.best_m = math.hypot(goal[0] - state.x, goal[1] - state.y)
+        self.best_m = detmath.hypot(goal[0] - state.x, goal[1] - state.y)
         self.last_tick = 0
 
     def check(self, tick: Tick) -> bool:

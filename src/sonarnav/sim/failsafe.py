@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.sensing.array import SonarArray
@@ -85,7 +86,7 @@ class _Run:
             turned = angle_diff(reading.heading, h0)
             self.turn = (min(self.turn[0], turned), max(self.turn[1], turned))
             self.moved = self.moved or (
-                math.hypot(reading.x - x0, reading.y - y0) >= STUCK_MOVE_M
+                detmath.hypot(reading.x - x0, reading.y - y0) >= STUCK_MOVE_M
                 or self.turn[1] - self.turn[0] >= math.radians(STUCK_TURN_DEG))
         else:
             self.range_m, self.count, self.moved = reading.range_m, 1, False
@@ -246,8 +247,8 @@ def _mapped_echo(grid, reading: Reading, max_range_m: float) -> bool:
     geometry = grid.geometry
     steps = max(1, int(max_range_m / (geometry.resolution / 2)))
     r = (0.5 + 0.5 * np.arange(steps)) * geometry.resolution
-    xs = reading.x + r * math.cos(reading.heading)
-    ys = reading.y + r * math.sin(reading.heading)
+    xs = reading.x + r * detmath.cos(reading.heading)
+    ys = reading.y + r * detmath.sin(reading.heading)
     ix, iy = geometry.world_to_cell(xs, ys)
     inside = geometry.contains_cell(ix, iy)
     return bool((grid.counts[iy[inside], ix[inside]] >= grid.threshold).any())

@@ -15,8 +15,9 @@ are base64 strings, angles in radians, lengths in metres.
 
 from __future__ import annotations
 
-import math
 from typing import Any
+
+from sonarnav import detmath
 
 NUMBER: dict[str, Any] = {"type": "number"}
 INTEGER: dict[str, Any] = {"type": "integer"}
@@ -118,7 +119,7 @@ def vector3(x: float, y: float, z: float = 0.0) -> dict[str, float]:
 
 def yaw_quaternion(yaw: float) -> dict[str, float]:
     """The rotation by ``yaw`` (rad) about +z."""
-    return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}
+    return {"x": 0.0, "y": 0.0, "z": detmath.sin(yaw / 2), "w": detmath.cos(yaw / 2)}
 
 
 def pose(x: float, y: float, yaw: float, z: float = 0.0) -> dict[str, Any]:

@@ -64,6 +64,7 @@ from typing import Any
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, angle_diff, sector_angle
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -224,7 +225,7 @@ class McapRecorder:
             t, "base_link", frame, 0.0, 0.0, 0.0, angle_diff(reading.heading, state.yaw)))
         returned = math.isfinite(reading.range_m)
         reach = reading.range_m if returned else self.beam.max_range_m
-        half = math.atan2(self.beam.half_width(reach), reach)
+        half = detmath.atan2(self.beam.half_width(reach), reach)
         self._write(f"/sonar/{reading.sonar}/range", "foxglove.LaserScan", t, {
             "timestamp": fx.stamp(t), "frame_id": frame, "pose": fx.pose(0.0, 0.0, 0.0),
             "start_angle": -half, "end_angle": half,
@@ -243,8 +244,8 @@ class McapRecorder:
         command = decision.command
         self._write("/planner/command", "sonarnav.Command", t, {
             "timestamp": fx.stamp(t), "heading": command.heading, "speed": command.speed,
-            "velocity": {"x": command.speed * math.cos(command.heading),
-                         "y": command.speed * math.sin(command.heading)},
+            "velocity": {"x": command.speed * detmath.cos(command.heading),
+                         "y": command.speed * detmath.sin(command.heading)},
             "direction": decision.direction, "trapped": decision.trapped,
             "searched": decision.searched, "compute_s": record.compute_s})
         arrows = [fx.arrow(p.x, p.y, command.heading, max(command.speed, 0.05),
@@ -301,7 +302,8 @@ class McapRecorder:
         scale = max(float(primary.max()), *map(float, histograms.thresholds), 1e-9)
         radius = r0 + (r1 - r0) * np.minimum(primary / scale, 1.0)
         angle = sector_angle(np.arange(n), n)
-        points = np.stack([x + radius * np.cos(angle), y + radius * np.sin(angle)], 1)
+        points = np.stack([x + radius * detmath.cos_array(angle),
+                           y + radius * detmath.sin_array(angle)], 1)
         colours = [fx.color(0.85, 0.1, 0.1) if blocked else fx.color(0.1, 0.7, 0.1)
                    for blocked in histograms.masked]
         return fx.line(points, fx.color(0.5, 0.5, 0.5), kind=fx.LINE_LOOP, thickness=0.02,

@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -143,7 +144,7 @@ class Simulator:
                                  self.config.vehicle, self.rng)
         self.state = step_planar(before, self.command, dt, self.config.vehicle, altitude)
         self.tick += 1
-        step_m = math.hypot(self.state.x - before.x, self.state.y - before.y)
+        step_m = detmath.hypot(self.state.x - before.x, self.state.y - before.y)
         self.path_length_m += step_m
         clearance = (float(self.world.clearance(self.state.x, self.state.y))
                      - self.config.vehicle.radius_m)

@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import VehicleConfig
 from sonarnav.geometry import angle_diff as angle_diff_py
 from sonarnav.geometry import wrap_angle
@@ -58,7 +59,7 @@ def planar_step(x: float, y: float, yaw: float, speed: float, yaw_rate: float,
     new_speed = speed + min(max(target_speed - speed, -along * dt), along * dt)
     mean_yaw = yaw + 0.5 * angle_diff(new_yaw, yaw)
     distance = 0.5 * (speed + new_speed) * dt
-    return (x + distance * math.cos(mean_yaw), y + distance * math.sin(mean_yaw), new_yaw,
+    return (x + distance * detmath.cos(mean_yaw), y + distance * detmath.sin(mean_yaw), new_yaw,
             new_speed, w)
 
 
@@ -73,14 +74,15 @@ def step_planar_reference(state: VehicleState, command: Command, dt: float,
     if abs(w) * state.speed > a_max:
         w = math.copysign(a_max / state.speed, w)
     yaw = wrap_angle(state.yaw + w * dt)
-    along = math.sqrt(max(a_max**2 - (state.speed * w) ** 2, 0.0))
+    across = state.speed * w
+    along = math.sqrt(max(a_max * a_max - across * across, 0.0))
     target_speed = min(max(command.speed, 0.0), config.max_speed_mps)
     speed = state.speed + min(max(target_speed - state.speed, -along * dt), along * dt)
     mean_yaw = state.yaw + 0.5 * angle_diff_py(yaw, state.yaw)
     distance = 0.5 * (state.speed + speed) * dt
     return VehicleState(
-        x=state.x + distance * math.cos(mean_yaw),
-        y=state.y + distance * math.sin(mean_yaw),
+        x=state.x + distance * detmath.cos(mean_yaw),
+        y=state.y + distance * detmath.sin(mean_yaw),
         yaw=yaw, speed=speed, altitude=state.altitude, yaw_rate=w,
     )
 

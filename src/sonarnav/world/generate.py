@@ -35,6 +35,7 @@ from itertools import pairwise
 import numpy as np
 from scipy import ndimage
 
+from sonarnav import detmath
 from sonarnav.geometry import GridGeometry
 from sonarnav.world.truth import World
 
@@ -116,7 +117,7 @@ class Canvas:
         y0, y1 = max(0, int((y - r) / self.res)), min(h, int((y + r) / self.res) + 1)
         iy, ix = np.ogrid[y0:y1, x0:x1]
         self.occupied[y0:y1, x0:x1] |= \
-            np.hypot((ix + 0.5) * self.res - x, (iy + 0.5) * self.res - y) <= r
+            detmath.hypot_array((ix + 0.5) * self.res - x, (iy + 0.5) * self.res - y) <= r
         self.occupied[min(int(y / self.res), h - 1), min(int(x / self.res), w - 1)] = True
 
     def try_add(self, draw: Callable[[Canvas], None]) -> bool:

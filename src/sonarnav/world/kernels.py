@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.jit import kernel
 
 
@@ -118,15 +119,15 @@ def segment_square_distance1(ax: float, ay: float, bx: float, by: float, cx: flo
         t_hi = -1.0
     if t_lo <= t_hi:
         return 0.0
-    dist = min(math.hypot(max(abs(ax - cx) - half, 0.0), max(abs(ay - cy) - half, 0.0)),
-               math.hypot(max(abs(bx - cx) - half, 0.0), max(abs(by - cy) - half, 0.0)))
+    dist = min(detmath.hypot(max(abs(ax - cx) - half, 0.0), max(abs(ay - cy) - half, 0.0)),
+               detmath.hypot(max(abs(bx - cx) - half, 0.0), max(abs(by - cy) - half, 0.0)))
     vv = vx * vx + vy * vy
     for sx in (-half, half):
         for sy in (-half, half):
             qx = cx + sx - ax
             qy = cy + sy - ay
             t = min(max((qx * vx + qy * vy) / vv, 0.0), 1.0) if vv > 0 else 0.0
-            dist = min(dist, math.hypot(qx - t * vx, qy - t * vy))
+            dist = min(dist, detmath.hypot(qx - t * vx, qy - t * vy))
     return dist
 
 

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.geometry import MAX_COORDINATE_M, MAX_GRID_CELLS, GridGeometry, Pose
 from sonarnav.safeload import InputError, load_yaml, read_text
 from sonarnav.world.truth import DEFAULT_RESOLUTION_M, KINDS, World, WorldError, point_xy
@@ -292,7 +293,7 @@ def shape_mask(shape: Shape, geometry: GridGeometry):
         if win is None:
             return None
         idx, xc, yc = win
-        mask = (xc - cx) ** 2 + (yc - cy) ** 2 <= (r + EPS) ** 2
+        mask = (xc - cx) * (xc - cx) + (yc - cy) * (yc - cy) <= (r + EPS) * (r + EPS)
     elif shape.kind == "polygon":
         pts = np.asarray(p["points"])
         win = _window(geometry, *pts.min(axis=0), *pts.max(axis=0))
@@ -313,7 +314,7 @@ def shape_mask(shape: Shape, geometry: GridGeometry):
         if win is None:
             return None
         idx, xc, yc = win
-        length = float(np.hypot(*(b - a)))
+        length = float(detmath.hypot_array(*(b - a)))
         ux, uy = (b - a) / length
         along = (xc - a[0]) * ux + (yc - a[1]) * uy
         across = -(xc - a[0]) * uy + (yc - a[1]) * ux

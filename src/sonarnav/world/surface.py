@@ -13,6 +13,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from sonarnav import detmath
 from sonarnav.geometry import GridGeometry
 
 
@@ -202,14 +203,16 @@ def segment_square_distance(ax: float, ay: float, bx: float, by: float, cx, cy,
             t_hi = np.where(np.abs(a - c) > half, -1.0, t_hi)
     hit = t_lo <= t_hi
     dist = np.minimum(
-        np.hypot(np.maximum(np.abs(ax - cx) - half, 0.0), np.maximum(np.abs(ay - cy) - half, 0.0)),
-        np.hypot(np.maximum(np.abs(bx - cx) - half, 0.0), np.maximum(np.abs(by - cy) - half, 0.0)))
+        detmath.hypot_array(np.maximum(np.abs(ax - cx) - half, 0.0),
+                            np.maximum(np.abs(ay - cy) - half, 0.0)),
+        detmath.hypot_array(np.maximum(np.abs(bx - cx) - half, 0.0),
+                            np.maximum(np.abs(by - cy) - half, 0.0)))
     vv = vx * vx + vy * vy
     for sx in (-half, half):
         for sy in (-half, half):
             qx = cx + sx - ax
             qy = cy + sy - ay
             t = np.clip((qx * vx + qy * vy) / vv, 0.0, 1.0) if vv > 0 else 0.0
-            np.minimum(dist, np.hypot(qx - t * vx, qy - t * vy), out=dist)
+            np.minimum(dist, detmath.hypot_array(qx - t * vx, qy - t * vy), out=dist)
     dist[hit] = 0.0
     return dist

@@ -41,6 +41,7 @@ from itertools import chain
 import numpy as np
 from scipy import ndimage
 
+from sonarnav import detmath
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.world.kernels import many_clearance, point_clearance, segment_touches
 from sonarnav.world.surface import Surface, segment_square_distance
@@ -248,7 +249,7 @@ class World:
         surface = self.surface
         half = surface.half
         _, near_x, near_y = self._centre_nearest
-        reach = (np.hypot(px - near_x[iy, ix], py - near_y[iy, ix])
+        reach = (detmath.hypot_array(px - near_x[iy, ix], py - near_y[iy, ix])
                  + half * math.sqrt(2.0) + _SLACK_M)
         found = surface.tree.query_ball_point(np.column_stack([px, py]), reach,
                                               return_sorted=False)
@@ -294,7 +295,7 @@ class World:
         surface = self.surface
         if surface.solid_at(x0, y0) or surface.solid_at(x1, y1):
             return None
-        reach = 0.5 * math.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
+        reach = 0.5 * detmath.hypot(x1 - x0, y1 - y0) + radius + surface.half * math.sqrt(2.0)
         return x0, y0, x1, y1, reach + _SLACK_M
 
     def collides_reference(self, p0, p1, radius: float) -> bool:
