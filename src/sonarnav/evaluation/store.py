@@ -161,6 +161,10 @@ def check_compatible(path: str | Path) -> bool:
 class ResultStore:
     """An open results DB. Use as a context manager, or call ``close()``.
 
+    SQLite errors become ``StoreError`` (one line naming the file). Writes wait up to
+    ``BUSY_TIMEOUT_S`` for another process's lock and are retried for up to
+    ``WRITE_RETRY_S`` before the store gives up.
+
     Parameters
     ----------
     path : str or Path
@@ -169,10 +173,6 @@ class ResultStore:
         processes creating the same DB at once cannot interleave.
     create : bool
         If False, a missing or empty file is an error (for reading reports).
-
-    SQLite errors become ``StoreError`` (one line naming the file). Writes wait up to
-    ``BUSY_TIMEOUT_S`` for another process's lock and are retried for up to
-    ``WRITE_RETRY_S`` before the store gives up.
     """
 
     def __init__(self, path: str | Path, *, create: bool = True):

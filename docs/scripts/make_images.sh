@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates every figure of the README into docs/images (run from the repository root
+# Regenerates every figure of the documentation into docs/images (run from the repository root
 # after `python -m pip install '.[record]'`). The Table 5.1 run takes a few minutes on 2 cores.
 set -euo pipefail
 out=docs/images
@@ -20,4 +20,4 @@ cp out/indoor/worlds.png "$out/indoor_worlds.png"
 sonarnav reproduce --out reproduce
 cp reproduce/default/paths.png "$out/reproduce_paths.png"
 cp reproduce/default/success.png "$out/reproduce_success.png"
-python docs/plot_grid_models.py                        # grid.model: voting vs carving
+python docs/scripts/plot_grid_models.py                        # grid.model: voting vs carving

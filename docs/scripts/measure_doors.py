@@ -6,7 +6,7 @@ x = 4 m); the task starts 4 m below the wall (x = 2 … 6 m, facing north) and e
 beyond the door, at (4, 8.5). One seed per task. Prints a markdown table of outcomes
 (reached / collision / trapped / timeout) per planner, model and door width.
 
-    python docs/measure_doors.py [--widths 0.9 1.0 1.1 1.2] [--seeds 1]
+    python docs/scripts/measure_doors.py [--widths 0.9 1.0 1.1 1.2] [--seeds 1]
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ addition turned off; the default and thesis-literal presets run too. Every run u
 same tasks and noise seeds. Results go to one SQLite DB (resumable: run the script again
 to continue) and a markdown table is printed.
 
-    python docs/measure_additions.py [--runs 25] [--db additions.db] [--workers 2]
+    python docs/scripts/measure_additions.py [--runs 25] [--db additions.db] [--workers 2]
 """
 
 from __future__ import annotations

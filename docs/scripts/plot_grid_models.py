@@ -5,7 +5,7 @@ The door: route 3 of ``evaluation.map_probes.door_routes`` (approach from 1 m ri
 door, look to either side), seed 0. The post: circled once at 1.5 m, seed 0. The truth is
 outlined in red; the mapped gap of the door is in each title.
 
-    python docs/plot_grid_models.py [--out docs/images/grid_models.png]
+    python docs/scripts/plot_grid_models.py [--out docs/images/grid_models.png]
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ routes × three seeds per width; open = a free run between the jambs of at least
 least the vehicle's 0.54 m), and the mapped size of a 0.1 m post circled at 1.5 m
 (three seeds). Prints markdown tables.
 
-    python docs/measure_maps.py [--models voting carving] [--seeds 3] [--set KEY=VALUE ...]
+    python docs/scripts/measure_maps.py [--models voting carving] [--seeds 3] [--set KEY=VALUE ...]
 """
 
 from __future__ import annotations
