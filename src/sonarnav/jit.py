@@ -5,8 +5,9 @@ arithmetic that several kernels share.
 ``numba.njit``: no fast-math (IEEE arithmetic in the written order: LLVM neither
 reorders a sum nor fuses a·b + c into an FMA, so a kernel gives the same bits as the
 formula-by-formula reference it replaces, which the tests check, and the same bits on
-every CPU, ``tests/test_determinism.py``), the GIL released, and the machine code cached on disk beside the module (or in
-``NUMBA_CACHE_DIR``), so only the first run after an install pays for compilation.
+every CPU, ``tests/test_determinism.py``), the GIL released, and the machine code cached
+on disk beside the module (or in ``NUMBA_CACHE_DIR``), so only the first run after an
+install pays for compilation.
 ``NUMBA_DISABLE_JIT=1`` runs every kernel as the plain Python it is written in (slow, for
 debugging).
 """
