@@ -1,13 +1,14 @@
-"""Shared fixtures: a headless matplotlib backend and the optional shared benchmarks."""
+"""Shared fixtures: a headless matplotlib backend, a tiny world and the BARN worlds."""
 
 from pathlib import Path
 
 import matplotlib
 import pytest
 
+from sonarnav.world import barn_tasks_path
+
 matplotlib.use("Agg")
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
 
 # A 6 m room with a box in the middle: the smallest world worth a Monte Carlo run.
 TINY_WORLD_YAML = """kind: demo
@@ -27,8 +28,5 @@ def tiny_world_yaml() -> str:
 
 @pytest.fixture
 def barn_dir() -> Path:
-    """The BARN benchmark folder beside the checkout; skipped where it is absent."""
-    folder = SHARED / "benchmarks" / "barn"
-    if not (folder / "tasks.csv").is_file():
-        pytest.skip("shared/benchmarks/barn is not present beside this checkout")
-    return folder
+    """The folder of the BARN worlds shipped with the package."""
+    return barn_tasks_path().parent

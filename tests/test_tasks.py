@@ -7,6 +7,7 @@ import pytest
 
 from sonarnav.config import Config
 from sonarnav.evaluation.tasks import (
+    BENCHMARKS,
     FreeSpace,
     TaskError,
     read_tasks_csv,
@@ -101,11 +102,18 @@ def test_barn_tasks_parse_as_is(barn_dir):
     tasks = read_tasks_csv(barn_dir / "tasks.csv")
     assert len(tasks) == 50
     first = tasks[0]
-    assert first.label == "world_0"
+    assert first.label == "barn-0"
     assert first.start.xy == (-2.25, 3.0) and first.goal == (-2.25, 13.0)
     assert first.start.yaw == pytest.approx(math.pi / 2, abs=1e-6)
     assert set(first.extra) == {"optimal_path_m", "cylinders"}
-    assert all((barn_dir / f"{t.label}.yaml").samefile(t.world) for t in tasks)
+    assert [t.world for t in tasks] == [f"barn-{6 * i}" for i in range(50)]   # built-ins
+    assert all((barn_dir / f"world_{6 * i}.yaml").is_file() for i in range(50))
+
+
+def test_the_barn_benchmark_is_its_tasks_and_rules():
+    barn = BENCHMARKS["barn"]
+    assert (barn.goal_tolerance_m, barn.time_limit_s) == (1.0, 100.0)
+    assert len(read_tasks_csv(barn.tasks)) == 50
 
 
 # --------------------------------------------------------------------------- free space

@@ -45,7 +45,7 @@ def world(request):
 
 
 def test_list_worlds_matches_the_files():
-    infos = list_worlds()
+    infos = [i for i in list_worlds() if i.kind != "barn"]
     assert [i.name for i in infos] == list(BUILTIN)
     assert {i.name: i.kind for i in infos} == KINDS
     shipped = {p.name[:-5] for p in resources.files("sonarnav.world").joinpath("data").iterdir()
@@ -122,7 +122,7 @@ def test_close_quarters_starts_very_close_to_an_obstacle_in_the_north_east():
 
 
 def test_unknown_name_lists_the_accepted_names():
-    with pytest.raises(ValueError, match=r"'course-e'.*accepted: fig3-1, .*course-d"):
+    with pytest.raises(ValueError, match=r"'course-e'.*built-in: fig3-1, .*course-d"):
         load_world("course-e")
 
 
@@ -159,8 +159,26 @@ def test_barn_map_loads(barn_dir):
     assert world.geometry.shape == (290, 90)
     assert world.bounds == pytest.approx((-4.5, -0.5, 0.0, 14.0))
     with (barn_dir / "tasks.csv").open() as f:
-        task = next(r for r in csv.DictReader(f) if r["world"] == "world_0.yaml")
+        task = next(r for r in csv.DictReader(f) if r["world"] == "barn-0")
     start = (float(task["start_x"]), float(task["start_y"]))
     goal = (float(task["goal_x"]), float(task["goal_y"]))
     assert world.clearance(*start) > 0 and world.clearance(*goal) > 0
     assert 1500 < world.occupied.sum() < 2500                      # 1881 black pixels
+
+
+def test_barn_worlds_are_built_in_with_the_benchmarks_start_and_goal(barn_dir):
+    barn = [w for w in list_worlds() if w.kind == "barn"]
+    assert [w.name for w in barn] == [f"barn-{6 * i}" for i in range(50)]
+    assert all(w.start.xy == (-2.25, 3.0) and w.goal == (-2.25, 13.0) for w in barn)
+    world = load_world("barn-12")
+    assert world.kind == "barn" and world.start.yaw == pytest.approx(math.pi / 2, abs=1e-6)
+    as_file = load_world(barn_dir / "world_12.yaml")
+    assert np.array_equal(world.occupied, as_file.occupied)
+    assert world.geometry == as_file.geometry
+
+
+def test_unknown_world_suggests_the_nearest_name():
+    with pytest.raises(ValueError, match="did you mean 'course-a'"):
+        load_world("corse-a")
+    with pytest.raises(ValueError, match="did you mean 'barn-78'"):
+        load_world("barn-7")

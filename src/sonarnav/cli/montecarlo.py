@@ -34,7 +34,7 @@ from sonarnav.evaluation.experiment import (
 )
 from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
-from sonarnav.evaluation.tasks import read_tasks_csv
+from sonarnav.evaluation.tasks import BENCHMARKS, read_tasks_csv
 from sonarnav.safeload import MAX_FILE_BYTES
 from sonarnav.sim.mcap_recorder import require_mcap
 
@@ -97,6 +97,11 @@ def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
                         help="tasks CSV: world,start_x,start_y,start_yaw,goal_x,goal_y "
                              "(m, yaw in rad; world relative to the CSV); extra columns are "
                              "kept")
+    source.add_argument("--benchmark", choices=sorted(BENCHMARKS),
+                        help="a benchmark's tasks and rules: barn = " + BENCHMARKS["barn"].about
+                             + f" (goal radius {BENCHMARKS['barn'].goal_tolerance_m:g} m, "
+                             f"{BENCHMARKS['barn'].time_limit_s:g} s; --goal-tolerance and "
+                             "--time-limit override them)")
     mc.add_argument("--planners", nargs="+", default=list(REPRODUCE_PLANNERS),
                     metavar="NAME", help="planners to compare (default: vfh vfh-star)")
     mc.add_argument("--runs", type=runs_value, metavar="N",
@@ -231,11 +236,21 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from sonarnav.evaluation.summary import success_table, summarize
 
     _check_executor(args)
+    if args.benchmark:              # the benchmark's rules unless given explicitly
+        rules = BENCHMARKS[args.benchmark]
+        if args.goal_tolerance is None:
+            args.goal_tolerance = rules.goal_tolerance_m
+        if args.time_limit is None:
+            args.time_limit = rules.time_limit_s
     config = config_from_args(args)
     check_compatible(args.db)   # an unusable DB is refused before the tasks are built
     if args.worlds:
         experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
                                        seed=args.seed, config=config)
+    elif args.benchmark:
+        experiment = make_experiment(read_tasks_csv(BENCHMARKS[args.benchmark].tasks),
+                                     args.planners, runs=args.runs or 1, seed=args.seed,
+                                     config=config, description=f"benchmark {args.benchmark}")
     else:
         experiment = make_experiment(_read_tasks(Path(args.tasks)), args.planners,
                                      runs=args.runs or 1, seed=args.seed, config=config,

@@ -18,6 +18,10 @@ Tasks CSV files have the columns ``world,start_x,start_y,start_yaw,goal_x,goal_y
 (metres, ``start_yaw`` in radians); ``world`` is a built-in world name or a map path
 relative to the CSV file. An optional ``task_id`` column names the tasks; every other
 column is carried into the results unchanged (numbers parsed as numbers).
+
+A ``Benchmark`` is a published task set with its own rules: ``BENCHMARKS["barn"]`` is
+the 50 BARN worlds shipped with sonarnav, flown as the BARN Challenge rules say (goal
+radius 1 m, 100 s).
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.jit import kernel
-from sonarnav.world import World
+from sonarnav.world import World, barn_tasks_path
 
 TASK_COLUMNS = ("world", "start_x", "start_y", "start_yaw", "goal_x", "goal_y")
 MAP_SUFFIXES = (".yaml", ".yml", ".txt", ".pgm", ".png")
@@ -45,6 +49,24 @@ MAP_SUFFIXES = (".yaml", ".yml", ".txt", ".pgm", ".png")
 
 class TaskError(ValueError):
     """A task, tasks file or sampling request that cannot be used; the message says why."""
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    """A published task set and the rules it is flown by: the ``tasks`` CSV, the goal
+    radius ``goal_tolerance_m`` (m) and the ``time_limit_s`` (s) of an episode."""
+
+    name: str
+    tasks: Path
+    goal_tolerance_m: float
+    time_limit_s: float
+    about: str
+
+
+BENCHMARKS = {
+    "barn": Benchmark("barn", barn_tasks_path(), 1.0, 100.0,
+                      "the 50 BARN worlds shipped with sonarnav, BARN Challenge rules"),
+}
 
 
 def world_label(world: str) -> str:

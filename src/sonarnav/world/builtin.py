@@ -5,6 +5,10 @@
   ``room``, ``three-walls``, ``close-quarters``, ``perpendicular-wall``, ``long-wall``.
 * Monte Carlo courses of figure 5.13 / table 5.1 (kind ``course``): ``course-a`` …
   ``course-d``.
+* 50 worlds of the BARN benchmark (kind ``barn``): ``barn-0``, ``barn-6``, … ``barn-294``,
+  ROS maps in ``data/barn/`` (Perille, Truong, Xiao, Stone, "Benchmarking Metric Ground
+  Navigation", SSRR 2020; MIT licence, ``data/barn/LICENSE``), each with the benchmark's
+  start and goal (``data/barn/tasks.csv``).
 
 The thesis describes but does not dimension these environments; the geometry here is
 drawn from its descriptions (see each file's ``description``). Every passage meant to be
@@ -18,7 +22,10 @@ YAML, or an ASCII ``.txt`` map (``#`` obstacle, ``.`` free) at 0.05 m per charac
 
 from __future__ import annotations
 
+import csv
+import difflib
 from dataclasses import dataclass
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 
@@ -31,6 +38,7 @@ from sonarnav.world.truth import DEFAULT_RESOLUTION_M, World, WorldError
 BUILTIN = ("fig3-1", "unstructured", "room", "three-walls", "close-quarters",
            "perpendicular-wall", "long-wall", "course-a", "course-b", "course-c", "course-d")
 ASCII_RESOLUTION_M = DEFAULT_RESOLUTION_M
+BARN_PREFIX = "barn-"
 
 
 @dataclass(frozen=True)
@@ -45,20 +53,71 @@ class WorldInfo:
     description: str = ""
 
 
+def _data(*parts: str) -> Path:
+    return Path(str(resources.files(__package__).joinpath("data", *parts)))
+
+
+def barn_tasks_path() -> Path:
+    """The tasks CSV of the BARN worlds: one task per world, the benchmark's start and
+    goal, with its ``optimal_path_m`` and ``cylinders`` columns."""
+    return _data("barn", "tasks.csv")
+
+
+@lru_cache(maxsize=1)
+def _barn_tasks() -> dict[str, tuple[Pose, tuple[float, float]]]:
+    """``{name: (start, goal)}`` of the BARN worlds, in the order of their tasks file."""
+    with barn_tasks_path().open(newline="", encoding="utf-8") as f:
+        return {row["world"]: (Pose(float(row["start_x"]), float(row["start_y"]),
+                                    float(row["start_yaw"])),
+                               (float(row["goal_x"]), float(row["goal_y"])))
+                for row in csv.DictReader(f)}
+
+
+def builtin_names() -> tuple[str, ...]:
+    """Every built-in world: the thesis's eleven (``BUILTIN``), then the BARN worlds."""
+    return BUILTIN + tuple(_barn_tasks())
+
+
+def _unknown_world(name: str) -> str:
+    """"unknown world …; did you mean …? (accepted: …)", the BARN worlds summarised."""
+    close = difflib.get_close_matches(name, builtin_names(), n=1)
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    barn = tuple(_barn_tasks())
+    return (f"unknown world {name!r}: not a built-in world and no such file{hint} "
+            f"(built-in: {', '.join(BUILTIN)}, {barn[0]} … {barn[-1]} ({len(barn)} BARN "
+            "worlds); files: ROS map or shape-world YAML, ASCII .txt)")
+
+
 def builtin_path(name: str) -> Path:
-    """Path of the data file of the built-in world ``name``."""
-    if name not in BUILTIN:
-        raise ValueError(f"unknown built-in world {name!r} (accepted: {', '.join(BUILTIN)})")
-    return Path(str(resources.files(__package__).joinpath("data", f"{name}.yaml")))
+    """Path of the data file of the built-in world ``name`` (a BARN world's map YAML)."""
+    if name in BUILTIN:
+        return _data(f"{name}.yaml")
+    if name in _barn_tasks():
+        return _data("barn", f"world_{name.removeprefix(BARN_PREFIX)}.yaml")
+    raise ValueError(_unknown_world(name))
+
+
+def _barn_world(name: str) -> World:
+    start, goal = _barn_tasks()[name]
+    ros_map = read_ros_map(builtin_path(name))
+    return World(ros_map.obstacles(), ros_map.geometry, name=name, kind="barn",
+                 start=start, goal=goal,
+                 description=f"BARN benchmark world {name.removeprefix(BARN_PREFIX)}: a "
+                             "corridor of 0.15 m cylinders")
 
 
 def list_worlds() -> list[WorldInfo]:
-    """The built-in worlds in thesis order: demo, six scenarios, four courses."""
+    """The built-in worlds in thesis order (demo, six scenarios, four courses), then the
+    BARN worlds."""
     infos = []
     for name in BUILTIN:
         spec = parse_shape_world(builtin_path(name))
         infos.append(WorldInfo(name, spec.kind, spec.size_m, spec.start, spec.goal,
                                spec.description))
+    for name in _barn_tasks():
+        world = _barn_world(name)
+        infos.append(WorldInfo(name, world.kind, world.size_m, world.start, world.goal,
+                               world.description))
     return infos
 
 
@@ -68,7 +127,7 @@ def load_world(name_or_path: str | Path) -> World:
     Parameters
     ----------
     name_or_path : str or Path
-        A name from ``BUILTIN``, or a path to a ROS map YAML (with ``image``), a
+        A name from ``builtin_names()``, or a path to a ROS map YAML (with ``image``), a
         shape-world YAML, or an ASCII ``.txt`` map (0.05 m per character).
 
     Raises
@@ -79,10 +138,11 @@ def load_world(name_or_path: str | Path) -> World:
     """
     if isinstance(name_or_path, str) and name_or_path in BUILTIN:
         return read_shape_world(builtin_path(name_or_path))
+    if isinstance(name_or_path, str) and name_or_path in _barn_tasks():
+        return _barn_world(name_or_path)
     path = Path(name_or_path)
     if not path.is_file():
-        raise ValueError(f"unknown world {str(name_or_path)!r}: not a built-in name "
-                         f"(accepted: {', '.join(BUILTIN)}) and no such file")
+        raise ValueError(_unknown_world(str(name_or_path)))
     suffix = path.suffix.lower()
     if suffix not in (".yaml", ".yml", ".txt"):
         raise WorldError(f"{path}: unsupported world file type {path.suffix!r} "

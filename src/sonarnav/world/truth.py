@@ -46,7 +46,7 @@ from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.world.kernels import many_clearance, point_clearance, segment_touches
 from sonarnav.world.surface import Surface, segment_square_distance
 
-KINDS = ("scenario", "course", "demo", "map")
+KINDS = ("scenario", "course", "demo", "map", "barn")
 DEFAULT_RESOLUTION_M = 0.05
 EDGE_TOLERANCE_M = 1e-9
 _SLACK_M = 1e-6   # added to search radii so rounding never drops the deciding square
