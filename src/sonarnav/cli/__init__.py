@@ -3,8 +3,9 @@
 Each command group lives in its own module (``flight``: fly, compare; ``worlds``: worlds,
 survey; ``planners``; ``bench``; ``montecarlo``: montecarlo, report, reproduce; ``config``:
 config show), which registers its
-sub-parsers through ``add_commands``; what they share is in ``common``. Imports run one
-way: this package imports the command modules, and they import only ``common``.
+sub-parsers through ``add_commands``; what they share is in ``common`` and ``paths``
+(output paths checked before any work). Imports run one way: this package imports the
+command modules, and they import only ``common`` and ``paths``.
 
 Every sub-command turns bad input into one line on stderr and exit status 2.
 """

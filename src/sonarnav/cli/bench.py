@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from sonarnav.cli.common import add_config_options, config_from_args
+from sonarnav.cli.paths import output_file
 from sonarnav.evaluation.bench import BenchPlan, format_report, run_benchmarks
 
 
@@ -30,13 +30,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
     # lazy: tqdm is needed only once the timings start, not for `sonarnav --help`
     from tqdm import tqdm
 
+    out = None if args.out is None else output_file(args.out, "--out", (".json",))
     plan = BenchPlan.quick() if args.quick else BenchPlan()
     with tqdm(desc="bench", disable=True if args.json else None, leave=False,
               bar_format="{desc} {elapsed}") as bar:
         report = run_benchmarks(config_from_args(args), plan=plan,
                                 progress=lambda name: bar.set_description(f"bench: {name}"))
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(report, indent=2) + "\n")
     print(json.dumps(report, indent=2) if args.json else format_report(report))
     return 0

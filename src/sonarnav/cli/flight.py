@@ -16,6 +16,7 @@ from sonarnav.cli.common import (
     config_from_args,
     start_goal,
 )
+from sonarnav.cli.paths import output_file, output_folder
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.planning import Planner, make_planner
@@ -69,16 +70,17 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
 def cmd_fly(args: argparse.Namespace) -> int:
     if args.inspect is not None and args.inspect < 0:
         raise CliError(f"--inspect takes a decision number >= 0, got {args.inspect}")
+    out = output_folder(args.out, "--out")
+    if args.record is not None:
+        output_file(args.record, "--record", (".mcap",))
+    if args.animate is not None:
+        output_file(args.animate, "--animate", (".gif", ".mp4"))
     config = config_from_args(args)
     world = load_world(args.world)
     planner = make_planner(args.planner, config)
     start, goal = start_goal(args, world)
-    out = Path(args.out)
     recorders: list[Recorder] = []
     if args.record is not None:
-        if Path(args.record).suffix.lower() != ".mcap":
-            raise CliError(f"--record writes an MCAP file: give a name ending .mcap, got "
-                           f"{args.record!r}")
         recorders.append(McapRecorder(args.record, world, goal, config,
                                       metadata={"planner": planner.name,
                                                 "seed": str(args.seed)}))
@@ -161,6 +163,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     # lazy: sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
     from sonarnav.plotting import comparison_figure, save_figure
 
+    out = output_folder(args.out, "--out")
     config = config_from_args(args)
     world = load_world(args.world)
     planners = [make_planner(name, config) for name in args.planners]
@@ -168,7 +171,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     episodes = [run_episode(world, planner, config, np.random.default_rng(args.seed),
                             start=start, goal=goal, record=True) for planner in planners]
     names = [p.name for p in planners]
-    path = Path(args.out) / f"compare_{world.name}_{'_'.join(names)}.png"
+    path = out / f"compare_{world.name}_{'_'.join(names)}.png"
     save_figure(comparison_figure(episodes, config, names), path)
     results = [{"planner": name, **ep.summary()} for name, ep in zip(names, episodes,
                                                                       strict=True)]

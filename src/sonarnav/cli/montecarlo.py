@@ -22,6 +22,7 @@ from sonarnav.cli.common import (
     seed_value,
     write_config,
 )
+from sonarnav.cli.paths import output_file, output_folder
 from sonarnav.config import PRESETS, Config
 from sonarnav.evaluation.experiment import (
     MAX_EPISODES,
@@ -236,6 +237,9 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     from sonarnav.evaluation.summary import success_table, summarize
 
     _check_executor(args)
+    output_file(args.db, "--db")
+    if args.record_failures is not None:
+        output_folder(args.record_failures, "--record-failures")
     if args.benchmark:              # the benchmark's rules unless given explicitly
         rules = BENCHMARKS[args.benchmark]
         if args.goal_tolerance is None:
@@ -306,6 +310,10 @@ def cmd_report(args: argparse.Namespace) -> int:
     # `sonarnav --help` need not load
     from sonarnav.evaluation.summary import markdown_report, summarize
 
+    if args.out:
+        output_folder(args.out, "--out")
+    if args.config_out and args.config_out != "-":
+        output_file(args.config_out, "--config-out", (".yaml", ".yml", ".toml"))
     with ResultStore(args.db, create=False) as store:
         eid = _pick_experiment(store, args.experiment)
         rows = store.episodes(eid)
@@ -349,7 +357,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     _check_executor(args)
     names = [args.preset] if args.preset else list(REPRODUCE_PRESETS)
     configs = {name: config_from_args(args, name) for name in names}   # refuse bad input first
-    out = Path(args.out)
+    out = output_folder(args.out, "--out")
     db = out / "results.db"
     summaries, written, ids = {}, [], {}
     for name, config in configs.items():

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from sonarnav.cli.common import CliError, add_config_options, config_from_args
+from sonarnav.cli.paths import output_file, output_folder
 from sonarnav.evaluation.indoor import (
     MIN_DETOUR,
     SuiteWorld,
@@ -22,6 +23,8 @@ from sonarnav.evaluation.indoor import (
 from sonarnav.evaluation.survey import survey
 from sonarnav.world import list_worlds, load_world
 from sonarnav.world.generate import FAMILIES
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")   # what matplotlib writes by the name
 
 SHEET_WORLDS_PER_FAMILY = 4     # worlds of each family on the contact sheet
 
@@ -80,9 +83,7 @@ def _add_generate(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out {out} is a file, not a folder")
+    out = output_folder(args.out, "--out")
     if (out / "tasks.csv").exists():
         raise CliError(f"--out {out} already holds a tasks.csv; choose another folder or "
                        "remove it")
@@ -146,6 +147,8 @@ def cmd_worlds(args: argparse.Namespace) -> int:
         # lazy: sonarnav.plotting imports matplotlib, which `sonarnav --help` need not load
         from sonarnav.plotting import save_figure, world_figure
 
+        if args.out is not None:
+            output_file(args.out, "--out", FIGURE_SUFFIXES)
         world = load_world(args.show)
         out = Path(args.out or f"world_{world.name}.png")
         save_figure(world_figure(world), out)
@@ -184,6 +187,7 @@ def cmd_survey(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise CliError(f"--seeds must be at least 1, got {args.seeds}")
+    out = output_folder(args.out, "--out")
     config = config_from_args(args)
     world = load_world(args.world)
     rows = []
@@ -196,7 +200,7 @@ def cmd_survey(args: argparse.Namespace) -> int:
                      "boundary_cells": quality.n_boundary})
         if seed == args.seed:
             figure = save_figure(flight_figure(episode, config, planner_name="survey route"),
-                                 Path(args.out) / f"survey_{world.name}.png")
+                                 out / f"survey_{world.name}.png")
     precision = _finite(float(np.nanmean([_nan(r["precision"]) for r in rows])))
     recall = _finite(float(np.nanmean([_nan(r["recall"]) for r in rows])))
     if args.json:

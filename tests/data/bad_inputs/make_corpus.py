@@ -286,7 +286,7 @@ def cli_numbers() -> None:
             (["montecarlo", "--worlds", "room", "--workers", "99999"], "argument --workers"),
             (["montecarlo", "--worlds", "room", "--seed", "-5"], "argument --seed"),
             (["montecarlo", "--worlds", "room", "--seed", str(2**64)], "argument --seed"),
-            (["montecarlo"], "one of the arguments --worlds --tasks is required"),
+            (["montecarlo"], "one of the arguments --worlds --tasks --benchmark is required"),
             (["montecarlo", "--worlds", "room", "--tasks", "x.csv"], "not allowed with"),
             (["montecarlo", "--worlds", "room", "--dask", "tcp://x", "--workers", "2"],
              "remote Dask cluster"),
@@ -359,7 +359,7 @@ def databases() -> None:
                           "CREATE TABLE experiments (x)", "CREATE TABLE episodes (x)",
                           "CREATE TABLE paths (x)"), "schema version None")
     case("db-directory", ["montecarlo", "--worlds", "room", "--runs", "1", "--db",
-                          "{corpus}/files"], "is a directory")
+                          "{corpus}/files"], "--db .*: is a folder")
     case("db-directory-report", ["report", "{corpus}/files"], "is a directory")
 
 
