@@ -162,8 +162,9 @@ def test_every_task_is_reachable_and_clear_by_an_independent_check(suite):
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["--family", "kitchen"], "--family 'kitchen' is not a world family"),
-    (["--family", "office", "--count", "0"], "--count must be >= 1"),
-    (["--family", "office", "--tasks-per-world", "0"], "--tasks-per-world must be >= 1"),
+    (["--family", "office", "--count", "0"], "--count must be in [1, 500], got 0"),
+    (["--family", "office", "--count", "100000"], "--count must be in [1, 500], got 100000"),
+    (["--family", "office", "--tasks-per-world", "0"], "--tasks-per-world must be in [1, 100]"),
     (["--family", "office", "--detour-share", "1.5"], "--detour-share must be in [0, 1]"),
     (["--family", "office", "--seed", "-1"], "--seed must be >= 0"),
 ])

@@ -25,6 +25,9 @@ from sonarnav.world import list_worlds, load_world
 from sonarnav.world.generate import FAMILIES
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")   # what matplotlib writes by the name
+# a suite of 3 families × MAX_WORLDS worlds: about 25 minutes and 150 MB on a laptop core
+MAX_WORLDS = 500
+MAX_TASKS_PER_WORLD = 100
 
 SHEET_WORLDS_PER_FAMILY = 4     # worlds of each family on the contact sheet
 
@@ -69,9 +72,10 @@ def _add_generate(sub: argparse._SubParsersAction) -> None:
     gen.add_argument("--out", required=True, metavar="DIR",
                      help="output folder (must not hold a tasks.csv yet)")
     gen.add_argument("--count", type=int, default=1, metavar="K",
-                     help="worlds per family (default 1)")
+                     help=f"worlds per family, at most {MAX_WORLDS} (each takes about 1 s and "
+                          f"100 kB; default 1)")
     gen.add_argument("--tasks-per-world", type=int, default=5, metavar="N",
-                     help="tasks per world (default 5)")
+                     help=f"tasks per world, at most {MAX_TASKS_PER_WORLD} (default 5)")
     gen.add_argument("--detour-share", type=float, default=0.5, metavar="F",
                      help=f"share of the tasks whose shortest path is at least {MIN_DETOUR} "
                           "times the straight line (default 0.5)")
@@ -87,10 +91,11 @@ def cmd_generate(args: argparse.Namespace) -> int:
     if (out / "tasks.csv").exists():
         raise CliError(f"--out {out} already holds a tasks.csv; choose another folder or "
                        "remove it")
-    for option, value in (("--count", args.count), ("--tasks-per-world",
-                                                    args.tasks_per_world)):
-        if value < 1:
-            raise CliError(f"{option} must be >= 1, got {value}")
+    for option, value, most in (("--count", args.count, MAX_WORLDS),
+                                ("--tasks-per-world", args.tasks_per_world,
+                                 MAX_TASKS_PER_WORLD)):
+        if not 1 <= value <= most:
+            raise CliError(f"{option} must be in [1, {most}], got {value}")
     if not 0.0 <= args.detour_share <= 1.0:
         raise CliError(f"--detour-share must be in [0, 1], got {args.detour_share}")
     unknown = [f for f in args.family if f not in FAMILIES]
