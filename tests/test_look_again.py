@@ -8,8 +8,8 @@ from helpers import XY, observe, open_grid
 from sonarnav.config import Config
 from sonarnav.geometry import Pose, angle_diff
 from sonarnav.planning import make_planner
-from sonarnav.planning.histogram_planner import HistogramRecord
 from sonarnav.planning.look_again import PROBE_M, LookRecord
+from sonarnav.planning.records import HistogramRecord
 
 
 def ringed_grid(radius_m: float = 1.3):

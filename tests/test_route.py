@@ -14,7 +14,7 @@ from helpers import open_grid
 from sonarnav.config import Config, RouteConfig
 from sonarnav.planning import check_planner, make_planner
 from sonarnav.planning.base import map_config
-from sonarnav.planning.histogram_planner import HistogramRecord
+from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.route import (
     carrot,
     clearance_field,

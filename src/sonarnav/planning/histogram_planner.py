@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -33,72 +32,13 @@ from sonarnav.planning.histogram import (
     Thresholds,
     thresholds,
 )
+from sonarnav.planning.records import HistogramRecord, Plan
 from sonarnav.types import Command
-
-if TYPE_CHECKING:
-    from sonarnav.planning.vfh_star import SearchRecord
 
 
 def target_sector(pose: Pose, goal, n_sectors: int) -> float:
     """k_t: the direction from ``pose`` to ``goal`` as a float sector index in [0, K)."""
     return fractional_sector(pose.bearing_to(goal), n_sectors)
-
-
-@dataclass(frozen=True, eq=False)
-class Histograms:
-    """The polar histograms of one decision (arrays of shape (K,), True = blocked).
-
-    ``magnitudes`` float32 (w_s, w_s) cell magnitudes m (4.4); ``primary`` the histogram
-    that is thresholded (VFH: smoothed h'_k of 4.6; VFH+: H^p_k of 4.10); ``binary``
-    the thresholded one (VFH+: with hysteresis, 4.13); ``masked`` after the turning mask
-    (4.18; VFH has none: equal to ``binary``); ``thresholds`` (VFH: one value; VFH+:
-    τ_low, τ_high); ``target_sector`` k_t. VFH adds ``density`` (h_k, 4.5); VFH+ adds
-    ``limits`` (left and right turn spans, rad) and ``turn_radius`` r_t (m).
-    """
-
-    magnitudes: np.ndarray
-    primary: np.ndarray
-    binary: np.ndarray
-    masked: np.ndarray
-    thresholds: tuple[float, ...]
-    target_sector: float
-    density: np.ndarray | None = None
-    limits: tuple[float, float] | None = None
-    turn_radius: float | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """What a planner's histogram step found: the chosen sector (None = trapped), the
-    candidates as (sector, cost), the histograms, and the look-ahead search if one ran
-    (a ``vfh_star.SearchRecord``)."""
-
-    chosen: float | None
-    candidates: list[tuple[float, float]]
-    histograms: Histograms
-    search: SearchRecord | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class HistogramRecord:
-    """``Decision.record`` of the VFH family: everything the inspection figures draw.
-
-    ``pose`` and ``goal`` of the decision; ``resolution`` cell side (m); ``r_obs`` (m,
-    4.8); ``speed`` the speed the planner used (m/s); ``escaping`` True while the
-    trapped manoeuvre runs; ``chosen_sector`` None when trapped or escaping; the plan's
-    ``candidates``, ``histograms`` and ``search``.
-    """
-
-    pose: Pose
-    goal: tuple[float, float]
-    resolution: float
-    r_obs: float
-    speed: float
-    escaping: bool
-    chosen_sector: float | None
-    candidates: list[tuple[float, float]]
-    histograms: Histograms
-    search: SearchRecord | None = None
 
 
 @dataclass(frozen=True, eq=False)

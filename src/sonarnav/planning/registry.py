@@ -8,11 +8,10 @@ never silently shadow each other.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, TypeVar
+from typing import TypeVar
 
-if TYPE_CHECKING:
-    from sonarnav.config import Config
-    from sonarnav.planning.base import Planner
+from sonarnav.config import Config
+from sonarnav.planning.base import Planner
 
 T = TypeVar("T")
 _FACTORIES: dict[str, Callable[[Config], Planner]] = {}

@@ -32,13 +32,8 @@ from sonarnav.planning.histogram import (
     polar_density,
     smoothed_density,
 )
-from sonarnav.planning.histogram_planner import (
-    Context,
-    HistogramPlanner,
-    Histograms,
-    Plan,
-    target_sector,
-)
+from sonarnav.planning.histogram_planner import Context, HistogramPlanner, target_sector
+from sonarnav.planning.records import Histograms, Plan
 from sonarnav.planning.registry import register
 
 

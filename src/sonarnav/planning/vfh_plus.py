@@ -20,7 +20,6 @@ is masked beyond the enlarged cells themselves — the quadrotor can yaw in plac
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -37,18 +36,10 @@ from sonarnav.planning.histogram import (
     primary_histogram,
     turn_limits,
 )
-from sonarnav.planning.histogram_planner import (
-    Context,
-    HistogramPlanner,
-    Histograms,
-    Plan,
-    target_sector,
-)
+from sonarnav.planning.histogram_planner import Context, HistogramPlanner, target_sector
 from sonarnav.planning.kernels import candidate_sectors, polar_view_kernel
+from sonarnav.planning.records import Histograms, Plan, SearchRecord
 from sonarnav.planning.registry import register
-
-if TYPE_CHECKING:
-    from sonarnav.planning.vfh_star import SearchRecord
 
 
 @dataclass(frozen=True, eq=False)

@@ -54,6 +54,7 @@ from sonarnav.planning.clearance import window_free_distance
 from sonarnav.planning.histogram import ActiveWindow
 from sonarnav.planning.histogram_planner import Context, target_sector
 from sonarnav.planning.kernels import search_children
+from sonarnav.planning.records import SearchRecord, TreeNode
 from sonarnav.planning.registry import register
 from sonarnav.planning.vfh_plus import PolarView, VFHPlusPlanner, initial_cost, polar_view
 
@@ -206,38 +207,6 @@ class Node:
         """The node as the search record keeps it (no histograms)."""
         return TreeNode(self.pose, self.depth, self.g, self.h, self.parent, self.sector,
                         self.effective, self.goal, self.expanded, self.braked)
-
-
-@dataclass(frozen=True)
-class TreeNode:
-    """One node of a recorded search tree: projected ``pose``, ``depth``, costs ``g``
-    and ``h`` (sector units), ``parent`` index (−1 at the root), the candidate
-    ``sector`` taken at the parent and the step's effective direction (4.23, sector),
-    whether it is a ``goal`` node, was ``expanded``, or was left from hover
-    (``braked``)."""
-
-    pose: Pose
-    depth: int
-    g: float
-    h: float
-    parent: int
-    sector: float | None
-    effective_sector: float | None
-    goal: bool
-    expanded: bool
-    braked: bool
-
-
-@dataclass(frozen=True, eq=False)
-class SearchRecord:
-    """``HistogramRecord.search`` of VFH*: the ``tree``, the chosen branch ``path``
-    (node indices root → chosen node), whether the expansion cap was hit
-    (``truncated``) and the step length ``step_m`` d_s (m)."""
-
-    tree: tuple[TreeNode, ...]
-    path: tuple[int, ...]
-    truncated: bool
-    step_m: float
 
 
 @dataclass

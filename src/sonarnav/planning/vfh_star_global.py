@@ -46,7 +46,8 @@ from sonarnav.config import Config, GridConfig
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.clearance import window_free_distance
-from sonarnav.planning.histogram_planner import HistogramRecord, stopping_speed
+from sonarnav.planning.histogram_planner import stopping_speed
+from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.registry import register
 from sonarnav.planning.route import (
     Route,

@@ -30,7 +30,7 @@ from matplotlib.patches import Circle, Patch, Wedge
 from sonarnav.geometry import sector_width
 from sonarnav.planning.bendy_ruler import BendyRulerRecord
 from sonarnav.planning.histogram import turning_centres
-from sonarnav.planning.histogram_planner import HistogramRecord
+from sonarnav.planning.records import HistogramRecord
 from sonarnav.plotting.inspect_bendy import bendy_figure
 
 FREE, BLOCKED, MASKED = "tab:green", "tab:red", "tab:orange"
