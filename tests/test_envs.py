@@ -34,8 +34,10 @@ def test_check_env_passes_with_warnings_as_errors(world, tmp_path, tiny_world_ya
         env.close()
 
 
-def test_make_by_module_and_id():
-    env = gymnasium.make("sonarnav.envs:sonarnav/SonarNav-v0", world="room")
+@pytest.mark.parametrize("env_id", ["sonarnav/SonarNav-v0", "sonarnav:sonarnav/SonarNav-v0",
+                                    "sonarnav.envs:sonarnav/SonarNav-v0"])
+def test_make_by_module_and_id(env_id):
+    env = gymnasium.make(env_id, world="room")
     assert isinstance(env.unwrapped, envs.SonarNavEnv)
     assert env.unwrapped.world.name == "room"
 

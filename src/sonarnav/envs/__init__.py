@@ -1,14 +1,16 @@
 """Gymnasium environments over the sonarnav simulator (optional extra ``sonarnav[rl]``).
 
-Importing this package registers ``sonarnav/SonarNav-v0``::
+``import sonarnav`` registers ``sonarnav/SonarNav-v0``, whether gymnasium is imported
+before or after it, and imports neither gymnasium nor the environment for it::
 
     import gymnasium
-    import sonarnav.envs  # registers the environment
+    import sonarnav  # registers the environment
 
     env = gymnasium.make("sonarnav/SonarNav-v0", world="course-a")
 
-(or, without the import, ``gymnasium.make("sonarnav.envs:sonarnav/SonarNav-v0", …)``).
-``PlannerPolicy(env, "vfh-star")`` runs a registered planner as the policy.
+With only gymnasium imported, ``gymnasium.make("sonarnav:sonarnav/SonarNav-v0", …)``
+imports sonarnav first (Gymnasium ≥ 1.0 imports nothing for a namespace it does not
+know). ``PlannerPolicy(env, "vfh-star")`` runs a registered planner as the policy.
 """
 
 from __future__ import annotations
@@ -19,13 +21,14 @@ except ImportError:
     raise ImportError("sonarnav.envs needs the optional RL extra: pip install "
                       "'sonarnav[rl]'") from None
 
-ENV_ID = "sonarnav/SonarNav-v0"
+import sonarnav
+
+ENV_ID = sonarnav._GYMNASIUM_ENV_ID
 
 
 def register_envs() -> None:
-    """Register ``ENV_ID`` with Gymnasium (once; importing this package does it)."""
-    if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="sonarnav.envs.sonarnav_env:SonarNavEnv")
+    """Register ``ENV_ID`` with Gymnasium (once; ``import sonarnav`` does it)."""
+    sonarnav._register_gymnasium_env(gymnasium)
 
 
 register_envs()
