@@ -1,13 +1,16 @@
 """The Gymnasium environment's front door: the id registered by ``import sonarnav`` in
-either import order (and nothing imported for it until then), and ``make`` with its
-default wrappers warning of nothing."""
+either import order (and nothing imported for it until then), ``make`` with its default
+wrappers warning of nothing, and actions that are not 2 finite numbers refused before the
+simulator moves."""
 
+import math
 import subprocess
 import sys
 import textwrap
 import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import sonarnav
@@ -96,3 +99,48 @@ def test_make_with_its_default_wrappers_warns_of_nothing(observation):
         env.reset(seed=1)
         env.step(env.action_space.sample())
         env.close()
+
+
+# ---------------------------------------------------------------- actions
+
+BAD_ACTIONS = [[math.nan, 0.0], np.array([0.0, np.inf], np.float32), [-math.inf, 1.0],
+               [0.5, 0.5, 0.5], [[0.5, 0.5]], 0.5, [], None, "ab", [1j, 0.0],
+               [1.0, [2.0, 3.0]], {"turn": 0.0, "speed": 1.0}]
+
+
+@pytest.mark.parametrize("action", BAD_ACTIONS, ids=repr)
+def test_a_bad_action_is_refused_before_the_simulator_moves(action):
+    env = gymnasium.make(envs.ENV_ID, world="room", config=FAST)
+    twin = gymnasium.make(envs.ENV_ID, world="room", config=FAST)
+    env.reset(seed=3)
+    twin.reset(seed=3)
+    ahead = np.array([0.2, 1.0], np.float32)
+    env.step(ahead)
+    twin.step(ahead)
+    sim = env.unwrapped.sim
+    before = (sim.tick, sim.state, env.unwrapped.decision)
+    with pytest.raises(ValueError, match=r"^action must be .*2 finite numbers \[turn, speed\]"):
+        env.step(action)
+    assert (sim.tick, sim.state, env.unwrapped.decision) == before      # nothing changed
+    # the episode goes on as if the bad action had never come, bit for bit
+    for _ in range(3):
+        got, want = env.step(ahead), twin.step(ahead)
+        for key in got[0]:
+            np.testing.assert_array_equal(got[0][key], want[0][key])
+        assert got[1:4] == want[1:4]
+    env.reset(seed=3)                                                   # and after reset
+    env.step(ahead)
+
+
+def test_checked_action_keeps_finite_values_and_command_from_action_refuses_nan():
+    np.testing.assert_array_equal(envs.checked_action((1, -3)), [1.0, -3.0])
+    assert envs.checked_action(np.array([0.25, 0.5], np.float32)).dtype == np.float64
+    with pytest.raises(ValueError, match="action must be"):
+        envs.command_from_action([math.nan, 0.0], 0.0, Config().vehicle, 0.2)
+
+
+def test_a_driven_env_ignores_the_action():
+    env = envs.PlannerPolicy(gymnasium.make(envs.ENV_ID, world="room", config=FAST), "vfh")
+    env.reset(seed=0)
+    env.step([math.nan, math.nan])                  # ignored: the planner decides
+    env.unwrapped.step(None)

@@ -37,8 +37,9 @@ from sonarnav.envs.planner_policy import PlannerPolicy  # noqa: E402
 from sonarnav.envs.sonarnav_env import (  # noqa: E402
     SonarNavEnv,
     action_from_command,
+    checked_action,
     command_from_action,
 )
 
 __all__ = ["ENV_ID", "PlannerPolicy", "SonarNavEnv", "action_from_command",
-           "command_from_action", "register_envs"]
+           "checked_action", "command_from_action", "register_envs"]

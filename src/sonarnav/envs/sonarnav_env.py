@@ -30,6 +30,33 @@ from sonarnav.world import World, load_world
 
 TERMINAL = ("reached", "collision")       # outcomes that end the MDP: terminated
 CUT_OFF = ("timeout", "trapped")          # outcomes that cut the episode short: truncated
+ACCEPTED_ACTION = ("a sequence or array of 2 finite numbers [turn, speed] (the action space "
+                   "Box(-1, 1, (2,), float32); values beyond [-1, 1] are clipped)")
+
+
+def checked_action(action) -> np.ndarray:
+    """``action`` as a float64 ``[turn, speed]``, or a ``ValueError`` saying what an action
+    is: 2 finite real numbers (NaN, inf, another shape, or anything not a number is
+    refused; values beyond [−1, 1] are kept, ``command_from_action`` clips them)."""
+    try:
+        raw = np.asarray(action)
+    except ValueError:                               # ragged, e.g. [1.0, [2.0, 3.0]]
+        raw = np.asarray(action, dtype=object)
+    if raw.dtype.kind not in "iuf" or raw.shape != (2,):
+        kind = f"shape {raw.shape}" if raw.dtype.kind in "iuf" else f"dtype {raw.dtype}"
+        raise ValueError(f"action must be {ACCEPTED_ACTION}, got {_short(action)} ({kind})")
+    values = raw.astype(np.float64)
+    if not np.isfinite(values).all():
+        raise ValueError(f"action must be {ACCEPTED_ACTION}, got {_short(action)} "
+                         "(not finite)")
+    return values
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:77]}..."
+
+
 
 
 def command_from_action(action, yaw: float, vehicle: VehicleConfig,
@@ -38,9 +65,10 @@ def command_from_action(action, yaw: float, vehicle: VehicleConfig,
 
     ``turn`` is the heading rate as a fraction of ω_max: the commanded heading is
     yaw + turn·ω_max·T for the decision period T (s); ``speed`` maps [−1, 1] onto
-    [0, v_max] (m/s).
+    [0, v_max] (m/s). A non-finite or wrongly shaped action is a ``ValueError``
+    (``checked_action``).
     """
-    turn, speed = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    turn, speed = np.clip(checked_action(action), -1.0, 1.0)
     return Command(heading=wrap_angle(yaw + turn * vehicle.max_yaw_rate * period_s),
                    speed=0.5 * (speed + 1.0) * vehicle.max_speed_mps)
 
@@ -113,7 +141,10 @@ class SonarNavEnv(gym.Env):
     ``Box(-1, 1, (2,), float32)``: ``[turn, speed]``. ``turn`` is the heading rate as a
     fraction of ω_max (60 °/s): the commanded heading is yaw + turn·ω_max·T for the
     step's duration T; ``speed`` maps onto [0, v_max] (1.524 m/s). The vehicle follows
-    with its yaw-acceleration and acceleration limits (``command_from_action``).
+    with its yaw-acceleration and acceleration limits (``command_from_action``). Values
+    beyond [−1, 1] are clipped; an action that is not 2 finite numbers (NaN, inf, another
+    shape) is refused with a ``ValueError`` before the simulator is touched, so the
+    episode goes on with the next valid action.
 
     ## Observation Space
 
@@ -227,6 +258,7 @@ class SonarNavEnv(gym.Env):
         return self._observation(), self._info()
 
     def step(self, action):
+        # an action that is not 2 finite numbers raises here, before the simulator moves
         if self._pilot.driver is None:
             self._pilot.command = command_from_action(
                 action, self.sim.state.yaw, self.config.vehicle,
