@@ -31,7 +31,7 @@ def test_gif_frames_are_bounded_and_show_the_map_filling_in(tmp_path):
     np.testing.assert_array_equal(animator.frames[-1].counts, episode.grid.counts)
     with Image.open(tmp_path / "f.gif") as gif:
         assert gif.n_frames == 12
-        assert gif.size == (2 * round(6.0 * 40), 2 * round(2.1 * 40))
+        assert gif.size == (2 * round(6.0 * 40), 2 * round(2.5 * 40))   # 12 × 5 in
         first = np.asarray(gif.convert("RGB"))
         gif.seek(gif.n_frames - 1)
         last = np.asarray(gif.convert("RGB"))

@@ -111,12 +111,14 @@ def cmd_fly(args: argparse.Namespace) -> int:
             "outcome": episode.outcome, "reached": episode.reached,
             "collided": episode.collided, "time_s": round(episode.time_s, 3),
             "path_length_m": round(episode.path_length_m, 3), "steps": episode.steps,
+            "min_clearance_m": round(episode.min_clearance_m, 3),
             "figures": [str(p) for p in written],
         }))
     else:
         print(f"{world.name} · {planner.name} · seed {args.seed}: {episode.outcome} after "
               f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m, "
-              f"{episode.steps} decisions, min clearance {episode.min_clearance_m:.2f} m")
+              f"{episode.steps} decisions, closest {episode.min_clearance_m:.2f} m from the "
+              "body's edge to an obstacle")
         for path in written:
             print(f"wrote {path}")
     return 0

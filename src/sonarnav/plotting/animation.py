@@ -25,7 +25,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon
+from matplotlib.patches import Circle, Polygon, Rectangle
 from PIL import Image
 
 from sonarnav.config import Config
@@ -34,7 +34,8 @@ from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.plotting.flight import (
     BEAM_COLOURS,
     beam_outline,
-    certainty_shade,
+    certainty_colorbar,
+    certainty_legend,
     draw_certainty,
     draw_goal,
     draw_world,
@@ -95,14 +96,15 @@ class FlightAnimator:
     max_frames : int
         Most frames written (≥ 2).
     dpi : int
-        Resolution of a frame (dots per inch; the figure is about 12 × 4.2 in).
+        Resolution of a frame (dots per inch; the figure is 12 × 5 in: 1200 × 500 pixels
+        at the default 100).
     progress : bool
         Show a progress bar (on a terminal) while frames are drawn.
     """
 
     def __init__(self, path: str | Path, world, goal: tuple[float, float], config: Config,
                  *, planner_name: str = "", fps: float = 10.0, max_frames: int = 120,
-                 dpi: int = 72, progress: bool = True) -> None:
+                 dpi: int = 100, progress: bool = True) -> None:
         self.path = Path(path)
         suffix = self.path.suffix.lower()
         if suffix not in FORMATS:
@@ -216,14 +218,14 @@ class _Scene:
         self.path_xy = np.array(animator.path_xy, dtype=float).reshape(-1, 2)
         # a whole, even number of pixels each way: what H.264 needs
         dpi = animator.dpi
-        self.fig = Figure(figsize=(2 * round(6.0 * dpi) / dpi, 2 * round(2.1 * dpi) / dpi),
+        self.fig = Figure(figsize=(2 * round(6.0 * dpi) / dpi, 2 * round(2.5 * dpi) / dpi),
                           layout="constrained", dpi=dpi)
         truth = self.fig.add_subplot(1, 3, 1)
         certainty = self.fig.add_subplot(1, 3, 2)
         self.polar = self.fig.add_subplot(1, 3, 3)
         draw_world(truth, world)
         draw_goal(truth, goal, config.sim.goal_tolerance_m)
-        (self.path_line,) = truth.plot([], [], color="tab:red", lw=1.4)
+        (self.path_line,) = truth.plot([], [], color="tab:red", lw=1.4, label="path")
         self.beams = {}
         for sonar, colour in BEAM_COLOURS.items():
             patch = Polygon(np.zeros((3, 2)), closed=True, alpha=0.3, facecolor=colour,
@@ -231,13 +233,13 @@ class _Scene:
             truth.add_patch(patch)
             self.beams[sonar] = patch
         radius = config.vehicle.radius_m
-        self.disc = Circle((0.0, 0.0), radius, fill=False, color="black", lw=1.2, zorder=6)
+        self.disc = Circle((0.0, 0.0), radius, fill=False, color="black", lw=1.2, zorder=6,
+                           label="vehicle")
         truth.add_patch(self.disc)
         (self.nose,) = truth.plot([], [], color="black", lw=1.2, zorder=6)
         # the vehicle's map as the simulator built it (a planner may map on cells of its own)
         grid = (animator._last[3] if animator._last is not None
                 else CertaintyGrid.for_world(world, config))
-        self.grid_config = grid.config
         (self.image,) = draw_certainty(certainty, grid.counts, grid.geometry, grid.config)
         x0, x1, y0, y1 = world.geometry.extent
         certainty.set_xlim(x0, x1)
@@ -245,6 +247,13 @@ class _Scene:
         (self.map_path,) = certainty.plot([], [], color="tab:red", lw=0.8, alpha=0.6)
         draw_goal(certainty, goal, config.sim.goal_tolerance_m)
         self.certainty_ax = certainty
+        certainty_colorbar(self.fig, self.image, certainty, grid.config, shrink=0.7)
+        beams = [Rectangle((0, 0), 1, 1, facecolor=colour, alpha=0.3, edgecolor=colour,
+                           label=f"{sonar} sonar") for sonar, colour in BEAM_COLOURS.items()]
+        drawn = dict(zip(*truth.get_legend_handles_labels()[::-1], strict=True))
+        self.fig.legend(handles=[drawn["path"], drawn["vehicle"], *beams, drawn["goal"],
+                                 *certainty_legend()],
+                        loc="outside lower center", ncol=8, fontsize=8, frameon=False)
         self._polar_setup()
 
     def _polar_setup(self) -> None:
@@ -289,7 +298,7 @@ class _Scene:
         reach = 1.6 * config.vehicle.radius_m
         self.nose.set_data([s.x, s.x + reach * math.cos(s.yaw)],
                            [s.y, s.y + reach * math.sin(s.yaw)])
-        self.image.set_data(certainty_shade(frame.counts, self.grid_config))
+        self.image.set_data(frame.counts)
         self.certainty_ax.set_title(f"certainty map at {frame.t_s:.1f} s")
         self._show_histogram(frame)
         self.fig.suptitle(f"{self.animator.world.name} — {self.animator.planner_name}: "

@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -52,15 +53,44 @@ def certainty_shade(counts: np.ndarray, grid_config) -> np.ndarray:
                              1.0 - 0.35 * c / max(grid_config.initial, 1), 0.55))
 
 
+def certainty_colours(grid_config) -> tuple[ListedColormap, BoundaryNorm]:
+    """The colour map of the vote counts 0 … c_max (one grey per count, the
+    ``certainty_shade`` of it) and the norm that puts each count in its own colour."""
+    votes = np.arange(grid_config.c_max + 1)
+    greys = certainty_shade(votes, grid_config)
+    return (ListedColormap(np.repeat(greys[:, None], 3, axis=1)),
+            BoundaryNorm(np.arange(grid_config.c_max + 2) - 0.5, grid_config.c_max + 1))
+
+
 def draw_certainty(ax, counts: np.ndarray, geometry, grid_config, *, title="certainty map"):
     """Certainty map as in fig. 3.2: black occupied (c ≥ threshold), white declared free
     (c below the initial value), grey unexplored, with shades for the counts between
-    (``certainty_shade``)."""
-    shade = certainty_shade(counts, grid_config)
-    image = ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower",
+    (``certainty_shade``). The image holds the counts, so ``set_data(counts)`` updates
+    it and ``certainty_colorbar`` explains it."""
+    cmap, norm = certainty_colours(grid_config)
+    image = ax.imshow(counts, cmap=cmap, norm=norm, origin="lower",
                       extent=geometry.extent, interpolation="nearest")
     _frame(ax, geometry.extent, title)
     return [image]
+
+
+def certainty_colorbar(fig, image, ax, grid_config, **options):
+    """A colour bar of the vote counts beside ``ax``: free below the initial value,
+    unexplored from it, occupied from the threshold (thesis §3.1–3.2)."""
+    g = grid_config
+    bar = fig.colorbar(image, ax=ax, ticks=sorted({0, g.initial, g.threshold, g.c_max}),
+                       **options)
+    bar.set_label(f"votes c: free < {g.initial} ≤ unexplored < {g.threshold} ≤ occupied",
+                  fontsize=8)
+    bar.ax.tick_params(labelsize=8)
+    return bar
+
+
+def legend_below(ax, handles=None, *, ncol: int = 3, fontsize: float = 8):
+    """The legend of ``ax`` below it, outside the map, so it hides nothing."""
+    kwargs = {} if handles is None else {"handles": handles}
+    return ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=ncol,
+                     fontsize=fontsize, frameon=False, **kwargs)
 
 
 def certainty_legend() -> list[Rectangle]:
@@ -143,17 +173,17 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     draw_beams(left, _latest_readings(trace), Beam.from_config(config.sonar))
     draw_goal(left, trace.goal, config.sim.goal_tolerance_m)
     draw_vehicle(left, final, config.vehicle.radius_m)
-    left.legend(loc="upper left", fontsize=8, framealpha=0.85)
+    legend_below(left)
     grid = episode.grid
-    draw_certainty(right, grid.counts, grid.geometry, grid.config,
-                   title=f"certainty map at {episode.time_s:.1f} s")
+    (image,) = draw_certainty(right, grid.counts, grid.geometry, grid.config,
+                              title=f"certainty map at {episode.time_s:.1f} s")
     right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6, label="path")
     draw_goal(right, trace.goal, config.sim.goal_tolerance_m)
     x0, x1, y0, y1 = world.geometry.extent
     right.set_xlim(x0, x1)
     right.set_ylim(y0, y1)
-    right.legend(handles=[*right.get_legend_handles_labels()[0], *certainty_legend()],
-                 loc="upper left", fontsize=8, framealpha=0.85)
+    legend_below(right, [*right.get_legend_handles_labels()[0], *certainty_legend()])
+    certainty_colorbar(fig, image, right, grid.config, shrink=0.8)
     head = title or (f"{world.name} — {planner_name}: {episode.outcome} in "
                      f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m")
     fig.suptitle(head)
@@ -181,7 +211,7 @@ def comparison_figure(episodes, config, names):
                      config.vehicle.radius_m)
         ax.set_title(f"{name}: {episode.outcome} after {episode.time_s:.0f} s, "
                      f"path {episode.path_length_m:.1f} m")
-        ax.legend(loc="upper left", fontsize=8, framealpha=0.85)
+        legend_below(ax)
     fig.suptitle(f"{world.name}: same start, goal and sensor-noise seed")
     return fig
 
@@ -199,7 +229,7 @@ def world_figure(world, *, goal_tolerance_m: float = 0.3, radius_m: float = 0.27
     w, h = world.size_m
     ax.set_title(f"{world.name} ({world.kind}, {w:.0f} m × {h:.0f} m)")
     if world.start is not None or world.goal is not None:
-        ax.legend(loc="upper left", fontsize=8)
+        legend_below(ax)
     return fig
 
 
