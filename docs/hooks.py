@@ -25,11 +25,11 @@ RESULTS = Path("benchmarks") / "results.json"     # relative to mkdocs.yml
 
 def sonarnav_config_api() -> tuple[Any, dict[str, Any], dict[str, type], Any]:
     """The one place that imports what ``sonarnav config show`` is made of:
-    ``(format_config, PRESETS, GROUPS, describe)``. If these names move, change only
-    this function."""
+    ``(format_config, PRESETS, groups(), describe)``, every group with the ones the
+    planners register. If these names move, change only this function."""
     from sonarnav.cli.common import format_config
-    from sonarnav.config import GROUPS, PRESETS, describe
-    return format_config, PRESETS, GROUPS, describe
+    from sonarnav.config import PRESETS, describe, groups
+    return format_config, PRESETS, groups(), describe
 
 
 def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:

@@ -12,6 +12,7 @@ from sonarnav.geometry import Pose, angle_diff
 from sonarnav.planning import check_planner, make_planner
 from sonarnav.planning.bendy_ruler import (
     STEP2_OFFSETS,
+    BendyRulerConfig,
     BendyRulerRecord,
     occupied_points,
     probe_bearings,
@@ -91,7 +92,7 @@ def test_a_bearing_change_is_resisted_while_the_previous_one_stays_clear():
     assert kept.record.previous_margin > MARGIN_MAX
     new_margin = fresh.record.margins[np.argmin(np.abs(fresh.record.bearings
                                                        - fresh.direction))]
-    assert new_margin < CONFIG.planner.bendy_cont_ratio * kept.record.previous_margin
+    assert new_margin < CONFIG.group(BendyRulerConfig).cont_ratio * kept.record.previous_margin
 
 
 def test_the_previous_bearing_is_dropped_once_it_is_blocked():
@@ -168,7 +169,7 @@ def test_the_lookahead_shrinks_when_nothing_clears_and_grows_back_in_the_open():
     narrow = open_grid()                          # walls 0.3 m either side of the centre
     narrow.counts[CENTRE - 2, :] = narrow.counts[CENTRE + 2, :] = CONFIG.grid.c_max
     pose, goal = Pose(XY, XY, 0.0), goal_at(0.0)
-    bendy, lookahead = planner(), CONFIG.planner.bendy_lookahead_m
+    bendy, lookahead = planner(), CONFIG.group(BendyRulerConfig).lookahead_m
     inside = [bendy.decide(observe(narrow, pose, goal)) for _ in range(2)]
     for decision in inside:                       # 0.3 − r_body = 0.03 m: below the margin
         assert decision.record.mode == "best-margin" and not decision.trapped
@@ -186,7 +187,7 @@ def test_with_no_positive_margin_step_one_is_probed_again_at_half_the_lookahead(
     r = np.hypot(ix - CENTRE, iy - CENTRE) * RES
     room.counts[(r >= 1.8) & (r <= 2.0)] = CONFIG.grid.c_max   # a room 3.6 m across
     decision = planner().decide(observe(room, Pose(XY, XY, 0.0), goal_at(0.0)))
-    lookahead = CONFIG.planner.bendy_lookahead_m
+    lookahead = CONFIG.group(BendyRulerConfig).lookahead_m
     assert lookahead + R_BODY > 1.8                     # every probe of L would touch
     assert decision.record.lookahead_m == pytest.approx(0.5 * lookahead)
     assert not decision.trapped and np.max(decision.record.margins) > MARGIN_MAX

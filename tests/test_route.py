@@ -11,11 +11,12 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from helpers import open_grid
-from sonarnav.config import Config, RouteConfig
+from sonarnav.config import Config
 from sonarnav.planning import check_planner, make_planner
 from sonarnav.planning.base import map_config
 from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.route import (
+    RouteConfig,
     carrot,
     clearance_field,
     cost_map,

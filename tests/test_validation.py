@@ -173,12 +173,12 @@ def test_combinations_that_would_hang_are_refused(assignments, message):
 def test_every_field_has_a_unit_range_and_meaning_and_defaults_are_inside():
     for name in ("default", "thesis-literal"):
         config = preset(name)
-        for group in GROUPS:
-            for f in dataclasses.fields(getattr(config, group)):
+        for group, cls in GROUPS.items():
+            for f in dataclasses.fields(config.group(cls)):
                 assert f.metadata.get("meaning"), f.name
                 assert "unit" in f.metadata, f.name
                 accepted = f.metadata["range"]
-                value = getattr(getattr(config, group), f.name)
+                value = getattr(config.group(cls), f.name)
                 assert accepted is None or value in accepted, (group, f.name)
 
 

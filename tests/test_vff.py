@@ -7,7 +7,7 @@ from helpers import observe
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning.vff import VFFPlanner, repulsive_force
+from sonarnav.planning.vff import VFFConfig, VFFPlanner, repulsive_force
 
 
 def test_repulsive_force_of_one_cell_eq_4_1():
@@ -37,5 +37,5 @@ def test_vff_heading_is_the_resultant_eq_4_3():
     # one obstacle cell 2 cells east adds k_r·e^(−4/33)·20 pointing west
     grid.counts[30, 32] = 20
     decision = VFFPlanner(config).decide(observe(grid, pose, (4.575, 8.0)))
-    push = config.planner.vff_repulsion * math.exp(-4 / 33) * 20
+    push = config.group(VFFConfig).repulsion * math.exp(-4 / 33) * 20
     assert decision.command.heading == pytest.approx(math.atan2(1.0, -push))

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
-from sonarnav.config import GROUPS, PRESETS, Config, SimConfig, describe, preset
+from sonarnav.config import PRESETS, Config, SimConfig, describe, groups, preset
 from sonarnav.geometry import Pose
 from sonarnav.world import World
 
@@ -63,12 +63,13 @@ def workers_value(text: str) -> int:
 
 def format_config(config: Config, fmt: str = "yaml") -> str:
     """Every parameter of ``config`` as a YAML or TOML file that ``--config`` reads back:
-    one line per key, its value and a comment with its unit, range and meaning."""
+    one section per group (``sonarnav.config.groups``, the registered ones included), one
+    line per key, its value and a comment with its unit, range and meaning."""
     if fmt not in CONFIG_FORMATS:
         raise CliError(f"--format must be one of {', '.join(CONFIG_FORMATS)}, got {fmt!r}")
     lines = []
-    for group in GROUPS:
-        values = getattr(config, group)
+    for group, cls in groups().items():
+        values = config.group(cls)
         lines.append(f"[{group}]" if fmt == "toml" else f"{group}:")
         for f in dataclasses.fields(values):
             value = getattr(values, f.name)
@@ -121,7 +122,7 @@ def add_config_options(parser: argparse.ArgumentParser) -> None:
                             "default, the thesis's parameters with this project's additions; "
                             "thesis-literal turns every addition off)")
     group.add_argument("--config", metavar="FILE", help="YAML or TOML (.toml) file of "
-                       f"parameter groups ({', '.join(GROUPS)}) applied over the preset; "
+                       f"parameter groups ({', '.join(groups())}) applied over the preset; "
                        "`sonarnav config show` writes one")
     group.add_argument("--set", metavar="GROUP.KEY=VALUE", nargs="+", action="extend",
                        help="override parameters, e.g. --set planner.mu1=6 sonar.p_miss=0")

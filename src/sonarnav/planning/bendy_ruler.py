@@ -8,7 +8,7 @@ obstacles, as in the histograms; the planner never sees the truth world.
 
 Algorithm at a glance
 ---------------------
-1. Look-ahead: the probe length L_c lives in [L/2, L] (L = ``planner.bendy_lookahead_m``,
+1. Look-ahead: the probe length L_c lives in [L/2, L] (L = ``bendy.lookahead_m``,
    OA_BR_LOOKAHEAD); step 1 probes L_1 = min(L_c, distance to the goal).
 2. Margin of a probe, a segment (``probe_margin``): the distance from the segment to the
    nearest occupied cell's centre minus the vehicle's radius (m) — by how much the body
@@ -22,7 +22,8 @@ Algorithm at a glance
    towards the goal and 45° either side of it, out to min(L_c, the distance from there to
    the goal) — also clears it, is chosen, and L_c grows by 10 %. The goal bearing with a
    clear probe straight on to the goal is ``direct``: nothing to avoid.
-5. Resisting bearing changes (OA_BR_CONT_RATIO, OA_BR_CONT_ANGLE): a two-step bearing more
+5. Resisting bearing changes (OA_BR_CONT_RATIO, OA_BR_CONT_ANGLE: ``bendy.cont_ratio``,
+   ``bendy.cont_angle_deg``): a two-step bearing more
    than the angle away from the previous one replaces it only if its margin is at least
    the ratio times the margin along the previous bearing (probed again from here); a
    ``direct`` decision forgets the previous bearing. Addition: the previous bearing is
@@ -48,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav import detmath
-from sonarnav.config import Config
+from sonarnav.config import Config, check_ranges, param, register_group
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.jit import angle_diff as wrapped
 from sonarnav.jit import kernel
@@ -65,6 +66,23 @@ STEP2_OFFSETS = np.radians([0.0, 45.0, -45.0])  # step 2: at the goal and 45° e
 GROW_TWO_STEP, GROW_ONE_STEP, SHRINK = 1.1, 1.05, 0.9  # L_c after each outcome (ArduPilot)
 MIN_LOOKAHEAD = 0.5                    # L_c >= this fraction of OA_BR_LOOKAHEAD
 STOPPED_MPS = 0.05                     # below this the vehicle may yaw in place (trapped)
+
+
+@register_group("bendy")
+@dataclass(frozen=True)
+class BendyRulerConfig:
+    """BendyRuler (ArduPilot's object avoidance, ``planning.bendy_ruler``); its
+    OA_MARGIN_MAX is ``planner.r_buffer_m``, the clearance VFH+ keeps (eq. 4.8)."""
+
+    lookahead_m: float = param(2.4, "m", "OA_BR_LOOKAHEAD: longest probe (the active "
+                               "window's radius)", 0, 50, open_lo=True)
+    cont_ratio: float = param(1.5, "", "OA_BR_CONT_RATIO (ArduPilot's default); 0 = off",
+                              0, 100)
+    cont_angle_deg: float = param(75.0, "deg", "OA_BR_CONT_ANGLE (ArduPilot's default)",
+                                  0, 180)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
 
 
 def _probe_offsets() -> np.ndarray:
@@ -216,11 +234,11 @@ class BendyRulerPlanner:
 
     def __init__(self, config: Config) -> None:
         self.config = config
-        p = config.planner
-        self.margin_max = p.r_buffer_m
-        self.lookahead = p.bendy_lookahead_m
-        self.cont_ratio = p.bendy_cont_ratio
-        self.cont_angle = math.radians(p.bendy_cont_angle_deg)
+        bendy = config.group(BendyRulerConfig)
+        self.margin_max = config.planner.r_buffer_m
+        self.lookahead = bendy.lookahead_m
+        self.cont_ratio = bendy.cont_ratio
+        self.cont_angle = math.radians(bendy.cont_angle_deg)
         self._current = self.lookahead
         self._previous: float | None = None
 

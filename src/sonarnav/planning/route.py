@@ -25,6 +25,9 @@ When the goal cannot be reached on the current map, ``plan_route`` first relaxes
 blocking radius to the vehicle radius alone (a door the smeared jambs have narrowed),
 then heads for the reachable cell nearest the goal, each visit of a cell counting
 ``visit_m`` metres against it (so that the vehicle, having looked from there, moves on).
+
+Its parameters, and those of ``vfh-star-global`` that uses it, are the group ``route``
+(``RouteConfig``).
 """
 
 from __future__ import annotations
@@ -37,10 +40,59 @@ import numpy as np
 from scipy import ndimage
 
 from sonarnav import detmath
-from sonarnav.config import RouteConfig
+from sonarnav.config import GRID_MODELS, check_ranges, param, register_group
 from sonarnav.jit import kernel
 
 SQRT2 = math.sqrt(2.0)
+
+
+@register_group("route")
+@dataclass(frozen=True)
+class RouteConfig:
+    """The global layer of ``vfh-star-global`` (``planning.route``): a shortest path on the
+    vehicle's own certainty grid and the sub-goal handed to the local planner; and its
+    narrow-passage mode. Not used by the thesis's planners."""
+
+    # the map the route and its local planner use: finer cells and carving keep 0.9-1.2 m
+    # doors open through the jambs' smear, and a missed echo no longer declares the space
+    # behind a wall free (the route would cut through the wall's first unmapped cell)
+    map_cell_m: float = param(0.075, "m", "vfh-star-global maps on cells of this side "
+                              "(instead of grid.cell_m)", 0.02, 2)
+    map_miss_shadow: bool = param(True, "", "vfh-star-global: grid.miss_shadow for its map")
+    map_model: str = param("carving", "", "vfh-star-global: grid.model for its map (carving "
+                           "keeps doors open that the jambs' arcs would close)",
+                           choices=GRID_MODELS)
+    replan_s: float = param(1.0, "s", "replan at least this often, and at once when the "
+                            "local planner is trapped or the sub-goal is lost", 0.1, 60)
+    carrot_m: float = param(3.0, "m", "sub-goal: the farthest seen path point within this",
+                            0.2, 50)
+    carrot_min_m: float = param(2.0, "m", "a nearer sub-goal is pushed out to this distance "
+                                "along its bearing (VFH* slows for a near goal)", 0.1, 50)
+    final_m: float = param(1.0, "m", "within this of the goal, in sight: fly straight at it, "
+                           "slowly", 0, 10)
+    soft_m: float = param(0.6, "m", "soft cost band beyond the blocked cells and the edge of "
+                          "the unexplored", 0.01, 10)
+    soft_weight: float = param(4.0, "", "extra cost at the edge of the blocked band", 0, 1e3)
+    unknown_cost: float = param(1.0, "", "extra cost of a cell not yet declared free", 0,
+                                1e3)
+    hysteresis: float = param(0.7, "", "cost factor near the previous path (< 1 keeps it)",
+                              0, 1, open_lo=True)
+    visit_cost: float = param(0.2, "", "extra path cost per visit of a cell (memory)", 0,
+                              1e3)
+    visit_m: float = param(0.5, "m", "goal out of reach: each visit of a cell counts this "
+                           "much against heading for it", 0, 100)
+    look_s: float = param(2.0, "s", "on reaching such a cell: yaw in place this long to look "
+                          "again", 0, 60)
+    narrow_ahead_m: float = param(2.5, "m", "look this far along the path for a narrow gap",
+                                  0.1, 20)
+    narrow_margin_m: float = param(0.45, "m", "a gap narrower than 2·r_obs + this is "
+                                   "narrow: VFH+ leaves a sector or two open in it", 0, 5)
+    narrow_buffer_m: float = param(0.03, "m", "clearance kept beyond the vehicle radius "
+                                   "when following the route through a narrow gap", 0, 1)
+    narrow_speed_mps: float = param(0.5, "m/s", "speed limit through a narrow gap", 0.01, 10)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
 
 
 @dataclass(frozen=True, eq=False)

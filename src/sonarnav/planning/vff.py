@@ -9,6 +9,8 @@ Algorithm at a glance
 3. Total repulsion (4.2): F_r = Σ F_ij.
 4. Resultant (4.3): F = F_a + k_r F_r, with a constant attraction |F_a| towards the goal;
    the command heading is the direction of F.
+
+Its parameters are the group ``vff`` (``VFFConfig``): |F_a| and k_r.
 """
 
 from __future__ import annotations
@@ -18,11 +20,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav import detmath
-from sonarnav.config import Config
+from sonarnav.config import Config, check_ranges, param, register_group
 from sonarnav.planning.base import Decision, Observation, nominal_speed
 from sonarnav.planning.histogram import window_offsets
 from sonarnav.planning.registry import register
 from sonarnav.types import Command
+
+
+@register_group("vff")
+@dataclass(frozen=True)
+class VFFConfig:
+    """VFF (eq. 4.1–4.3, ``planning.vff``): the attraction towards the goal and the gain
+    on the repulsion."""
+
+    attraction: float = param(1.0, "", "attraction |F_a| towards the goal (eq. 4.2)",
+                              0, 1e6)
+    repulsion: float = param(0.01, "", "gain k_r on F_r before adding it to F_a (eq. 4.3; "
+                             "thesis silent)", 0, 1e6)
+
+    def __post_init__(self) -> None:
+        check_ranges(self)
 
 
 def repulsive_force(window: np.ndarray, threshold: int) -> np.ndarray:
@@ -63,6 +80,7 @@ class VFFPlanner:
 
     def __init__(self, config: Config) -> None:
         self.config = config
+        self.forces = config.group(VFFConfig)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """VFF keeps no state between decisions and draws no random numbers."""
@@ -72,8 +90,8 @@ class VFFPlanner:
         window = grid.window(pose.x, pose.y, p.window_cells)
         f_r = repulsive_force(window, grid.threshold)
         bearing = pose.bearing_to(observation.goal)
-        f_a = p.vff_attraction * np.array([detmath.cos(bearing), detmath.sin(bearing)])
-        f = f_a + p.vff_repulsion * f_r                                # eq. 4.3
+        f_a = self.forces.attraction * np.array([detmath.cos(bearing), detmath.sin(bearing)])
+        f = f_a + self.forces.repulsion * f_r                          # eq. 4.3
         heading = detmath.atan2(f[1], f[0])
         speed = nominal_speed(heading, pose.yaw, self.config)
         return Decision(command=Command(heading=heading, speed=speed), direction=heading,

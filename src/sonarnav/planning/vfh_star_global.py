@@ -51,6 +51,7 @@ from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.registry import register
 from sonarnav.planning.route import (
     Route,
+    RouteConfig,
     carrot,
     clearance_field,
     line_open,
@@ -83,11 +84,12 @@ class GlobalVFHStarPlanner:
     name = "vfh-star-global"
 
     def __init__(self, config: Config) -> None:
-        route = config.route
-        self.config = config.with_overrides([f"grid.cell_m={route.map_cell_m!r}",
-                                             f"grid.miss_shadow={route.map_miss_shadow}",
-                                             f"grid.model={route.map_model}"])
-        self.local = VFHStarPlanner(self.config.with_overrides(["planner.brake_travel=true"]))
+        self.route_config = route = config.group(RouteConfig)
+        self.config = config.replace(grid=dataclasses.replace(
+            config.grid, cell_m=route.map_cell_m, miss_shadow=route.map_miss_shadow,
+            model=route.map_model))
+        self.local = VFHStarPlanner(self.config.replace(
+            planner=dataclasses.replace(config.planner, brake_travel=True)))
         self.reset()
 
     @property
@@ -110,7 +112,7 @@ class GlobalVFHStarPlanner:
         self._visit(grid, pose.x, pose.y)
         reason, subgoal = self._replan_reason(observation)
         if reason:
-            self.route = plan_route(grid, pose.xy, observation.goal, self.config.route,
+            self.route = plan_route(grid, pose.xy, observation.goal, self.route_config,
                                     self.config.vehicle.radius_m, observation.t_s,
                                     previous=self.route, visits=self.visits)
             subgoal = self._subgoal(observation)
@@ -137,9 +139,9 @@ class GlobalVFHStarPlanner:
         is nearer and not the goal itself (VFH* slows down for a near goal)."""
         assert self.route is not None
         pose, goal = observation.pose, observation.goal
-        x, y = carrot(self.route, observation.grid, pose.xy, goal, self.config.route.carrot_m)
+        x, y = carrot(self.route, observation.grid, pose.xy, goal, self.route_config.carrot_m)
         distance = detmath.hypot(x - pose.x, y - pose.y)
-        reach = self.config.route.carrot_min_m
+        reach = self.route_config.carrot_min_m
         if (x, y) == (float(goal[0]), float(goal[1])) or distance >= reach or distance == 0:
             return x, y
         return pose.x + (x - pose.x) * reach / distance, pose.y + (y - pose.y) * reach / distance
@@ -154,7 +156,7 @@ class GlobalVFHStarPlanner:
             return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
         if route.reachable or pose.distance_to(route.target) > 0.5:
             return None
-        self._look_until = t + self.config.route.look_s
+        self._look_until = t + self.route_config.look_s
         return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
 
     def _follow_path(self, observation: Observation) -> Command:
@@ -169,11 +171,11 @@ class GlobalVFHStarPlanner:
         path = self.route.path
         nearest = int(np.argmin(detmath.hypot_array(path[:, 0] - pose.x, path[:, 1] - pose.y)))
         along = np.cumsum(detmath.hypot_array(*np.diff(path[nearest:], axis=0).T))
-        ahead = int(np.searchsorted(along, 0.25 * self.config.route.carrot_min_m))
+        ahead = int(np.searchsorted(along, 0.25 * self.route_config.carrot_min_m))
         x, y = path[min(nearest + ahead + 1, len(path) - 1)]
         heading = pose.bearing_to((float(x), float(y)))
         table = self.local.active_window(grid.geometry.resolution)
-        v, route = self.config.vehicle, self.config.route
+        v, route = self.config.vehicle, self.route_config
         reach = v.radius_m + route.narrow_buffer_m
         # the vehicle flies along its nose while it turns: both lines must be free
         free = min(window_free_distance(grid, table, pose, heading, reach,
@@ -192,7 +194,7 @@ class GlobalVFHStarPlanner:
         away from it."""
         error = abs(angle_diff(pose.bearing_to(subgoal), pose.yaw))
         v = self.config.vehicle.max_speed_mps
-        return max(v * detmath.cos(error), 0.25 * self.config.route.narrow_speed_mps)
+        return max(v * detmath.cos(error), 0.25 * self.route_config.narrow_speed_mps)
 
     def _final_approach(self, observation: Observation) -> Command | None:
         """Within ``route.final_m`` of the goal and in sight of it across the occupied cells
@@ -201,7 +203,7 @@ class GlobalVFHStarPlanner:
         by r_obs can block every direction to a goal that lies near a wall."""
         pose, goal, grid = observation.pose, observation.goal, observation.grid
         distance = pose.distance_to(goal)
-        if distance > self.config.route.final_m:
+        if distance > self.route_config.final_m:
             return None
         radius = self.config.vehicle.radius_m
         g = grid.geometry
@@ -210,7 +212,7 @@ class GlobalVFHStarPlanner:
                          g.origin_y, g.resolution):
             return None
         v = self.config.vehicle
-        speed = min(self.config.route.narrow_speed_mps,
+        speed = min(self.route_config.narrow_speed_mps,
                     stopping_speed(distance, v.max_accel_mps2, observation.period_s))
         return Command(pose.bearing_to(goal), speed)
 
@@ -226,7 +228,7 @@ class GlobalVFHStarPlanner:
         if 0 <= self._look_until <= observation.t_s:
             self._look_until = -1.0
             return "looked", None
-        if observation.t_s - route.t_s >= self.config.route.replan_s - 1e-9:
+        if observation.t_s - route.t_s >= self.route_config.replan_s - 1e-9:
             return "period", None
         subgoal = self._subgoal(observation)
         if not self._subgoal_seen(observation, subgoal):
@@ -247,8 +249,8 @@ class GlobalVFHStarPlanner:
         """True when the path ahead passes a gap the enlargement would close or leave too
         few free sectors in: narrower than 2·r_obs + ``route.narrow_margin_m``."""
         assert self.route is not None
-        gap = narrowest_gap_m(self.route, grid, self.config.route.narrow_ahead_m)
-        return gap < 2 * self.config.r_obs_m + self.config.route.narrow_margin_m
+        gap = narrowest_gap_m(self.route, grid, self.route_config.narrow_ahead_m)
+        return gap < 2 * self.config.r_obs_m + self.route_config.narrow_margin_m
 
     def _visit(self, grid, x: float, y: float) -> None:
         g = grid.geometry
