@@ -1,7 +1,7 @@
 """The Gymnasium environment's front door: the id registered by ``import sonarnav`` in
 either import order (and nothing imported for it until then), ``make`` with its default
-wrappers warning of nothing, and actions that are not 2 finite numbers refused before the
-simulator moves."""
+wrappers warning of nothing, actions that are not 2 finite numbers refused before the
+simulator moves, and constructor arguments checked by type and value."""
 
 import math
 import subprocess
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import sonarnav
-from sonarnav import Config
+from sonarnav import Config, load_world
 
 gymnasium = pytest.importorskip("gymnasium")
 envs = pytest.importorskip("sonarnav.envs")
@@ -144,3 +144,67 @@ def test_a_driven_env_ignores_the_action():
     env.reset(seed=0)
     env.step([math.nan, math.nan])                  # ignored: the planner decides
     env.unwrapped.step(None)
+
+
+# ---------------------------------------------------------------- constructor arguments
+
+BAD_ARGUMENTS = [
+    ({"world": 123}, TypeError, r"world must be a built-in world name .* or a World, "
+                                r"got int 123"),
+    ({"world": b"room"}, TypeError, r"world must be .*got bytes"),
+    ({"world": "roon"}, ValueError, r"unknown world 'roon'.*did you mean 'room'\?"),
+    ({"world": "no/such/map.yaml"}, ValueError, r"unknown world 'no/such/map.yaml'"),
+    ({"config": "x.toml"}, ValueError, r"config 'x.toml' is neither a preset nor a config "
+                                       r"file \(accepted: a Config, a preset name"),
+    ({"config": "thesis-literl"}, ValueError, r"did you mean the preset 'thesis-literal'\?"),
+    ({"config": 3.5}, TypeError, r"config must be a Config, .*got float 3.5"),
+    ({"config": {"sim": {"time_limt_s": 5}}}, ValueError,
+     r"config: unknown key in group 'sim' 'time_limt_s'; did you mean 'time_limit_s'"),
+    ({"config": {"simm": {}}}, ValueError, r"config: unknown config group 'simm'"),
+    ({"render_mode": "rgb-array"}, ValueError, r"render_mode must be one of None, "
+                                               r"'rgb_array', got 'rgb-array'; did you "
+                                               r"mean 'rgb_array'\?"),
+    ({"progress_weight": "1"}, TypeError, r"progress_weight must be a finite number >= 0, "
+                                          r"got str"),
+    ({"progress_weight": True}, TypeError, r"progress_weight must be a finite number"),
+    ({"collision_penalty": -1}, ValueError, r"collision_penalty must be a finite number >= 0"),
+    ({"success_bonus": math.nan}, ValueError, r"success_bonus must be a finite number >= 0"),
+    ({"success_bonus": math.inf}, ValueError, r"success_bonus must be a finite number >= 0"),
+]
+
+
+@pytest.mark.parametrize(("kwargs", "error", "message"), BAD_ARGUMENTS,
+                         ids=[next(iter(k)) + "=" + repr(v) for k, _, _ in BAD_ARGUMENTS
+                              for v in k.values()])
+def test_a_wrong_argument_names_itself_and_what_is_accepted(kwargs, error, message):
+    with pytest.raises(error, match=message):
+        envs.SonarNavEnv(**({"world": "room"} | kwargs))
+    with warnings.catch_warnings(), pytest.raises(error, match=message):
+        warnings.simplefilter("ignore")     # gymnasium's own word on an unknown render_mode
+        gymnasium.make(envs.ENV_ID, **({"world": "room"} | kwargs))   # keeps the type
+
+
+def test_config_as_a_preset_a_yaml_or_toml_file_or_a_dict(tmp_path):
+    (tmp_path / "fast.yaml").write_text("sim:\n  time_limit_s: 7\n")
+    (tmp_path / "fast.toml").write_text("[sim]\ntime_limit_s = 8\n")
+    cases = {str(tmp_path / "fast.yaml"): 7.0, tmp_path / "fast.toml": 8.0,
+             "default": Config().sim.time_limit_s, None: Config().sim.time_limit_s}
+    for config, limit in cases.items():
+        env = gymnasium.make(envs.ENV_ID, world="room", config=config)
+        assert env.unwrapped.config.sim.time_limit_s == limit
+    env = gymnasium.make(envs.ENV_ID, world="room", config={"sim": {"time_limit_s": 9}})
+    assert env.unwrapped.config == Config().with_overrides(["sim.time_limit_s=9"])
+    literal = gymnasium.make(envs.ENV_ID, world="room", config="thesis-literal")
+    assert literal.unwrapped.config.grid.devote_on_miss is False
+    (tmp_path / "bad.yaml").write_text("sim:\n  time_limit_s: fast\n")
+    with pytest.raises(ValueError, match=r"bad.yaml.*sim.time_limit_s"):
+        envs.SonarNavEnv("room", str(tmp_path / "bad.yaml"))
+
+
+def test_world_as_a_name_a_path_or_a_world(tmp_path, tiny_world_yaml):
+    (tmp_path / "tiny.yaml").write_text(tiny_world_yaml)
+    for world in (tmp_path / "tiny.yaml", str(tmp_path / "tiny.yaml")):
+        assert envs.SonarNavEnv(world).world.name == "tiny"
+    room = load_world("room")
+    assert envs.SonarNavEnv(room).world is room
+    assert envs.SonarNavEnv().world.name == "fig3-1"

@@ -9,7 +9,12 @@ ticks by default): the command holds while the simulator senses, maps and moves.
 
 from __future__ import annotations
 
+import difflib
 import math
+import numbers
+import os
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -17,7 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sonarnav import detmath
-from sonarnav.config import Config, VehicleConfig
+from sonarnav.config import PRESETS, Config, VehicleConfig
 from sonarnav.evaluation.tasks import sample_tasks
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -55,8 +60,6 @@ def checked_action(action) -> np.ndarray:
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 80 else f"{text[:77]}..."
-
-
 
 
 def command_from_action(action, yaw: float, vehicle: VehicleConfig,
@@ -128,6 +131,62 @@ class _Latest:
         """Nothing to finish."""
 
 
+def _world_argument(world) -> World:
+    if isinstance(world, World):
+        return world
+    if isinstance(world, str | os.PathLike):
+        return load_world(Path(world) if isinstance(world, os.PathLike) else world)
+    raise TypeError(f"world must be a built-in world name (see `sonarnav worlds`), a path "
+                    f"to a map file (ROS map or shape-world YAML, ASCII .txt) or a World, "
+                    f"got {type(world).__name__} {_short(world)}")
+
+
+ACCEPTED_CONFIG = (f"a Config, a preset name ({', '.join(PRESETS)}), a path to a YAML or TOML "
+                   "config file, a dict of groups ({'sim': {'time_limit_s': 20}}) or None")
+
+
+def _config_argument(config) -> Config:
+    if config is None:
+        return Config()
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, str) and config in PRESETS:
+        return PRESETS[config]
+    if isinstance(config, str | os.PathLike):
+        path = Path(config)
+        if not path.is_file():
+            close = difflib.get_close_matches(str(config), PRESETS, n=1)
+            hint = f"; did you mean the preset {close[0]!r}?" if close else ""
+            raise ValueError(f"config {str(config)!r} is neither a preset nor a config "
+                             f"file{hint} (accepted: {ACCEPTED_CONFIG})")
+        return Config.load(path)      # a ConfigError (a ValueError) names the file and key
+    if isinstance(config, Mapping):
+        try:
+            return Config.from_dict(dict(config))
+        except ValueError as exc:                       # ConfigError: the group and key
+            raise type(exc)(f"config: {exc}") from None
+    raise TypeError(f"config must be {ACCEPTED_CONFIG}, got {type(config).__name__} "
+                    f"{_short(config)}")
+
+
+def _weight_argument(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a finite number >= 0, got {type(value).__name__} "
+                        f"{_short(value)}")
+    if not math.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def _choice_argument(name: str, value, accepted: tuple[str, ...], none_ok: bool) -> None:
+    if (value is None and none_ok) or (isinstance(value, str) and value in accepted):
+        return
+    close = difflib.get_close_matches(value, accepted, n=1) if isinstance(value, str) else []
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    choices = ", ".join(repr(choice) for choice in (*((None,) if none_ok else ()), *accepted))
+    raise ValueError(f"{name} must be one of {choices}, got {_short(value)}{hint}")
+
+
 class SonarNavEnv(gym.Env):
     """## Description
 
@@ -181,12 +240,25 @@ class SonarNavEnv(gym.Env):
 
     ## Arguments
 
-    * ``world`` — a built-in world name, a map file (what ``load_world`` accepts) or a
-      ``World``.
-    * ``config`` — a ``Config`` (default ``Config()``).
+    ``gymnasium.make("sonarnav/SonarNav-v0", **arguments)`` (the id is registered by
+    ``import sonarnav``) or ``SonarNavEnv(**arguments)``; strings, numbers and dicts are
+    enough for every argument, so they can come from a training framework's YAML.
+
+    * ``world`` — a built-in world name (``sonarnav worlds``; an unknown name is a
+      ``ValueError`` with a "did you mean"), a path (``str`` or ``Path``) to a map file
+      (ROS map or shape-world YAML, ASCII ``.txt``: what ``load_world`` accepts) or a
+      ``World``. Default ``"fig3-1"``.
+    * ``config`` — a ``Config``, a preset name (``"default"``, ``"thesis-literal"``), a
+      path to a YAML or TOML config file (groups of keys, any subset, over the defaults,
+      as ``sonarnav fly --config`` reads it), a dict of groups (``{"sim":
+      {"time_limit_s": 20}}``, as ``Config.from_dict`` takes) or None (``Config()``).
     * ``render_mode`` — None or ``"rgb_array"`` (the truth with path, beams, vehicle and
       goal beside the certainty map).
-    * ``progress_weight`` (per m), ``collision_penalty``, ``success_bonus`` — the reward.
+    * ``progress_weight`` (per m), ``collision_penalty``, ``success_bonus`` — the reward,
+      each a finite number ≥ 0 (defaults 1, 10, 10).
+
+    A wrong type is a ``TypeError`` and a wrong value a ``ValueError``, each naming the
+    argument and what it accepts.
 
     Seeding: ``reset(seed=n)`` seeds the generator that is the simulator's only source
     of randomness, so with the same start and goal ``reset(seed=n)`` flies what
@@ -195,17 +267,18 @@ class SonarNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}  # noqa: RUF012 (gymnasium.Env declares it)
 
-    def __init__(self, world: str | World = "fig3-1", config: Config | None = None, *,
+    def __init__(self, world: str | os.PathLike | World = "fig3-1",
+                 config: Config | str | os.PathLike | Mapping | None = None, *,
                  render_mode: str | None = None, progress_weight: float = 1.0,
                  collision_penalty: float = 10.0, success_bonus: float = 10.0) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.world = load_world(world) if isinstance(world, str) else world
-        self.config = config or Config()
+        _choice_argument("render_mode", render_mode, tuple(self.metadata["render_modes"]),
+                         none_ok=True)
+        self.progress_weight = _weight_argument("progress_weight", progress_weight)
+        self.collision_penalty = _weight_argument("collision_penalty", collision_penalty)
+        self.success_bonus = _weight_argument("success_bonus", success_bonus)
+        self.world = _world_argument(world)
+        self.config = _config_argument(config)
         self.render_mode = render_mode
-        self.progress_weight = float(progress_weight)
-        self.collision_penalty = float(collision_penalty)
-        self.success_bonus = float(success_bonus)
         self._pilot = _Pilot()
         self._latest = _Latest()
         self.sim = Simulator(self.world, self._pilot, self.config, recorders=[self._latest])
