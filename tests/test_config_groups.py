@@ -1,6 +1,6 @@
 """Parameter groups owned by their code: planner groups registered beside the planners,
 the old spellings of moved keys (``schema.ALIASES``) read everywhere, stored experiments
-keeping their ids."""
+keeping their ids, and booleans from files."""
 
 import dataclasses
 import json
@@ -118,6 +118,22 @@ def test_config_show_prints_the_registered_groups_under_their_new_keys(capsys):
     assert "bendy_lookahead_m" not in out and "vff_repulsion" not in out
     assert main(["config", "show", "--format", "toml"]) == 0
     assert "\n[bendy]\nlookahead_m = 2.4 " in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("name", "text"), [
+    ("faults.toml", '[faults]\ndead_pan = "yes"\n'),
+    ("faults.yaml", 'faults:\n  dead_pan: "yes"\n'),
+])
+def test_a_boolean_from_a_file_must_be_a_boolean(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=rf"{name}: faults.dead_pan must be true or false "
+                                          r"\(unquoted\), got 'yes'"):
+        Config.load(path)
+    path.write_text(text.replace('"yes"', "true"))
+    assert Config.load(path).faults.dead_pan is True
+    # --set parses its value as YAML: yes is a boolean there
+    assert Config().with_overrides(["faults.dead_pan=yes"]).faults.dead_pan is True
 
 
 def test_registered_groups_are_checked_like_the_layers_own():

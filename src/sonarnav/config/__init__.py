@@ -116,9 +116,12 @@ class Config:
         keys accepted); unknown groups or keys are errors."""
         return cls().merged(data)
 
-    def merged(self, data: dict[str, Any] | None) -> Config:
-        """A copy with the groups and keys of ``data`` (as ``from_dict`` takes) replaced;
-        a parameter given under both its spellings is an error."""
+    def merged(self, data: dict[str, Any] | None, *, strict_bools: bool = False) -> Config:
+        """A copy with the groups and keys of ``data`` (as ``from_dict`` takes) replaced.
+
+        A parameter given under both its spellings is an error. With ``strict_bools``
+        (files, whose formats have booleans) a boolean key takes only a boolean.
+        """
         data = {} if data is None else data
         if not isinstance(data, dict):
             raise ConfigError("a config must be a mapping of groups "
@@ -137,16 +140,16 @@ class Config:
                     raise ConfigError(f"{given[where][0]} and {spelled} are one parameter "
                                       f"({'.'.join(where)}): give it once")
                 given[where] = (spelled, value)
-        return self._assigned(given)
+        return self._assigned(given, strict_bools)
 
     @classmethod
     def load(cls, path: str | Path, base: Config | None = None) -> Config:
         """Read a config file over ``base`` (default: the default parameters): TOML if
-        its name ends ``.toml``, else YAML; groups of keys, any subset. Errors name the
-        file and the key."""
+        its name ends ``.toml``, else YAML; groups of keys, any subset; booleans must be
+        the format's own (``true``, not ``"yes"``). Errors name the file and the key."""
         try:
             data = load_document(path, "config file")
-            return (base or cls()).merged(data)
+            return (base or cls()).merged(data, strict_bools=True)
         except InputError as exc:
             raise ConfigError(str(exc)) from None
         except ConfigError as exc:
@@ -198,19 +201,19 @@ class Config:
                 raise ConfigError(str(exc)) from None
             given.pop(where, None)              # the last assignment of a key counts
             given[where] = (f"{group}.{key}", value)
-        return self._assigned(given)
+        return self._assigned(given, strict_bools=False)
 
     def _values(self) -> dict[str, dict[str, Any]]:
         """``{group: {key: value}}`` of every group, under the keys' current names."""
         return {name: dataclasses.asdict(self.group(cls)) for name, cls in groups().items()}
 
-    def _assigned(self, given: Assigned) -> Config:
+    def _assigned(self, given: Assigned, strict_bools: bool) -> Config:
         """A copy with the ``given`` values, coerced and checked; errors name a key as
         it was spelled."""
         values = self._values()
         for (group, key), (spelled, value) in given.items():
             f = next(f for f in fields(groups()[group]) if f.name == key)
-            values[group][key] = coerce(spelled, f, value)
+            values[group][key] = coerce(spelled, f, value, strict_bools=strict_bools)
             if spelled != f"{group}.{key}":
                 check_value(spelled, f, values[group][key])
         built = {name: cls(**values[name]) for name, cls in groups().items()}

@@ -143,16 +143,17 @@ def unknown(kind: str, name: str, accepted: Iterable[str],
     return ConfigError(f"unknown {kind} {name!r}{hint} (accepted: {', '.join(accepted)})")
 
 
-def coerce(key: str, f: dataclasses.Field, value: Any) -> Any:
+def coerce(key: str, f: dataclasses.Field, value: Any, *, strict_bools: bool = False) -> Any:
     """``value`` as the type of field ``f`` (``key`` names it in errors).
 
     Numbers from text or integers-as-floats are converted; a boolean field takes a
-    boolean or one of the words true/false, yes/no, on/off, 1/0.
+    boolean, or (unless ``strict_bools``, as for files, whose formats have booleans of
+    their own) one of the words true/false, yes/no, on/off, 1/0.
     """
     target = f.type if isinstance(f.type, type) else {"float": float, "int": int,
                                                       "bool": bool}.get(str(f.type), str)
     if target is bool:
-        return _boolean(key, value)
+        return _boolean(key, value, strict_bools)
     if target is int:
         try:
             as_float = float(value)
@@ -171,9 +172,11 @@ def coerce(key: str, f: dataclasses.Field, value: Any) -> Any:
     return value
 
 
-def _boolean(key: str, value: Any) -> bool:
+def _boolean(key: str, value: Any, strict: bool) -> bool:
     if isinstance(value, bool):
         return value
+    if isinstance(value, str) and strict:
+        raise ConfigError(f"{key} must be true or false (unquoted), got {value!r}")
     if isinstance(value, str) and value.lower() in ("true", "yes", "1", "on"):
         return True
     if isinstance(value, str) and value.lower() in ("false", "no", "0", "off"):
