@@ -1,7 +1,8 @@
 """The Gymnasium environment's front door: the id registered by ``import sonarnav`` in
 either import order (and nothing imported for it until then), ``make`` with its default
 wrappers warning of nothing, actions that are not 2 finite numbers refused before the
-simulator moves, and constructor arguments checked by type and value."""
+simulator moves, constructor arguments checked by type and value, and the image form of
+the observation."""
 
 import math
 import subprocess
@@ -18,6 +19,7 @@ from sonarnav import Config, load_world
 
 gymnasium = pytest.importorskip("gymnasium")
 envs = pytest.importorskip("sonarnav.envs")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
 from gymnasium.wrappers import PassiveEnvChecker  # noqa: E402
 
 SRC = Path(sonarnav.__file__).resolve().parents[1]
@@ -86,7 +88,7 @@ def test_without_gymnasium_import_sonarnav_sets_no_hook():
     assert out == ["True", "False", "sonarnav"]
 
 
-@pytest.mark.parametrize("observation", ["dict"])
+@pytest.mark.parametrize("observation", ["dict", "image"])
 def test_make_with_its_default_wrappers_warns_of_nothing(observation):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -164,6 +166,9 @@ BAD_ARGUMENTS = [
     ({"render_mode": "rgb-array"}, ValueError, r"render_mode must be one of None, "
                                                r"'rgb_array', got 'rgb-array'; did you "
                                                r"mean 'rgb_array'\?"),
+    ({"observation": "img"}, ValueError, r"observation must be one of 'dict', 'image', "
+                                         r"got 'img'; did you mean 'image'\?"),
+    ({"observation": None}, ValueError, r"observation must be one of"),
     ({"progress_weight": "1"}, TypeError, r"progress_weight must be a finite number >= 0, "
                                           r"got str"),
     ({"progress_weight": True}, TypeError, r"progress_weight must be a finite number"),
@@ -208,3 +213,54 @@ def test_world_as_a_name_a_path_or_a_world(tmp_path, tiny_world_yaml):
     room = load_world("room")
     assert envs.SonarNavEnv(room).world is room
     assert envs.SonarNavEnv().world.name == "fig3-1"
+
+
+# ---------------------------------------------------------------- the image form
+
+
+def test_image_observation_is_a_channel_first_image_of_the_window():
+    env = gymnasium.make(envs.ENV_ID, world="room", config=FAST, observation="image")
+    votes = gymnasium.make(envs.ENV_ID, world="room", config=FAST)
+    space = env.observation_space["window"]
+    # what image policies take: 3 axes, channels first, uint8 in [0, 255], >= 36 x 36
+    assert (space.shape, space.dtype) == ((1, 66, 66), np.uint8)
+    assert (space.low == 0).all() and (space.high == 255).all()
+    c_max = Config().grid.c_max
+    for other in ("ranges", "pan_angle", "goal", "speed"):
+        assert env.observation_space[other] == votes.observation_space[other]
+    rng = np.random.default_rng(4)
+    image, _ = env.reset(seed=4)
+    window, _ = votes.reset(seed=4)
+    seen = set()
+    for _ in range(15):
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        image, *_ = env.step(action)
+        window, *_ = votes.step(action)
+        expected = np.floor(window["window"] * (255 / c_max) + 0.5).astype(np.uint8)
+        np.testing.assert_array_equal(image["window"][0], np.kron(expected,
+                                                                  np.ones((2, 2), np.uint8)))
+        for key in ("ranges", "pan_angle", "goal", "speed"):
+            np.testing.assert_array_equal(image[key], window[key])
+        seen |= set(np.unique(window["window"]).tolist())
+    assert len(seen) > 3 and image["window"] in space
+    levels = env.unwrapped._image_levels
+    assert (levels[0], levels[c_max]) == (0, 255) and (np.diff(levels) > 0).all()
+
+
+@pytest.mark.parametrize("cells", [31, 37])
+def test_image_is_at_least_36_pixels_for_any_window(cells):
+    config = FAST.with_overrides([f"planner.window_cells={cells}"])
+    env = envs.SonarNavEnv("room", config, observation="image")
+    scale = 2 if cells < 36 else 1
+    assert env.observation_space["window"].shape == (1, cells * scale, cells * scale)
+    observation, _ = env.reset(seed=0)
+    assert observation in env.observation_space
+
+
+def test_image_observation_passes_check_env_with_warnings_as_errors():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gymnasium.make(envs.ENV_ID, world="room", config=FAST, observation="image",
+                             render_mode="rgb_array")
+        check_env(env.unwrapped)
+        env.close()

@@ -35,11 +35,12 @@ register_envs()
 
 from sonarnav.envs.planner_policy import PlannerPolicy  # noqa: E402
 from sonarnav.envs.sonarnav_env import (  # noqa: E402
+    OBSERVATIONS,
     SonarNavEnv,
     action_from_command,
     checked_action,
     command_from_action,
 )
 
-__all__ = ["ENV_ID", "PlannerPolicy", "SonarNavEnv", "action_from_command",
+__all__ = ["ENV_ID", "OBSERVATIONS", "PlannerPolicy", "SonarNavEnv", "action_from_command",
            "checked_action", "command_from_action", "register_envs"]

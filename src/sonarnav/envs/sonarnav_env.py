@@ -35,6 +35,8 @@ from sonarnav.world import World, load_world
 
 TERMINAL = ("reached", "collision")       # outcomes that end the MDP: terminated
 CUT_OFF = ("timeout", "trapped")          # outcomes that cut the episode short: truncated
+OBSERVATIONS = ("dict", "image")          # the observation forms (the ``observation`` argument)
+MIN_IMAGE_PX = 36   # the smallest image the NatureCNN of stable-baselines3's CnnPolicy takes
 ACCEPTED_ACTION = ("a sequence or array of 2 finite numbers [turn, speed] (the action space "
                    "Box(-1, 1, (2,), float32); values beyond [-1, 1] are clipped)")
 
@@ -213,9 +215,17 @@ class SonarNavEnv(gym.Env):
       sonar ranges (m); a reading with no return reads the maximum range (6.096 m).
     * ``pan_angle`` — ``Box(-pan_limit, pan_limit, (1,), float32)``: the panning sonar's
       angle at its latest reading (rad, left of the nose positive).
-    * ``window`` — ``Box(0, c_max, (w_s, w_s), uint8)``: the active window of the
-      certainty grid centred on the vehicle (votes; ``[j, i]`` rows northwards, columns
-      eastwards, the vehicle at the centre; 33 × 33 cells of 0.15 m by default).
+    * ``window`` — the active window of the certainty grid centred on the vehicle
+      (``[j, i]`` rows northwards, columns eastwards, the vehicle at the centre; 33 × 33
+      cells of 0.15 m by default), in one of two forms (the ``observation`` argument):
+
+      * ``"dict"`` (default): ``Box(0, c_max, (w_s, w_s), uint8)``, the votes.
+      * ``"image"``: ``Box(0, 255, (1, k·w_s, k·w_s), uint8)``, a channel-first image:
+        the votes scaled to 0–255 (255·votes / c_max, rounded half up), each cell a
+        k × k block of pixels, k the smallest whole number making the image at least
+        36 pixels wide (k = 2: 66 × 66 by default), the smallest input of the NatureCNN
+        of stable-baselines3's ``CnnPolicy``; its ``MultiInputPolicy`` takes the whole
+        ``Dict`` (a CNN on the image, an MLP on the vectors) with no warning.
     * ``goal`` — ``Box(-d, d, (2,), float32)``: the goal in ``base_link`` (x forward,
       y left, m); d is the diagonal of the world.
     * ``speed`` — ``Box(0, v_max, (1,), float32)``: forward speed (m/s).
@@ -254,6 +264,7 @@ class SonarNavEnv(gym.Env):
       {"time_limit_s": 20}}``, as ``Config.from_dict`` takes) or None (``Config()``).
     * ``render_mode`` — None or ``"rgb_array"`` (the truth with path, beams, vehicle and
       goal beside the certainty map).
+    * ``observation`` — ``"dict"`` (default) or ``"image"``: the form of ``window``.
     * ``progress_weight`` (per m), ``collision_penalty``, ``success_bonus`` — the reward,
       each a finite number ≥ 0 (defaults 1, 10, 10).
 
@@ -269,28 +280,40 @@ class SonarNavEnv(gym.Env):
 
     def __init__(self, world: str | os.PathLike | World = "fig3-1",
                  config: Config | str | os.PathLike | Mapping | None = None, *,
-                 render_mode: str | None = None, progress_weight: float = 1.0,
-                 collision_penalty: float = 10.0, success_bonus: float = 10.0) -> None:
+                 render_mode: str | None = None, observation: str = "dict",
+                 progress_weight: float = 1.0, collision_penalty: float = 10.0,
+                 success_bonus: float = 10.0) -> None:
         _choice_argument("render_mode", render_mode, tuple(self.metadata["render_modes"]),
                          none_ok=True)
+        _choice_argument("observation", observation, OBSERVATIONS, none_ok=False)
         self.progress_weight = _weight_argument("progress_weight", progress_weight)
         self.collision_penalty = _weight_argument("collision_penalty", collision_penalty)
         self.success_bonus = _weight_argument("success_bonus", success_bonus)
         self.world = _world_argument(world)
         self.config = _config_argument(config)
         self.render_mode = render_mode
+        self.observation = observation
         self._pilot = _Pilot()
         self._latest = _Latest()
         self.sim = Simulator(self.world, self._pilot, self.config, recorders=[self._latest])
         self.beam = Beam.from_config(self.config.sonar)
         sonar, vehicle = self.config.sonar, self.config.vehicle
-        size = self.config.planner.window_cells
+        size, c_max = self.config.planner.window_cells, self.config.grid.c_max
         reach = float(detmath.hypot(*self.world.size_m))
         pan = math.radians(sonar.pan_limit_deg)
+        if observation == "image":
+            self._image_scale = -(-MIN_IMAGE_PX // size)           # whole pixels per cell
+            pixels = size * self._image_scale
+            window = spaces.Box(0, 255, (1, pixels, pixels), np.uint8)
+            # votes -> 0..255, rounded in whole numbers (the same bits on every machine)
+            self._image_levels = ((np.arange(c_max + 1) * 255 + c_max // 2)
+                                  // c_max).astype(np.uint8)
+        else:
+            window = spaces.Box(0, c_max, (size, size), np.uint8)
         self.observation_space = spaces.Dict({
             "ranges": spaces.Box(0.0, sonar.max_range_m, (2,), np.float32),
             "pan_angle": spaces.Box(-pan, pan, (1,), np.float32),
-            "window": spaces.Box(0, self.config.grid.c_max, (size, size), np.uint8),
+            "window": window,
             "goal": spaces.Box(-reach, reach, (2,), np.float32),
             "speed": spaces.Box(0.0, vehicle.max_speed_mps, (1,), np.float32),
         })
@@ -393,6 +416,9 @@ class SonarNavEnv(gym.Env):
         dx, dy = self.sim.goal[0] - state.x, self.sim.goal[1] - state.y
         c, s = detmath.cos(state.yaw), detmath.sin(state.yaw)
         window = self.sim.grid.window(state.x, state.y, self.config.planner.window_cells)
+        if self.observation == "image":
+            k = self._image_scale
+            window = self._image_levels[window].repeat(k, axis=0).repeat(k, axis=1)[None]
         return {
             "ranges": np.array([r.range_m if r is not None and math.isfinite(r.range_m)
                                 else sonar.max_range_m for r in ranges], dtype=np.float32),
