@@ -184,4 +184,4 @@ def test_an_out_folder_with_tasks_or_a_file_is_refused(suite, tmp_path, capsys):
     a_file = tmp_path / "f.txt"
     a_file.write_text("x")
     assert main(["worlds", "generate", "--family", "office", "--out", str(a_file)]) == 2
-    assert "exists and is not a folder" in capsys.readouterr().err
+    assert "exists and is not a directory" in capsys.readouterr().err

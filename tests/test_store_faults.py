@@ -199,7 +199,7 @@ def test_a_second_writer_of_the_same_experiment_is_refused(tmp_path):
 def test_an_episode_stored_twice_is_refused(tmp_path):
     row = {"experiment_id": "e", "planner": "p", "world": "w", "world_source": "w",
            "task_id": "t", "run": 0, "seed": 1, "outcome": "reached", "reached": 1,
-           "collided": 0}
+           "collided": 0, "time_s": 3.0, "path_length_m": 2.0}
     with ResultStore(tmp_path / "r.db") as store:
         store.add(row)
         with pytest.raises(StoreError, match="already holds episode e/p/t/0"):
@@ -306,3 +306,27 @@ def _running(pid: int) -> bool:
             return handle.read().split(") ")[1][0] != "Z"
     except FileNotFoundError:
         return False
+
+
+@pytest.mark.parametrize(("table", "change", "says"), [
+    ("episodes", "time_s = 'fast'", "row 1, column time_s: 'fast' is not a number"),
+    ("episodes", "time_s = NULL", "row 1, column time_s is empty"),
+    ("episodes", "steps = 2.5", "row 1, column steps: '2.5' is not a whole number"),
+    ("episodes", "outcome = 'crashed'", "row 1, column outcome: 'crashed' is not one of "
+                                        "reached, collision"),
+    ("episodes", "reached = 1 - reached", "row 1: reached/collided 0/0 contradict the "
+                                          "outcome"),
+    ("episodes", "extra = '{not json'", "row 1, column extra: '{not json' is not JSON dict"),
+    ("experiments", "params = '[1, 2]'", "row 1, column params: '[1, 2]' is not JSON dict"),
+    ("experiments", "runs = 'many'", "row 1, column runs: 'many' is not a whole number"),
+])
+def test_damaged_rows_are_reported_with_db_table_row_and_column(table, change, says,
+                                                                 tasks_csv, tmp_path, capsys):
+    db = tmp_path / "r.db"
+    assert montecarlo(tasks_csv, db) == 0
+    with sqlite3.connect(db) as conn:
+        conn.execute(f"UPDATE {table} SET {change}")
+    capsys.readouterr()
+    assert main(["report", str(db)]) == 2
+    error = last_error(capsys)
+    assert f"results DB {db}: table {table}, {says}" in error, error

@@ -25,7 +25,7 @@ def _writable_folder(folder: Path, option: str, text: str) -> None:
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
     if not existing.is_dir():
-        raise CliError(f"{option} {text}: {existing} is not a folder")
+        raise CliError(f"{option} {text}: {existing} is not a directory")
     try:
         with tempfile.NamedTemporaryFile(dir=existing, prefix=".sonarnav-probe-"):
             pass
@@ -38,8 +38,8 @@ def output_folder(text: str, option: str) -> Path:
     """The folder ``text`` of ``option``: a folder, or a path where one can be made."""
     path = Path(text)
     if path.exists() and not path.is_dir():
-        raise CliError(f"{option} {text}: exists and is not a folder; {option} takes a "
-                       "folder")
+        raise CliError(f"{option} {text}: exists and is not a directory; {option} takes a "
+                       "directory")
     _writable_folder(path, option, text)
     return path
 
@@ -51,7 +51,7 @@ def output_file(text: str, option: str, suffixes: tuple[str, ...] = ()) -> Path:
     if suffixes and path.suffix.lower() not in suffixes:
         raise CliError(f"{option} {text}: the name must end in {' or '.join(suffixes)}")
     if path.is_dir():
-        raise CliError(f"{option} {text}: is a folder; {option} takes a file name")
+        raise CliError(f"{option} {text}: is a directory; {option} takes a file name")
     if path.exists() and not path.is_file():
         raise CliError(f"{option} {text}: is not a regular file (a device or pipe)")
     _writable_folder(path.parent, option, text)

@@ -34,7 +34,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from sonarnav import __version__
-from sonarnav.sim.episode import TIMING_FIELDS, EpisodeStats
+from sonarnav.sim.episode import OUTCOMES, TIMING_FIELDS, EpisodeStats
 
 SCHEMA_VERSION = 1
 _SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
@@ -72,6 +72,17 @@ CREATE TABLE paths (experiment_id TEXT NOT NULL, planner TEXT NOT NULL,
 
 
 TABLES = ("schema_version", "experiments", "episodes", "paths")
+EXPERIMENT_COLUMNS = (("experiment_id", "TEXT NOT NULL"), ("created_utc", "TEXT NOT NULL"),
+                      ("seed", "INTEGER NOT NULL"), ("runs", "INTEGER NOT NULL"),
+                      ("planners", "TEXT NOT NULL"), ("n_tasks", "INTEGER NOT NULL"),
+                      ("params", "TEXT NOT NULL"), ("description", "TEXT NOT NULL"),
+                      ("version", "TEXT NOT NULL"))
+# read back, a column must hold its declared type; these must be there unless the episode
+# ended in an error (what every report computes with), and these hold JSON of the type
+_NEEDED = {"time_s", "path_length_m"}
+_JSON = {"extra": dict, "params": dict, "planners": list}
+_VALUE_TYPES = {"TEXT": (str,), "REAL": (int, float), "INTEGER": (int,)}
+_TYPE_WORDS = {"TEXT": "text", "REAL": "a number", "INTEGER": "a whole number"}
 _LOCKS = """CREATE TABLE IF NOT EXISTS run_locks (experiment_id TEXT PRIMARY KEY,
     host TEXT NOT NULL, pid INTEGER NOT NULL, started_utc TEXT NOT NULL)"""
 BUSY_TIMEOUT_S = 30.0        # SQLite waits this long for another writer's lock ...
@@ -326,20 +337,51 @@ class ResultStore:
                                   [*key, json.dumps(path_xy)])
 
     # ------------------------------------------------------------------ reading
+    def _checked(self, table: str, columns, row: sqlite3.Row) -> dict:
+        """The row as a dict without its ``rowid``, after checking that every column
+        holds what the schema declares (``StoreError`` naming DB, table, row, column)."""
+        values = dict(row)
+        rowid = values.pop("rowid")
+        for name, declared in columns:
+            value, kind = values.get(name), declared.split()[0]
+            where = f"results DB {self.path}: table {table}, row {rowid}, column {name}"
+            if value is None:
+                if "NOT NULL" in declared or (name in _NEEDED
+                                              and values.get("outcome") != "error"):
+                    raise StoreError(f"{where} is empty; the DB was changed outside sonarnav")
+                continue
+            wrong = isinstance(value, bool) or not isinstance(value, _VALUE_TYPES[kind])
+            if wrong or (name in _JSON and not isinstance(_json_or_none(value), _JSON[name])):
+                what = f"JSON {_JSON[name].__name__}" if name in _JSON else _TYPE_WORDS[kind]
+                raise StoreError(f"{where}: {str(value)[:40]!r} is not {what}; the DB was "
+                                 "changed outside sonarnav")
+        if table == "episodes":
+            outcome = values["outcome"]
+            if outcome not in OUTCOMES:
+                raise StoreError(f"results DB {self.path}: table episodes, row {rowid}, "
+                                 f"column outcome: {outcome!r} is not one of "
+                                 f"{', '.join(OUTCOMES)}")
+            if (values["reached"], values["collided"]) != (int(outcome == "reached"),
+                                                           int(outcome == "collision")):
+                raise StoreError(f"results DB {self.path}: table episodes, row {rowid}: "
+                                 f"reached/collided {values['reached']}/{values['collided']} "
+                                 f"contradict the outcome {outcome!r}")
+        return values
+
     def experiments(self) -> list[dict]:
         """Every experiment, oldest first, with its episode count."""
         rows = self.conn.execute(
-            "SELECT e.*, (SELECT COUNT(*) FROM episodes p WHERE p.experiment_id = "
-            "e.experiment_id) AS episodes FROM experiments e ORDER BY created_utc, rowid")
-        return [dict(r) for r in rows]
+            "SELECT e.rowid, e.*, (SELECT COUNT(*) FROM episodes p WHERE p.experiment_id "
+            "= e.experiment_id) AS episodes FROM experiments e ORDER BY created_utc, rowid")
+        return [self._checked("experiments", EXPERIMENT_COLUMNS, r) for r in rows]
 
     def experiment(self, experiment_id: str) -> dict:
         """The stored definition of one experiment (``StoreError`` if it is not here)."""
-        row = self.conn.execute("SELECT * FROM experiments WHERE experiment_id = ?",
+        row = self.conn.execute("SELECT rowid, * FROM experiments WHERE experiment_id = ?",
                                 (experiment_id,)).fetchone()
         if row is None:
             raise StoreError(f"results DB {self.path} has no experiment {experiment_id!r}")
-        return dict(row)
+        return self._checked("experiments", EXPERIMENT_COLUMNS, row)
 
     def differences(self, experiment_id: str, definition: dict) -> list[str]:
         """What differs between the stored experiment ``experiment_id`` and
@@ -368,14 +410,16 @@ class ResultStore:
         return {(r[0], r[1], r[2]) for r in rows}
 
     def episodes(self, experiment_id: str | None = None) -> list[dict]:
-        """Episode rows as dicts, ordered by planner, world, task and run."""
-        query = "SELECT * FROM episodes"
+        """Episode rows as dicts, ordered by planner, world, task and run; each checked
+        against the schema as it is read back (``StoreError`` on a damaged row)."""
+        query = "SELECT rowid, * FROM episodes"
         args: tuple = ()
         if experiment_id is not None:
             query += " WHERE experiment_id = ?"
             args = (experiment_id,)
         query += " ORDER BY experiment_id, planner, world, task_id, run"
-        return [dict(r) for r in self.conn.execute(query, args)]
+        return [self._checked("episodes", EPISODE_COLUMNS, r)
+                for r in self.conn.execute(query, args)]
 
     def paths(self, experiment_id: str) -> dict[tuple[str, str, int], list]:
         """``{(planner, task_id, run): [[x, y], …]}`` of the recorded episodes."""
@@ -392,6 +436,14 @@ class ResultStore:
             writer.writeheader()
             writer.writerows(rows)
         return out
+
+
+def _json_or_none(text: str):
+    """``text`` parsed as JSON, or None if it is not JSON."""
+    try:
+        return json.loads(text)
+    except (ValueError, RecursionError):
+        return None
 
 
 def _alive(host: str, pid: int) -> bool:

@@ -359,7 +359,7 @@ def databases() -> None:
                           "CREATE TABLE experiments (x)", "CREATE TABLE episodes (x)",
                           "CREATE TABLE paths (x)"), "schema version None")
     case("db-directory", ["montecarlo", "--worlds", "room", "--runs", "1", "--db",
-                          "{corpus}/files"], "--db .*: is a folder")
+                          "{corpus}/files"], "--db .*: is a directory")
     case("db-directory-report", ["report", "{corpus}/files"], "is a directory")
 
 
