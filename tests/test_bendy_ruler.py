@@ -20,7 +20,7 @@ from sonarnav.planning.bendy_ruler import (
     step1_margins,
     step2_margins,
 )
-from sonarnav.planning.histogram_planner import stopping_speed
+from sonarnav.planning.motion import stopping_speed
 
 CONFIG = Config()
 R_BODY = CONFIG.vehicle.radius_m

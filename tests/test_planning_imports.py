@@ -49,7 +49,7 @@ def test_the_cycle_finder_finds_a_cycle():
 
 def test_planning_modules_import_each_other_without_a_cycle():
     edges = planning_imports()
-    assert {f"{PACKAGE}.records", f"{PACKAGE}.vfh_star"} <= set(edges)
+    assert {f"{PACKAGE}.records", f"{PACKAGE}.motion", f"{PACKAGE}.vfh_star"} <= set(edges)
     assert find_cycle(edges) == []
 
 

@@ -18,7 +18,7 @@ from sonarnav.planning import (
     planner_names,
 )
 from sonarnav.planning.clearance import free_distance
-from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
+from sonarnav.planning.motion import goal_reach_speed, stopping_speed
 from sonarnav.planning.vfh_plus import initial_cost
 from sonarnav.planning.vfh_star import projected_cost
 from sonarnav.types import Command

@@ -53,10 +53,9 @@ from sonarnav.config import Config, check_ranges, param, register_group
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.jit import angle_diff as wrapped
 from sonarnav.jit import kernel
-from sonarnav.planning.base import Decision, Observation, nominal_speed
-from sonarnav.planning.clearance import window_free_distance
+from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.histogram import ActiveWindow
-from sonarnav.planning.histogram_planner import goal_reach_speed, stopping_speed
+from sonarnav.planning.motion import STOPPED_MPS, brake_reach_m, limited_speed
 from sonarnav.planning.registry import register
 from sonarnav.types import Command
 
@@ -65,7 +64,6 @@ MAX_DEVIATION = math.radians(170.0)    # ... out to 170° either side of the goa
 STEP2_OFFSETS = np.radians([0.0, 45.0, -45.0])  # step 2: at the goal and 45° either side
 GROW_TWO_STEP, GROW_ONE_STEP, SHRINK = 1.1, 1.05, 0.9  # L_c after each outcome (ArduPilot)
 MIN_LOOKAHEAD = 0.5                    # L_c >= this fraction of OA_BR_LOOKAHEAD
-STOPPED_MPS = 0.05                     # below this the vehicle may yaw in place (trapped)
 
 
 @register_group("bendy")
@@ -321,22 +319,12 @@ class BendyRulerPlanner:
         return _Choice("two-step", bearing, False, float(old_margin))
 
     def _speed(self, observation: Observation, heading: float) -> float:
-        """Step 7: ``nominal_speed``, the goal-approach limit and the brake along both the
-        commanded heading and the present one (``planner.goal_approach_limit``,
-        ``brake_limit``, ``brake_unknown`` as for the VFH family)."""
-        v, p = self.config.vehicle, self.config.planner
-        pose, grid = observation.pose, observation.grid
-        speed = nominal_speed(heading, pose.yaw, self.config)
-        if p.goal_approach_limit:
-            error = angle_diff(pose.bearing_to(observation.goal), pose.yaw)
-            speed = min(speed, goal_reach_speed(pose.distance_to(observation.goal), error,
-                                                v.max_yaw_rate))
-        if p.brake_limit:
-            table = ActiveWindow.cached(p.window_cells, p.n_sectors,
-                                        grid.geometry.resolution, self.config.r_obs_m)
-            reach = v.radius_m + grid.geometry.resolution / math.sqrt(2.0)
-            ahead = min(window_free_distance(grid, table, pose, direction, reach,
-                                             unknown_blocks=p.brake_unknown)
-                        for direction in (heading, pose.yaw))
-            speed = min(speed, stopping_speed(ahead, v.max_accel_mps2, observation.period_s))
-        return speed
+        """Step 7: ``motion.limited_speed``, braking along both the commanded heading and
+        the present one (``planner.goal_approach_limit``, ``brake_limit``,
+        ``brake_unknown`` as for the VFH family)."""
+        p, pose, grid = self.config.planner, observation.pose, observation.grid
+        table = ActiveWindow.cached(p.window_cells, p.n_sectors, grid.geometry.resolution,
+                                    self.config.r_obs_m)
+        reach = brake_reach_m(self.config.vehicle.radius_m, grid.geometry.resolution)
+        return limited_speed(self.config, observation, table, heading, reach,
+                             (heading, pose.yaw))

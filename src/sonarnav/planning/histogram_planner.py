@@ -2,10 +2,10 @@
 
 Each decision: the subclass's ``_plan`` (histograms, candidates, choice), then the
 command — the chosen direction at ``nominal_speed``, limited so the vehicle can still
-stop short of what it has mapped (``stopping_speed``) and slow enough near the goal that
-the goal never lies inside a turning circle (``goal_reach_speed``) — or the trapped
-manoeuvre of §4.2 (``EscapeTurn``) when nothing is free. The ``Decision`` carries a
-``HistogramRecord`` of everything the inspection figures draw.
+stop short of what it has mapped (``motion.stopping_speed``) and slow enough near the
+goal that the goal never lies inside a turning circle (``motion.goal_reach_speed``) — or
+the trapped manoeuvre of §4.2 (``EscapeTurn``) when nothing is free. The ``Decision``
+carries a ``HistogramRecord`` of everything the inspection figures draw.
 """
 
 from __future__ import annotations
@@ -15,22 +15,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import (
     Pose,
     angle_diff,
     fractional_sector,
     sector_angle,
-    sector_width,
     wrap_angle,
 )
-from sonarnav.planning.base import Decision, Observation, nominal_speed
-from sonarnav.planning.clearance import window_free_distance
-from sonarnav.planning.histogram import (
-    ActiveWindow,
-    Thresholds,
-    thresholds,
+from sonarnav.planning.base import Decision, Observation
+from sonarnav.planning.histogram import ActiveWindow, Thresholds, thresholds
+from sonarnav.planning.motion import (
+    STOPPED_MPS,
+    brake_reach_m,
+    heading_tolerance,
+    limited_speed,
 )
 from sonarnav.planning.records import HistogramRecord, Plan
 from sonarnav.types import Command
@@ -61,46 +60,16 @@ class Context:
         return self.observation.goal
 
 
-def stopping_speed(distance: float, max_accel: float, reaction_s: float) -> float:
-    """Highest speed (m/s) from which the vehicle stops within ``distance`` (m).
-
-    Flying on for ``reaction_s`` (one planner period) and then braking at ``max_accel``:
-    v·T + v²/(2a) = D, so v = a·(√(T² + 2D/a) − T); 0 for D ≤ 0, inf for D = inf.
-    """
-    if distance <= 0:
-        return 0.0
-    if math.isinf(distance):
-        return math.inf
-    return max_accel * (math.sqrt(reaction_s * reaction_s + 2 * distance / max_accel)
-                        - reaction_s)
-
-
-def goal_reach_speed(distance: float, bearing_error: float, max_yaw_rate: float) -> float:
-    """Highest speed (m/s) at which a goal ``distance`` (m) away stays reachable.
-
-    Flying at v the vehicle turns on circles of radius r_t = v / ω_max (as in 4.14–4.17);
-    a point at distance d and bearing error e (rad, off the nose) lies inside one of
-    them — the vehicle would orbit it — when d < 2·r_t·|sin e| (the chord of the circle
-    through the vehicle). Keeping the goal outside gives v ≤ ω_max·d / (2·|sin e|);
-    inf when the goal is straight ahead or behind (sin e = 0).
-    """
-    s = abs(detmath.sin(bearing_error))
-    if s == 0.0:
-        return math.inf
-    return max_yaw_rate * max(distance, 0.0) / (2.0 * s)
-
-
 class EscapeTurn:
     """The trapped manoeuvre of §4.2: full stop, then a 180° yaw in place.
 
     ``start(yaw, max_decisions)`` fixes the hold heading (the current yaw) and the turn
     heading yaw + π. ``command(yaw, speed)`` brakes on the hold heading until the vehicle
-    is (nearly) stopped — turning while still moving would fly an arc — then yaws in
-    place; it returns None once the vehicle points within ``tolerance`` of the turn
-    heading, or after ``max_decisions`` decisions.
+    is stopped (``motion.STOPPED_MPS``) — turning while still moving would fly an arc —
+    then yaws in place; it returns None once the vehicle points within ``tolerance`` of
+    the turn heading (``motion.heading_tolerance``), or after ``max_decisions``
+    decisions.
     """
-
-    STOPPED_MPS = 0.05
 
     def __init__(self, tolerance: float) -> None:
         self.tolerance = tolerance
@@ -123,7 +92,7 @@ class EscapeTurn:
             self.reset()
             return None
         self.remaining -= 1
-        if self.hold is not None and speed > self.STOPPED_MPS:
+        if self.hold is not None and speed > STOPPED_MPS:
             return Command(heading=self.hold, speed=0.0)
         self.hold = None
         if abs(angle_diff(yaw, self.heading)) <= self.tolerance:
@@ -159,7 +128,7 @@ class HistogramPlanner:
     def __init__(self, config: Config) -> None:
         self.config = config
         self.r_obs = config.r_obs_m                                          # eq. 4.8
-        self._escape = EscapeTurn(0.5 * sector_width(config.planner.n_sectors))
+        self._escape = EscapeTurn(heading_tolerance(config.planner.n_sectors))
         self._table: ActiveWindow | None = None
         self._thresholds: tuple[float, Thresholds] | None = None
         self._previous_heading: float | None = None
@@ -194,36 +163,20 @@ class HistogramPlanner:
         raise NotImplementedError
 
     def _speed(self, context: Context, heading: float) -> float:
-        v, p = self.config.vehicle, self.config.planner
-        pose, grid = context.pose, context.observation.grid
-        speed = nominal_speed(heading, pose.yaw, self.config)
-        if p.goal_approach_limit:
-            speed = min(speed, goal_reach_speed(pose.distance_to(context.goal),
-                                                angle_diff(pose.bearing_to(context.goal),
-                                                           pose.yaw),
-                                                v.max_yaw_rate))
-        if p.brake_limit:
-            # the vehicle may plan through unexplored space (§3.2) but must be able to
-            # stop before it: with brake_unknown, cells not yet declared free count too.
-            # A cell blocks the way when its centre is within the vehicle radius plus half
-            # a cell diagonal of the line, or plus r_buffer if that is less (the buffer
-            # the planner keeps anyway: a narrow door stays passable with a small one)
-            reach = v.radius_m + min(grid.geometry.resolution / math.sqrt(2.0), p.r_buffer_m)
-            ahead = window_free_distance(grid, context.table, pose, heading, reach,
-                                         unknown_blocks=p.brake_unknown)
-            if p.brake_travel:    # still flying along the nose until the turn is made
-                ahead = min(ahead, window_free_distance(grid, context.table, pose, pose.yaw,
-                                                        reach, unknown_blocks=p.brake_unknown))
-            speed = min(speed, stopping_speed(ahead, v.max_accel_mps2,
-                                              context.observation.period_s))
-        return speed
+        """``motion.limited_speed`` towards ``heading``: the brake keeps the body radius
+        plus half a cell diagonal, or plus r_buffer if that is less, from the line along
+        the heading (and with ``planner.brake_travel`` along the nose)."""
+        v, p, pose = self.config.vehicle, self.config.planner, context.pose
+        reach = brake_reach_m(v.radius_m, context.observation.grid.geometry.resolution,
+                              p.r_buffer_m)
+        along = (heading, pose.yaw) if p.brake_travel else (heading,)
+        return limited_speed(self.config, context.observation, context.table, heading, reach,
+                             along)
 
     def _escape_decisions(self, period_s: float) -> int:
         """Decisions the trapped manoeuvre may take: braking from v_max plus a 180° yaw,
         plus two."""
-        v = self.config.vehicle
-        manoeuvre_s = v.max_speed_mps / v.max_accel_mps2 + math.pi / v.max_yaw_rate
-        return math.ceil(manoeuvre_s / period_s) + 2
+        return math.ceil(self.config.vehicle.stop_and_yaw_s(math.pi) / period_s) + 2
 
     def decide(self, observation: Observation) -> Decision:
         """Build the histograms, choose a direction and command it (or stop and turn)."""

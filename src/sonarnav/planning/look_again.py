@@ -35,6 +35,12 @@ from sonarnav.config import Config
 from sonarnav.geometry import angle_diff, wrap_angle
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.clearance import window_free_distance
+from sonarnav.planning.motion import (
+    LOOK_STEP,
+    STOPPED_MPS,
+    brake_reach_m,
+    heading_tolerance,
+)
 from sonarnav.planning.registry import register
 from sonarnav.planning.vfh_star import VFHStarPlanner
 from sonarnav.types import Command
@@ -45,8 +51,6 @@ PROBE_SPEED_MPS = 0.4    # speed of a probing move (m/s)
 PROBE_MARGIN_M = 0.15    # a probe stops this far (plus two decisions of flight) before a
 #                          cell that is occupied or not yet declared free
 MAX_LOOKS = 4            # looks per episode before the thesis's trapped manoeuvre
-SPIN_STEP = 2.0 * math.pi / 3.0
-STOPPED_MPS = 0.05
 
 
 @dataclass(frozen=True)
@@ -107,19 +111,18 @@ class LookAgainPlanner(VFHStarPlanner):
 
     def _start_spin(self, yaw: float) -> None:
         self._phase = "stop"
-        self._targets = [wrap_angle(yaw + k * SPIN_STEP) for k in (1, 2, 3)]
+        self._targets = [wrap_angle(yaw + k * LOOK_STEP) for k in (1, 2, 3)]
         self._remaining = self._spin_decisions()
 
     def _spin_decisions(self) -> int:
-        v = self.config.vehicle
-        seconds = v.max_speed_mps / v.max_accel_mps2 + 2.0 * math.pi / v.max_yaw_rate
+        seconds = self.config.vehicle.stop_and_yaw_s(2.0 * math.pi)
         return math.ceil(seconds / self.config.sim.planner_period_s) + 6
 
     def _start_probe(self, observation: Observation) -> bool:
         """Choose the probing direction (module docstring, step 2); False if none."""
         pose, grid = observation.pose, observation.grid
         table = self.active_window(grid.geometry.resolution)
-        reach = self.config.vehicle.radius_m + grid.geometry.resolution / math.sqrt(2.0)
+        reach = brake_reach_m(self.config.vehicle.radius_m, grid.geometry.resolution)
         n = self.config.planner.n_sectors
         goal_bearing = pose.bearing_to(observation.goal)
         best: tuple[float, float, float] | None = None
@@ -156,7 +159,7 @@ class LookAgainPlanner(VFHStarPlanner):
             self._phase = "spin"
             self._looks.append((pose.x, pose.y))
         if self._phase == "spin":
-            tolerance = 0.5 * 2.0 * math.pi / self.config.planner.n_sectors
+            tolerance = heading_tolerance(self.config.planner.n_sectors)
             while self._targets and abs(angle_diff(pose.yaw, self._targets[0])) <= tolerance:
                 self._targets.pop(0)
             if not self._targets:
@@ -166,7 +169,7 @@ class LookAgainPlanner(VFHStarPlanner):
         if self._phase == "probe":
             gone = detmath.hypot(pose.x - self._probe_from[0], pose.y - self._probe_from[1])
             grid = observation.grid
-            reach = self.config.vehicle.radius_m + grid.geometry.resolution / math.sqrt(2.0)
+            reach = brake_reach_m(self.config.vehicle.radius_m, grid.geometry.resolution)
             ahead = window_free_distance(grid, self.active_window(grid.geometry.resolution),
                                          pose, self._probe_heading, reach,
                                          unknown_blocks=True)
@@ -174,7 +177,7 @@ class LookAgainPlanner(VFHStarPlanner):
             if gone >= PROBE_M or ahead < stop_at:
                 self._start_spin(pose.yaw)
                 return self._manoeuvre(observation)
-            tolerance = 0.5 * 2.0 * math.pi / self.config.planner.n_sectors
+            tolerance = heading_tolerance(self.config.planner.n_sectors)
             if abs(angle_diff(pose.yaw, self._probe_heading)) > tolerance:
                 return Command(heading=self._probe_heading, speed=0.0)   # turn first
             return Command(heading=self._probe_heading, speed=PROBE_SPEED_MPS)

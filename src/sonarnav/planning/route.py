@@ -137,6 +137,12 @@ def undeclared(grid) -> np.ndarray:
     return ~grid.explored | (grid.echoed & (grid.counts >= max(grid.config.initial, 1)))
 
 
+def block_radius_m(radius_m: float, resolution: float) -> float:
+    """How near (m) an occupied cell's centre blocks a cell for the route: the vehicle
+    radius ``radius_m`` plus half a cell of side ``resolution`` (m)."""
+    return radius_m + 0.5 * resolution
+
+
 def cost_map(grid, clearance: np.ndarray, route: RouteConfig, radius_m: float, *,
              previous: np.ndarray | None = None, visits: np.ndarray | None = None,
              relax: bool = False) -> np.ndarray:
@@ -147,7 +153,7 @@ def cost_map(grid, clearance: np.ndarray, route: RouteConfig, radius_m: float, *
     vehicle radius itself.
     """
     res = grid.geometry.resolution
-    block_m = radius_m if relax else radius_m + 0.5 * res
+    block_m = radius_m if relax else block_radius_m(radius_m, res)
     unknown = undeclared(grid)
     # the soft cost keeps the path off walls, and off the edge of the unexplored (a wall
     # beside the path may not be mapped yet)

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sonarnav import detmath
-from sonarnav.config import Config, PlannerConfig
+from sonarnav.config import Config, PlannerConfig, turn_radius
 from sonarnav.geometry import (
     Pose,
     angle_diff,
@@ -87,7 +87,7 @@ def project_step(pose: Pose, heading: float, d_s: float, max_speed: float,
     e0 = float(angle_diff(heading, pose.yaw))
     s = 1.0 if e0 >= 0 else -1.0          # error e = s·u, u ≥ 0; yaw ψ = heading − s·u
     u_a = min(abs(e0), math.pi / 2)
-    r = max(max_speed / max_yaw_rate, max_speed * max_speed / max_accel)
+    r = turn_radius(max_speed, max_yaw_rate, max_accel)
     turn_path = r * detmath.sin(u_a)
     if turn_path >= d_s:
         u_b = detmath.asin(max(detmath.sin(u_a) - d_s / r, 0.0))
@@ -119,7 +119,7 @@ def project_arc(pose: Pose, heading: float, d_s: float, max_speed: float,
     relative to the start. The end speed is V, or less as ``project_step`` says."""
     e0 = float(angle_diff(heading, pose.yaw))
     s = 1.0 if e0 >= 0 else -1.0
-    r = max(max_speed / max_yaw_rate, max_speed * max_speed / max_accel)
+    r = turn_radius(max_speed, max_yaw_rate, max_accel)
     phi = min(abs(e0), d_s / r)
     psi0 = pose.yaw
     dx = s * r * (detmath.sin(psi0 + s * phi) - detmath.sin(psi0))
@@ -229,7 +229,7 @@ class Expansion:
     ``goal`` (m), the step d_s (m) and the ``config``, and the same as arrays for
     ``search_children`` — (μ1, μ2, μ3, μ1', μ2', μ3') of eq. 4.20 and 4.22, λ^i for
     i = 0 … n_g + 1 each as ``discount**i`` (as 4.22 and 4.24 compute it), and (d_s,
-    v_max, ω_max, a_max, R, slow_off_nose, K) with R as ``project_step`` computes it —
+    v_max, ω_max, a_max, R, slow_off_nose, K) with R = r_t at v_max (``turn_radius_m``) —
     built once per search."""
 
     previous: float
@@ -243,8 +243,7 @@ class Expansion:
     @classmethod
     def of(cls, previous: float, goal, d_s: float, config: Config) -> Expansion:
         p, v = config.planner, config.vehicle
-        r = max(v.max_speed_mps / v.max_yaw_rate,
-                v.max_speed_mps * v.max_speed_mps / v.max_accel_mps2)
+        r = v.turn_radius_m(v.max_speed_mps)
         return cls(previous, (float(goal[0]), float(goal[1])), d_s, config,
                    np.array([p.mu1, p.mu2, p.mu3, p.mu1_proj, p.mu2_proj, p.mu3_proj]),
                    np.array([detmath.powi(p.discount, i) for i in range(p.n_g + 2)]),

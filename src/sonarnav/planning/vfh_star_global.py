@@ -36,7 +36,6 @@ the route (path, target, cost map), the sub-goal and whether the narrow mode ran
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,13 +44,13 @@ from sonarnav import detmath
 from sonarnav.config import Config, GridConfig
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
-from sonarnav.planning.clearance import window_free_distance
-from sonarnav.planning.histogram_planner import stopping_speed
+from sonarnav.planning.motion import LOOK_STEP, braking_speed, stopping_speed
 from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.registry import register
 from sonarnav.planning.route import (
     Route,
     RouteConfig,
+    block_radius_m,
     carrot,
     clearance_field,
     line_open,
@@ -153,11 +152,11 @@ class GlobalVFHStarPlanner:
         route, pose, t = self.route, observation.pose, observation.t_s
         assert route is not None
         if t < self._look_until:
-            return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
+            return Command(pose.yaw + LOOK_STEP, 0.0)
         if route.reachable or pose.distance_to(route.target) > 0.5:
             return None
         self._look_until = t + self.route_config.look_s
-        return Command(pose.yaw + 2.0 * math.pi / 3.0, 0.0)
+        return Command(pose.yaw + LOOK_STEP, 0.0)
 
     def _follow_path(self, observation: Observation) -> Command:
         """Through a narrow gap: fly along the route, for the point ``route.carrot_min_m``
@@ -178,14 +177,12 @@ class GlobalVFHStarPlanner:
         v, route = self.config.vehicle, self.route_config
         reach = v.radius_m + route.narrow_buffer_m
         # the vehicle flies along its nose while it turns: both lines must be free
-        free = min(window_free_distance(grid, table, pose, heading, reach,
-                                        unknown_blocks=True),
-                   window_free_distance(grid, table, pose, pose.yaw, reach,
-                                        unknown_blocks=True))
+        brake = braking_speed(grid, table, pose, (heading, pose.yaw), reach,
+                              unknown_blocks=True, max_accel=v.max_accel_mps2,
+                              period_s=observation.period_s)
         error = abs(angle_diff(heading, pose.yaw))
-        speed = min(route.narrow_speed_mps * max(detmath.cos(error), 0.0),
-                    stopping_speed(free, v.max_accel_mps2, observation.period_s))
-        return Command(heading, speed)
+        return Command(heading, min(route.narrow_speed_mps * max(detmath.cos(error), 0.0),
+                                    brake))
 
     def _route_speed(self, pose, subgoal: tuple[float, float]) -> float:
         """Speed limit (m/s) v_max·cos e for a sub-goal at bearing error e off the nose, at
@@ -205,9 +202,9 @@ class GlobalVFHStarPlanner:
         distance = pose.distance_to(goal)
         if distance > self.route_config.final_m:
             return None
-        radius = self.config.vehicle.radius_m
         g = grid.geometry
-        blocked = clearance_field(grid.occupied, g.resolution) <= radius + 0.5 * g.resolution
+        radius = block_radius_m(self.config.vehicle.radius_m, g.resolution)
+        blocked = clearance_field(grid.occupied, g.resolution) <= radius
         if not line_open(blocked, pose.x, pose.y, float(goal[0]), float(goal[1]), g.origin_x,
                          g.origin_y, g.resolution):
             return None
