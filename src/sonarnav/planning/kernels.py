@@ -31,6 +31,10 @@ def polar_view_kernel(counts, grid, x: float, y: float, yaw: float, threshold: i
                       reach: float, tau_low: float, tau_high: float, previous):
     """The VFH+ histograms at ``(x, y, yaw)`` (m, rad) on the certainty ``counts``.
 
+    (Over 60 lines: steps 1–4 are one pass over the window — each occupied cell's
+    magnitude, its sectors of the primary histogram and its bearing on the turn limits
+    together — and the mask a second loop, so that a view costs one compiled call.)
+
     ``grid`` = (origin_x, origin_y, resolution, width, height); ``factor``,
     ``run_first``/``run_count`` (the incidence table as runs of sectors,
     ``ActiveWindow.incidence_runs``), ``table_dx``/``table_dy`` come from
@@ -215,6 +219,10 @@ def search_children(x: float, y: float, yaw: float, speed: float, node_sector: f
                     depth: int, candidates, target: float, previous: float,
                     goal_x: float, goal_y: float, weights, discounts, motion):
     """The children of one VFH* search node (``vfh_star._children_reference``, compiled).
+
+    (Over 60 lines: the projected step, k_e, the edge cost and the heuristic of a child
+    are one loop body, the arithmetic of ``project_step``, ``project_arc`` and the cost
+    functions written out in their order, so that a node's children cost one call.)
 
     For each candidate sector ``c`` of the node's view: the step projected towards it
     (``project_step``, or ``project_arc`` when ``motion[5]`` is 0), its effective
