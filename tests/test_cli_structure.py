@@ -47,8 +47,13 @@ def _cli_modules(names: set[str]) -> set[str]:
 @pytest.mark.parametrize("module", COMMAND_MODULES)
 def test_command_modules_import_only_common_among_the_cli(module):
     top, inner = _imports(CLI / f"{module}.py")
-    assert _cli_modules(top) <= {"common"}
+    assert _cli_modules(top) <= {"common", "paths"}
     assert not _cli_modules(inner)
+
+
+def test_paths_imports_only_common_among_the_cli():
+    top, inner = _imports(CLI / "paths.py")
+    assert _cli_modules(top) == {"common"} and not inner
 
 
 def test_common_imports_no_cli_module_and_init_imports_every_command_module():

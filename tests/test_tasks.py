@@ -1,6 +1,7 @@
 """Tasks: CSV parsing and its errors, truth-map free space and shortest paths, sampling."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -174,3 +175,29 @@ def test_sampling_stays_in_the_start_component_and_reports_impossible_requests()
                      max_attempts=20)
     with pytest.raises(TaskError, match=">= 1"):
         sample_tasks(world, 0, np.random.default_rng(1), config)
+
+
+@pytest.mark.parametrize("make", ["device", "fifo", "directory"])
+def test_a_tasks_file_that_is_not_a_regular_file_is_refused_unread(make, tmp_path):
+    """A device or an endless stream would otherwise be read until memory runs out."""
+    import os
+
+    path = tmp_path / "tasks.csv"
+    if make == "device":
+        path = Path("/dev/zero")
+    elif make == "fifo":
+        os.mkfifo(path)               # nothing writes: reading it would block for ever
+    else:
+        path.mkdir()
+    with pytest.raises(TaskError, match="tasks file is not a regular file"):
+        read_tasks_csv(path)
+
+
+def test_a_tasks_file_over_the_size_limit_is_refused(tmp_path, monkeypatch):
+    from sonarnav import safeload
+
+    monkeypatch.setattr(safeload, "MAX_FILE_BYTES", 100)
+    path = tmp_path / "tasks.csv"
+    path.write_text("world,start_x,start_y,start_yaw,goal_x,goal_y\n" + "room,1,1,0,5,5\n" * 9)
+    with pytest.raises(TaskError, match="tasks file is 181 bytes; at most 100 are accepted"):
+        read_tasks_csv(path)

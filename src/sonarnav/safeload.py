@@ -63,13 +63,17 @@ def read_text(path: str | Path, what: str = "file") -> str:
     try:
         size = path.stat().st_size
         if not path.is_file():
-            raise InputError(f"{path}: {what} is not a regular file")
+            raise InputError(f"{path}: {what} is not a regular file (a device, pipe or "
+                             "directory)")
         if size > MAX_FILE_BYTES:
             raise InputError(f"{path}: {what} is {size} bytes; at most {MAX_FILE_BYTES} "
                              "are accepted")
-        data = path.read_bytes()
+        with path.open("rb") as handle:       # at most one byte more than accepted, even
+            data = handle.read(MAX_FILE_BYTES + 1)   # if the file grew since stat
     except OSError as exc:
         raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise InputError(f"{path}: {what} is more than {MAX_FILE_BYTES} bytes")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

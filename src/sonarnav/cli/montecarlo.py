@@ -36,7 +36,6 @@ from sonarnav.evaluation.experiment import (
 from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import BENCHMARKS, read_tasks_csv
-from sonarnav.safeload import MAX_FILE_BYTES
 from sonarnav.sim.mcap_recorder import require_mcap
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
@@ -132,10 +131,7 @@ def runs_value(text: str) -> int:
 
 
 def _read_tasks(path: Path) -> list:
-    """``read_tasks_csv`` with the size of the file bounded and CSV errors in one line."""
-    if path.is_file() and path.stat().st_size > MAX_FILE_BYTES:
-        raise CliError(f"tasks file {path} is {path.stat().st_size} bytes; at most "
-                       f"{MAX_FILE_BYTES} are accepted")
+    """``read_tasks_csv`` (which bounds the file) with CSV errors in one line."""
     try:
         return read_tasks_csv(path)
     except csv.Error as exc:

@@ -41,6 +41,7 @@ from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.jit import kernel
+from sonarnav.safeload import InputError, read_text
 from sonarnav.world import World, barn_tasks_path
 
 TASK_COLUMNS = ("world", "start_x", "start_y", "start_yaw", "goal_x", "goal_y")
@@ -325,11 +326,9 @@ def read_tasks_csv(path: str | Path) -> list[Task]:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise TaskError(f"cannot read tasks file {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise TaskError(f"tasks file {path} is not a UTF-8 text CSV file") from None
+        text = read_text(path, "tasks file").removeprefix("\ufeff")   # a BOM is fine
+    except InputError as exc:
+        raise TaskError(str(exc)) from None
     reader = csv.DictReader(text.splitlines())
     header = [c.strip() for c in (reader.fieldnames or [])]
     missing = [c for c in TASK_COLUMNS if c not in header]

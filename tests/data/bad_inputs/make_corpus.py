@@ -316,12 +316,12 @@ def tasks_files() -> None:
     t("start-wall", header + "room,0,0,0,5,5\n", "start .* inside or touching")
     t("goal-wall", header + "room,2,2,0,0,0\n", "goal .* inside or touching")
     t("goal-off-map", header + "room,2,2,0,99,5\n", "goal .* outside the map")
-    t("latin1", (header + "caf\xe9,1,1,0,5,5\n").encode("latin-1"), "not a UTF-8")
+    t("latin1", (header + "caf\xe9,1,1,0,5,5\n").encode("latin-1"), "not UTF-8 text")
     t("nul", header + "room,1\0,1,0,5,5\n", "not a readable CSV file|is not a finite number")
     t("huge-field", header + "room," + "1" * 200_000 + ",1,0,5,5\n",
       "not a readable CSV file|field larger than")
     t("huge-number", header + "room,1e400,1,0,5,5\n", "is not a finite number")
-    t("binary", bytes(range(256)), "not a UTF-8|missing column")
+    t("binary", bytes(range(256)), "not UTF-8 text|missing column")
     case("tasks-missing", ["montecarlo", "--tasks", "{tmp}/none.csv", "--db", "{tmp}/r.db"],
          "cannot read tasks file")
 
