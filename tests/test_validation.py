@@ -13,6 +13,7 @@ import zlib
 import numpy as np
 import pytest
 
+from sonarnav import safeload
 from sonarnav.cli import main
 from sonarnav.config import GROUPS, Config, ConfigError, preset
 from sonarnav.geometry import MAX_GRID_CELLS, GridGeometry, Pose
@@ -50,7 +51,17 @@ def ros_map(tmp_path, image_name: str, image: bytes, name: str = "map"):
 
 # ----------------------------------------------------------------- YAML alias bombs
 
-def test_safe_yaml_refuses_anchors_aliases_and_deep_nesting():
+@pytest.fixture(params=["libyaml", "python"])
+def yaml_parser(request, monkeypatch):
+    """Both ways ``load_yaml`` parses: libyaml's C parser (where PyYAML has it) and the
+    pure-Python loader, which must refuse the same documents with the same messages."""
+    if request.param == "libyaml" and not safeload.LIBYAML:
+        pytest.skip("PyYAML was built without libyaml")
+    monkeypatch.setattr(safeload, "LIBYAML", request.param == "libyaml")
+    return request.param
+
+
+def test_safe_yaml_refuses_anchors_aliases_and_deep_nesting(yaml_parser):
     with pytest.raises(InputError, match=r"f\.yaml: invalid YAML at line 1, column 4: "
                                          r"anchors and aliases"):
         load_yaml(BOMB, "f.yaml")
@@ -58,7 +69,16 @@ def test_safe_yaml_refuses_anchors_aliases_and_deep_nesting():
         load_yaml("[" * 1000 + "]" * 1000, "f.yaml")
     with pytest.raises(InputError, match="invalid YAML value"):
         load_yaml("x: " + "9" * 5000, "f.yaml")
+    with pytest.raises(InputError, match="line 2, column 4: anchors and aliases"):
+        load_yaml("a: 1\nb: &x [1]\n", "f.yaml")
     assert load_yaml("a: [1, 2]", "f.yaml") == {"a": [1, 2]}
+
+
+def test_the_nesting_limit_is_the_same_for_both_parsers(yaml_parser):
+    deepest = "[" * MAX_YAML_DEPTH + "]" * MAX_YAML_DEPTH      # scalars never nest deeper
+    assert load_yaml(deepest, "f.yaml") is not None
+    with pytest.raises(InputError, match="nesting deeper"):
+        load_yaml("[" * MAX_YAML_DEPTH + "1" + "]" * MAX_YAML_DEPTH, "f.yaml")
 
 
 @pytest.mark.parametrize("entry", ["shape world", "ros map", "config", "set"])

@@ -5,10 +5,12 @@ value of a ``--set`` assignment) goes through this module:
 
 * ``read_text`` refuses files over ``MAX_FILE_BYTES`` and text that is not UTF-8, naming
   the file;
-* ``load_yaml`` parses with a ``yaml.SafeLoader`` that refuses anchors and aliases (a
-  few hundred bytes of nested aliases — "billion laughs" — expand to gigabytes) and
-  nesting deeper than ``MAX_YAML_DEPTH``; a syntax error becomes one line with the line
-  and column;
+* ``load_yaml`` parses with PyYAML's safe loader, refusing anchors and aliases (a few
+  hundred bytes of nested aliases — "billion laughs" — expand to gigabytes) and nesting
+  deeper than ``MAX_YAML_DEPTH``; a syntax error becomes one line with the line and
+  column. Where PyYAML has libyaml (its wheels do), the C parser reads the file: its
+  event stream is checked first, then the document built (a world of 10,000 shapes in a
+  few seconds, where the pure-Python parser took half a minute);
 * ``load_toml`` parses TOML (``tomllib``) with the same one-line errors.
 
 Errors are ``InputError`` (a ``ValueError``) whose message starts with the file or
@@ -52,6 +54,38 @@ class _NoAliasLoader(yaml.SafeLoader):
             self._depth = depth
 
 
+def _check_events(text: str) -> None:
+    """Refuse, from libyaml's event stream, what ``_NoAliasLoader`` refuses while
+    composing: anchors, aliases, and nodes nested ``MAX_YAML_DEPTH`` deep."""
+    depth = 0
+    for event in yaml.parse(text, Loader=yaml.CSafeLoader):
+        if isinstance(event, yaml.NodeEvent):
+            if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+                raise yaml.composer.ComposerError(
+                    None, None, "anchors and aliases (&name, *name) are not accepted",
+                    event.start_mark)
+            if depth >= MAX_YAML_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nesting deeper than {MAX_YAML_DEPTH} levels is not "
+                                "accepted", event.start_mark)
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def _parse_yaml(text: str) -> Any:
+    """``text`` parsed safely: by libyaml after ``_check_events`` where it is there, else
+    by ``_NoAliasLoader``."""
+    if LIBYAML:
+        _check_events(text)
+        return yaml.load(text, Loader=yaml.CSafeLoader)
+    return yaml.load(text, Loader=_NoAliasLoader)
+
+
+LIBYAML = getattr(yaml, "__with_libyaml__", False)
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -91,7 +125,7 @@ def load_yaml(text: str, where: str) -> Any:
         The file or argument the text came from, the start of every error message.
     """
     try:
-        return yaml.load(text, Loader=_NoAliasLoader)
+        return _parse_yaml(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

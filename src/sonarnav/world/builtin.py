@@ -32,7 +32,12 @@ from pathlib import Path
 from sonarnav.geometry import Pose
 from sonarnav.safeload import InputError, load_yaml, read_text
 from sonarnav.world.mapio import ROS_MAP_KEYS, read_ascii_map, read_ros_map
-from sonarnav.world.shapes import parse_shape_world, read_shape_world
+from sonarnav.world.shapes import (
+    build_shape_world,
+    parse_shape_world,
+    read_shape_world,
+    shape_world_from_doc,
+)
 from sonarnav.world.truth import DEFAULT_RESOLUTION_M, World, WorldError
 
 BUILTIN = ("fig3-1", "unstructured", "room", "three-walls", "close-quarters",
@@ -163,4 +168,4 @@ def load_world(name_or_path: str | Path) -> World:
     if isinstance(doc, dict) and set(map(str, doc)) & set(ROS_MAP_KEYS):
         ros_map = read_ros_map(path)
         return World(ros_map.obstacles(), ros_map.geometry, name=path.stem)
-    return read_shape_world(path)
+    return build_shape_world(shape_world_from_doc(doc, path), path)   # parsed once

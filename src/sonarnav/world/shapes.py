@@ -254,7 +254,11 @@ def shape_world_from_doc(doc: Any, path: Path) -> ShapeWorld:
 
 def read_shape_world(path: str | Path) -> World:
     """Load a shape-world YAML file as a ``World`` (errors name the file and the key)."""
-    spec = parse_shape_world(path)
+    return build_shape_world(parse_shape_world(path), path)
+
+
+def build_shape_world(spec: ShapeWorld, path: str | Path) -> World:
+    """Rasterise the shape world ``spec`` read from ``path`` (errors name the file)."""
     try:
         return spec.build()
     except ValueError as exc:
