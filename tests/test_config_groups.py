@@ -4,6 +4,8 @@ keeping their ids, and booleans from files."""
 
 import dataclasses
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -172,3 +174,20 @@ def test_vfh_star_global_builds_its_map_and_local_config_from_the_route_group():
     assert planner.local.config.planner == dataclasses.replace(config.planner,
                                                                brake_travel=True)
     assert planner.local.config.grid == planner.grid_config
+
+
+def test_a_config_made_before_the_planners_registered_their_groups_is_the_same():
+    script = """
+from sonarnav.config import Config, ConfigError
+early = Config()
+try:
+    Config().with_overrides(["bendy.lookahead_m=3"])
+except ConfigError as exc:
+    print(exc)
+import sonarnav.planning
+print(early == Config(), "bendy_lookahead_m" in early.to_dict()["planner"])
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out == ["config group 'bendy' is registered by its planner's module: import "
+                   "sonarnav.planning first", "True True"]

@@ -50,6 +50,7 @@ from sonarnav.config.schema import (
     resolve,
     stored_spelling,
     unknown,
+    unknown_group,
     whole_ticks,
 )
 from sonarnav.config.sim import MAX_TICKS_PER_EPISODE, SimConfig
@@ -75,8 +76,9 @@ class Config:
 
     ``registered`` holds instances of registered groups (``schema.register_group``); it
     keeps one per group, only those that differ from the group's defaults, so that equal
-    parameters give equal configs whenever a group was registered. Read any group with
-    ``group(cls)`` and replace groups with ``replace``.
+    parameters give equal configs whether a group was registered before or after the
+    config was made. Read any group with ``group(cls)``, replace groups with
+    ``replace``.
     """
 
     vehicle: VehicleConfig = field(default_factory=VehicleConfig)
@@ -128,7 +130,7 @@ class Config:
                               f"({', '.join(groups())}) to mappings")
         for group in data:
             if group not in registered_groups():
-                raise unknown("config group", group, groups())
+                raise unknown_group(group)
         given: Assigned = {}
         for group, values in data.items():
             if not isinstance(values, dict):
@@ -171,12 +173,12 @@ class Config:
                 out.setdefault(group, {})[spelled] = value
         return out
 
-    def replace(self, *groups: Any, **named: Any) -> Config:
+    def replace(self, *instances: Any, **named: Any) -> Config:
         """A copy with whole groups replaced: instances of any group
         (``cfg.replace(RouteConfig(replan_s=2.0))``) or layer groups by name
         (``cfg.replace(sim=SimConfig(...))``)."""
         registered = {group_name(type(values)): values for values in self.registered}
-        for values in groups:
+        for values in instances:
             name = group_name(type(values))
             if name in _HELD:
                 named[name] = values

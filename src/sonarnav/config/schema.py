@@ -237,12 +237,21 @@ def resolve(group: str, key: str) -> tuple[str, str]:
                               "registers: import sonarnav.planning first")
         return new_group, new_key
     if group not in _GROUPS:
-        raise unknown("config group", group, _GROUPS)
+        raise unknown_group(group)
     names = [f.name for f in fields(_GROUPS[group])]
     if key not in names:
         old_keys = [s.split(".", 1)[1] for s in ALIASES if s.startswith(f"{group}.")]
         raise unknown(f"key in group {group!r}", key, names, old_keys)
     return group, key
+
+
+def unknown_group(group: Any) -> ConfigError:
+    """The error for a group name that is not registered (a planner's group is registered
+    when its module is imported: say so for those ``ALIASES`` lead to)."""
+    if group in {moved.split(".", 1)[0] for moved in ALIASES.values()}:
+        return ConfigError(f"config group {group!r} is registered by its planner's module: "
+                           "import sonarnav.planning first")
+    return unknown("config group", group, _GROUPS)
 
 
 def stored_spelling(group: str, key: str) -> tuple[str, str]:
