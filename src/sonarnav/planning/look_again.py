@@ -99,7 +99,7 @@ class LookAgainPlanner(VFHStarPlanner):
         if near and not self._start_probe(observation):
             return decision                      # nowhere to probe: the thesis's turn
         if not near:
-            self._start_spin(pose.yaw)
+            self._start_spin(pose.yaw, observation.period_s)
         self._escape.reset()                     # the look replaces the 180° yaw
         command = self._manoeuvre(observation)
         if command is None:
@@ -109,14 +109,13 @@ class LookAgainPlanner(VFHStarPlanner):
 
     # ---------------------------------------------------------------- the manoeuvre
 
-    def _start_spin(self, yaw: float) -> None:
+    def _start_spin(self, yaw: float, period_s: float) -> None:
+        """Stop, then yaw a full turn in ``LOOK_STEP`` steps, in at most the decisions
+        (every ``period_s``, s) that braking from v_max and the turn take, plus six."""
         self._phase = "stop"
         self._targets = [wrap_angle(yaw + k * LOOK_STEP) for k in (1, 2, 3)]
-        self._remaining = self._spin_decisions()
-
-    def _spin_decisions(self) -> int:
         seconds = self.config.vehicle.stop_and_yaw_s(2.0 * math.pi)
-        return math.ceil(seconds / self.config.sim.planner_period_s) + 6
+        self._remaining = math.ceil(seconds / period_s) + 6
 
     def _start_probe(self, observation: Observation) -> bool:
         """Choose the probing direction (module docstring, step 2); False if none."""
@@ -142,8 +141,7 @@ class LookAgainPlanner(VFHStarPlanner):
         self._phase = "probe"
         self._probe_heading = best[2]
         self._probe_from = (pose.x, pose.y)
-        self._remaining = math.ceil(PROBE_M / PROBE_SPEED_MPS
-                                    / self.config.sim.planner_period_s) + 10
+        self._remaining = math.ceil(PROBE_M / PROBE_SPEED_MPS / observation.period_s) + 10
         return True
 
     def _manoeuvre(self, observation: Observation) -> Command | None:
@@ -175,7 +173,7 @@ class LookAgainPlanner(VFHStarPlanner):
                                          unknown_blocks=True)
             stop_at = PROBE_MARGIN_M + 2.0 * PROBE_SPEED_MPS * observation.period_s
             if gone >= PROBE_M or ahead < stop_at:
-                self._start_spin(pose.yaw)
+                self._start_spin(pose.yaw, observation.period_s)
                 return self._manoeuvre(observation)
             tolerance = heading_tolerance(self.config.planner.n_sectors)
             if abs(angle_diff(pose.yaw, self._probe_heading)) > tolerance:
