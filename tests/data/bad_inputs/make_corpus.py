@@ -215,6 +215,7 @@ def overrides() -> None:
     import sys
 
     sys.path.insert(0, str(HERE.parents[2] / "src"))
+    import sonarnav.planning  # noqa: F401  (registers the planners' parameter groups)
     from sonarnav.config import GROUPS
 
     for group, cls in GROUPS.items():
