@@ -175,7 +175,7 @@ def test_cli_fly_record(tmp_path, capsys):
     assert recording_metadata(path)["outcome"] == result["outcome"]
     assert main(["fly", "--world", "room", "--record", str(tmp_path / "f.bag")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "ending .mcap" in err
+    assert err.count("\n") == 1 and "--record" in err and "must end in .mcap" in err
 
 
 def test_cli_montecarlo_records_each_failure(tmp_path, capsys):

@@ -63,11 +63,11 @@ def _check_events(text: str) -> None:
             if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
                 raise yaml.composer.ComposerError(
                     None, None, "anchors and aliases (&name, *name) are not accepted",
-                    event.start_mark)
+                    event.start_mark)  # type: ignore[arg-type]  # libyaml's Mark: the same fields
             if depth >= MAX_YAML_DEPTH:
                 raise yaml.composer.ComposerError(
                     None, None, f"nesting deeper than {MAX_YAML_DEPTH} levels is not "
-                                "accepted", event.start_mark)
+                                "accepted", event.start_mark)  # type: ignore[arg-type]
         if isinstance(event, yaml.CollectionStartEvent):
             depth += 1
         elif isinstance(event, yaml.CollectionEndEvent):
