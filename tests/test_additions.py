@@ -46,7 +46,7 @@ def test_unknown_preset_is_refused_with_a_suggestion():
 def test_a_missed_echo_marks_the_beam_explored_without_devoting():
     cfg = Config().with_overrides(["grid.devote_on_miss=false"])
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, 0.15, 60, 60), cfg.grid)
-    grid.update(Reading(0.0, "forward", 1.0, 4.5, 0.0, math.nan, math.inf))
+    grid.update(Reading(0.0, "forward", 1.0, 4.5, 0.0, math.nan))
     assert (grid.counts == cfg.grid.initial).all()           # nothing de-voted
     ahead = grid.explored[30, 8:47]                          # row y = 4.575 m, x 1.2–7.05 m
     assert ahead.all() and not grid.explored[30, 47:].any()  # to 6.096 m, no farther
@@ -110,8 +110,8 @@ def test_cells_declared_free_whatever_the_grid_settings(overrides, front_count):
     # de-votes nothing (grid.devote_on_miss=false)
     cfg = Config().with_overrides(overrides)
     grid = CertaintyGrid(GridGeometry(0.0, 0.0, 0.15, 60, 60), cfg.grid)
-    grid.update(Reading(0.0, "forward", 1.0, 4.5, 0.0, 2.0, 2.0))
-    grid.update(Reading(0.0, "forward", 1.0, 1.5, 0.0, math.nan, math.inf))
+    grid.update(Reading(0.0, "forward", 1.0, 4.5, 0.0, 2.0))
+    grid.update(Reading(0.0, "forward", 1.0, 1.5, 0.0, math.nan))
     undeclared = grid.undeclared_window(4.575, 4.575, 61)     # the whole grid, offset 0
     row, miss_row = 30, 10                                      # y = 4.575 m and 1.575 m
     assert grid.counts[row, 15] == front_count and not undeclared[row, 15]   # x = 2.325 m

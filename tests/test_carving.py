@@ -108,7 +108,7 @@ def test_carving_kernel_equals_the_reference():
     for k in range(3000):
         r = math.nan if rng.random() < 0.2 else float(rng.uniform(0.0, 6.5))
         x, y = points[k % len(points)]
-        item = Reading(0.0, "pan", float(x), float(y), float(rng.uniform(-4, 4)), r, r)
+        item = Reading(0.0, "pan", float(x), float(y), float(rng.uniform(-4, 4)), r)
         fast.update(item)
         slow.update_reference(item)
     for name in ("counts", "explored", "echoed", "free_seen", "arc_seen"):

@@ -19,7 +19,7 @@ SENSOR = (0.05, 0.55)
 
 
 def reading(range_m, x=SENSOR[0], y=SENSOR[1], heading=0.0):
-    return Reading(0.0, "forward", x, y, heading, range_m, range_m)
+    return Reading(0.0, "forward", x, y, heading, range_m)
 
 
 def cells(spec):

@@ -47,7 +47,7 @@ IDS_0_1 = {"default": "c6cd31183ecf", "thesis-literal": "04d51bf0071e",
 
 def test_every_group_is_listed_held_ones_first_then_registered_by_name():
     assert list(groups()) == ["vehicle", "sonar", "grid", "planner", "sim", "faults",
-                              "bendy", "route", "vff"]
+                              "localization", "odometry", "bendy", "route", "vff"]
     assert dict(GROUPS) == groups()
     assert groups()["bendy"] is BendyRulerConfig and groups()["route"] is RouteConfig
 
@@ -191,3 +191,14 @@ print(early == Config(), "bendy_lookahead_m" in early.to_dict()["planner"])
                          check=True).stdout.splitlines()
     assert out == ["config group 'bendy' is registered by its planner's module: import "
                    "sonarnav.planning first", "True True"]
+
+
+def test_groups_added_later_are_stored_only_when_changed():
+    """localization and odometry came after experiments were stored: at their defaults
+    they are not in ``to_dict`` (the form experiment ids hash), so those ids hold."""
+    assert "localization" not in Config().to_dict() and "odometry" not in Config().to_dict()
+    changed = Config().with_overrides(["localization.method=dead-reckoning"]).to_dict()
+    assert changed["localization"]["method"] == "dead-reckoning"
+    assert "odometry" not in changed                 # still at its defaults
+    assert Config.from_dict(changed) == Config().with_overrides(
+        ["localization.method=dead-reckoning"])

@@ -1,4 +1,4 @@
-"""Sensor faults (sensing.faults) and the fail-safe monitor (sim.failsafe): each fault is
+"""Sensor faults (sensing.faults) and the fail-safe monitor (onboard.monitor): each fault is
 injected as configured, detected from what the vehicle sees, and flown through safely;
 with no fault configured nothing changes."""
 
@@ -10,10 +10,7 @@ import pytest
 
 from sonarnav import Config, load_world, make_planner, run_episode
 from sonarnav.config import ConfigError
-from sonarnav.sensing.array import SonarArray
-from sonarnav.sensing.faults import FaultySonarArray, sonar_array
-from sonarnav.sim.episode import TIMING_FIELDS
-from sonarnav.sim.failsafe import (
+from sonarnav.onboard.monitor import (
     ALTITUDE_READINGS,
     CROSSTALK_COINCIDENT,
     DEGRADED_SPEED,
@@ -21,6 +18,9 @@ from sonarnav.sim.failsafe import (
     STUCK_READINGS,
     SensorMonitor,
 )
+from sonarnav.sensing.array import SonarArray
+from sonarnav.sensing.faults import FaultySonarArray, sonar_array
+from sonarnav.sim.episode import TIMING_FIELDS
 from sonarnav.sim.simulator import Simulator
 from sonarnav.types import Command, Reading, VehicleState
 
@@ -121,7 +121,7 @@ def test_cross_talk_copies_the_other_sonar_range():
 # ----------------------------------------------------------------- detection
 
 def _reading(t, sonar, rng_m, x=0.0, heading=0.0):
-    return Reading(t, sonar, x, 0.0, heading, rng_m, rng_m)
+    return Reading(t, sonar, x, 0.0, heading, rng_m)
 
 
 class _Grid:
@@ -165,7 +165,7 @@ def test_a_hovering_vehicle_does_not_call_a_steady_range_stuck():
 
 def test_a_dead_pan_servo_is_detected_and_the_vehicle_looks_around():
     sim = fly(faulty("faults.dead_pan=true", "faults.onset_s=1", time_limit_s=8), world="room")
-    assert any(d.what == "pan-dead" for d in sim.monitor.detections)
+    assert any(d.what == "pan-dead" for d in sim.autopilot.monitor.detections)
     assert sim.outcome != "collision"
 
 
@@ -211,4 +211,4 @@ def test_a_stuck_sonar_would_fly_into_the_wall_and_the_failsafe_prevents_it():
     safe = fly(faulty(fault, "faults.onset_s=2", time_limit_s=30), seed=1)
     assert unsafe.outcome == "collision"
     assert safe.outcome == "reached"
-    assert any(d.what == "stuck" for d in safe.monitor.detections)
+    assert any(d.what == "stuck" for d in safe.autopilot.monitor.detections)

@@ -153,7 +153,7 @@ def test_certainty_vote_kernel_equals_the_reference(overrides, n):
     for _ in range(n):
         r = math.nan if rng.random() < 0.2 else float(rng.uniform(0.0, 6.5))
         reading = Reading(0.0, "pan", float(rng.uniform(x0 - 1, x1 + 1)),
-                          float(rng.uniform(y0 - 1, y1 + 1)), float(rng.uniform(-4, 4)), r, r)
+                          float(rng.uniform(y0 - 1, y1 + 1)), float(rng.uniform(-4, 4)), r)
         fast.update(reading)
         slow.update_reference(reading)
     assert np.array_equal(fast.counts, slow.counts)

@@ -11,7 +11,7 @@ from sonarnav.config import SonarConfig
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.sensing.array import SonarArray, noisy_range
 from sonarnav.sensing.sonar import Beam, nearest_echo
-from sonarnav.types import Reading
+from sonarnav.types import Measurement
 from sonarnav.world import World
 
 BEAM = Beam.from_config(SonarConfig())
@@ -153,8 +153,8 @@ def test_nearest_echo_sees_a_wall_face_inside_the_edge_of_the_beam():
                         BEAM) == pytest.approx(5.0, abs=1e-9)
     assert nearest_echo(side_wall_world(0.25).surface, 0.0, 0.0, 0.0,
                         BEAM) == pytest.approx(0.5, abs=1e-9)
-    forward, _ = SonarArray(EXACT).read(world, Pose(0.0, 0.0, 0.0), 0.5, np.random.default_rng(0))
-    assert forward.true_range_m == pytest.approx(0.6, abs=1e-9)
+    forward, _ = SonarArray(EXACT).measure(world, Pose(0.0, 0.0, 0.0), 0.5,
+                                           np.random.default_rng(0))
     assert forward.range_m == pytest.approx(24 * 0.0254)   # 0.6 m = 23.6 in
 
 
@@ -184,9 +184,9 @@ def test_a_sensor_in_or_on_an_obstacle_reads_zero():
     # 1 µm below the face, heading away from it: the echo of the far side of the map
     assert nearest_echo(surface, 1.0, 0.30 - 1e-6, -math.pi / 2, BEAM) == pytest.approx(
         2.30 - 1e-6, abs=1e-9)
-    reading = SonarArray(EXACT).read(world, Pose(1.0, 0.45, 0.0), 0.5,
-                                     np.random.default_rng(0))[0]
-    assert reading.true_range_m == 0.0 and reading.range_m == pytest.approx(0.1524)
+    reading = SonarArray(EXACT).measure(world, Pose(1.0, 0.45, 0.0), 0.5,
+                                        np.random.default_rng(0))[0]
+    assert reading.range_m == pytest.approx(0.1524)     # the echo at 0 m reads 6 in
 
 
 # --- noise model -------------------------------------------------------------------
@@ -237,7 +237,7 @@ def test_same_seed_same_readings_other_seed_different():
 
     def run(seed):
         rng = np.random.default_rng(seed)
-        return [r for k in range(30) for r in sonars.read(world, pose, 0.049 * k, rng)]
+        return [r for k in range(30) for r in sonars.measure(world, pose, 0.049 * k, rng)]
 
     first = run(7)
     assert first == run(7)
@@ -256,21 +256,30 @@ def test_pan_angle_triangular_sweep():
     assert SonarArray(SonarConfig(pan_limit_deg=0)).pan_angle(0.3) == 0.0
 
 
-def test_read_forward_and_pan():
+def test_measure_forward_and_pan_in_the_body_frame():
     world = FakeWorld(wall_x(3.0))
     sonars = SonarArray(EXACT)
     rng = np.random.default_rng(0)
-    forward, pan = sonars.read(world, Pose(0.0, 0.0, 0.0), 0.5, rng)  # pan at 0°
-    assert isinstance(forward, Reading)
+    forward, pan = sonars.measure(world, Pose(0.0, 0.0, 0.0), 0.5, rng)  # pan at 0°
+    assert isinstance(forward, Measurement)
     assert (forward.sonar, pan.sonar) == ("forward", "pan")
-    assert forward.true_range_m == pytest.approx(3.0)
     assert forward.range_m == pytest.approx(118 * 0.0254)   # 3.0 m = 118.1 in
-    assert pan.heading == pytest.approx(0.0)
-    forward, pan = sonars.read(world, Pose(0.0, 0.0, 0.0), 0.0, rng)  # pan at -90°
-    assert pan.heading == pytest.approx(-math.pi / 2)
-    assert pan.true_range_m == math.inf
-    assert math.isnan(pan.range_m)
-    assert (pan.x, pan.y, pan.t_s) == (0.0, 0.0, 0.0)
+    assert forward.bearing == 0.0 and pan.bearing == pytest.approx(0.0)
+    forward, pan = sonars.measure(world, Pose(0.0, 0.0, 0.0), 0.0, rng)  # pan at -90°
+    assert pan.bearing == pytest.approx(-math.pi / 2)
+    assert math.isnan(pan.range_m)                         # nothing in range
+    assert pan.t_s == 0.0 and not hasattr(pan, "x")        # no pose: the body frame
+
+
+def test_a_measurement_is_placed_on_the_pose_it_is_given():
+    m = Measurement(1.5, "pan", math.radians(60), 2.0)
+    reading = m.placed(Pose(1.0, 2.0, math.radians(150)))
+    assert (reading.t_s, reading.sonar, reading.x, reading.y, reading.range_m) == (
+        1.5, "pan", 1.0, 2.0, 2.0)
+    assert reading.heading == pytest.approx(math.radians(-150))     # 210° wrapped
+    pose = Pose(0.0, 0.0, 0.3)
+    forward = Measurement(0.0, "forward", 0.0, 1.0).placed(pose)
+    assert forward.heading == pose.yaw                              # the yaw, bit for bit
 
 
 def test_read_altitude_quantised_and_noisy():

@@ -1,5 +1,11 @@
-"""The values that pass between the stages of a tick: ``Reading`` (sensing → mapping),
-``VehicleState`` (vehicle → planning) and ``Command`` (planning → vehicle).
+"""The values that pass between the stages of a tick: ``Measurement`` (a sensor → on
+board), ``Reading`` (a measurement placed on a pose: on board → mapping),
+``OdometrySample`` (the motion sensors → localisation), ``VehicleState`` (localisation →
+planning) and ``Command`` (planning → vehicle).
+
+A ``Measurement`` is what a sonar reports, in the body frame, with no pose: the vehicle
+places it on the pose it believes it had at the measurement's time (``placed``). Only the
+simulator knows the true pose.
 
 They import nothing of sonarnav but ``geometry``, so every layer can use them.
 """
@@ -8,17 +14,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from sonarnav.geometry import Pose
+from sonarnav.geometry import Pose, wrap_angle
 
 
 @dataclass(frozen=True)
 class Reading:
-    """One sonar measurement.
+    """One sonar measurement placed in the ``map`` frame.
 
     ``t_s`` time (s); ``sonar`` "forward" or "pan"; ``x``, ``y`` sensor position (m) and
-    ``heading`` beam axis (rad), ``map`` frame; ``range_m`` the reported range (m,
-    ``math.nan`` = no return); ``true_range_m`` the noise-free nearest echo (m, ``inf``
-    when nothing is in range).
+    ``heading`` beam axis (rad), ``map`` frame, as placed on the pose the vehicle
+    believed it had; ``range_m`` the reported range (m, ``math.nan`` = no return).
     """
 
     t_s: float
@@ -27,7 +32,30 @@ class Reading:
     y: float
     heading: float
     range_m: float
-    true_range_m: float
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One sonar measurement in the body frame, as the sensor reports it.
+
+    ``t_s`` time (s); ``sonar`` "forward" or "pan"; ``bearing`` the beam axis relative to
+    the body x axis (rad, + left: 0 for the forward sonar, the pan feedback angle for the
+    panning one); ``range_m`` the reported range (m, ``math.nan`` = no return). The
+    sonars sit at the vehicle's centre (thesis §2.2).
+    """
+
+    t_s: float
+    sonar: str
+    bearing: float
+    range_m: float
+
+    def placed(self, pose: Pose) -> Reading:
+        """This measurement as a ``Reading`` from ``pose`` (m, rad; ``map`` frame): the
+        beam at the pose's position, along yaw + bearing wrapped to (−π, π] (the fixed
+        forward sonar's along the yaw itself, unwrapped: the same bits)."""
+        fixed = self.sonar == "forward" and self.bearing == 0.0
+        heading = pose.yaw if fixed else wrap_angle(pose.yaw + self.bearing)
+        return Reading(self.t_s, self.sonar, pose.x, pose.y, heading, self.range_m)
 
 
 @dataclass(frozen=True)
@@ -44,6 +72,24 @@ class VehicleState:
     @property
     def pose(self) -> Pose:
         return Pose(self.x, self.y, self.yaw)
+
+
+@dataclass(frozen=True)
+class OdometrySample:
+    """What the motion sensors measured over the last ``dt_s`` (s), ending at ``t_s`` (s).
+
+    ``forward_mps`` and ``left_mps`` the body-frame velocity (m/s, optic flow scaled by
+    the height), ``yaw_rate`` (rad/s, gyro). ``fix`` is an absolute measurement of the
+    whole state, given only by a perfect external positioning system
+    (``localization.method = truth``, the thesis's known pose); otherwise None.
+    """
+
+    t_s: float
+    dt_s: float
+    forward_mps: float
+    left_mps: float
+    yaw_rate: float
+    fix: VehicleState | None = None
 
 
 @dataclass(frozen=True)

@@ -33,9 +33,12 @@ from typing import Any, TypeVar
 
 from sonarnav.config.faults import STUCK_CHOICES, FaultConfig
 from sonarnav.config.grid import GRID_MODELS, GridConfig
+from sonarnav.config.localization import LOCALIZATION_METHODS, LocalizationConfig
+from sonarnav.config.odometry import ODOMETRY_PRESETS, PRESET_VALUES, OdometryConfig
 from sonarnav.config.planner import MAX_UNCAPPED_N_G, PlannerConfig
 from sonarnav.config.schema import (
     ALIASES,
+    UNSTORED_AT_DEFAULT,
     ConfigError,
     Range,
     check_ranges,
@@ -58,12 +61,40 @@ from sonarnav.config.sonar import SonarConfig
 from sonarnav.config.vehicle import VehicleConfig, turn_radius
 from sonarnav.safeload import InputError, load_document, load_yaml
 
-__all__ = ["ALIASES", "GRID_MODELS", "GROUPS", "MAX_TICKS_PER_EPISODE", "MAX_UNCAPPED_N_G",
-           "PRESETS", "STUCK_CHOICES", "THESIS_LITERAL", "Config", "ConfigError",
-           "FaultConfig", "GridConfig", "PlannerConfig", "Range", "SimConfig",
-           "SonarConfig", "VehicleConfig", "check_ranges", "describe", "group_name",
-           "groups", "param", "preset", "register_group", "require", "turn_radius",
-           "whole_ticks"]
+__all__ = [
+    "ALIASES",
+    "GRID_MODELS",
+    "GROUPS",
+    "LOCALIZATION_METHODS",
+    "MAX_TICKS_PER_EPISODE",
+    "MAX_UNCAPPED_N_G",
+    "ODOMETRY_PRESETS",
+    "PRESETS",
+    "PRESET_VALUES",
+    "STUCK_CHOICES",
+    "THESIS_LITERAL",
+    "Config",
+    "ConfigError",
+    "FaultConfig",
+    "GridConfig",
+    "LocalizationConfig",
+    "OdometryConfig",
+    "PlannerConfig",
+    "Range",
+    "SimConfig",
+    "SonarConfig",
+    "VehicleConfig",
+    "check_ranges",
+    "describe",
+    "group_name",
+    "groups",
+    "param",
+    "preset",
+    "register_group",
+    "require",
+    "turn_radius",
+    "whole_ticks",
+]
 
 G = TypeVar("G")
 Assigned = dict[tuple[str, str], tuple[str, Any]]   # (group, key) → (as spelled, value)
@@ -87,11 +118,16 @@ class Config:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     faults: FaultConfig = field(default_factory=FaultConfig)
+    localization: LocalizationConfig = field(default_factory=LocalizationConfig)
+    odometry: OdometryConfig = field(default_factory=OdometryConfig)
     registered: tuple[Any, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "registered", _registered(self.registered))
         dt = self.sim.physics_dt_s
+        require(self.localization.sharp_votes <= self.grid.c_max,
+                f"localization.sharp_votes ({self.localization.sharp_votes}) must be <= "
+                f"grid.c_max ({self.grid.c_max})")
         whole_ticks(self.sonar.period_s, dt, "sonar.period_s")
         whole_ticks(self.sim.planner_period_s, dt, "sim.planner_period_s")
 
@@ -168,6 +204,8 @@ class Config:
         """
         out: dict[str, dict[str, Any]] = {}
         for name, values in self._values().items():
+            if name in UNSTORED_AT_DEFAULT and values == dataclasses.asdict(groups()[name]()):
+                continue
             for key, value in values.items():
                 group, spelled = stored_spelling(name, key)
                 out.setdefault(group, {})[spelled] = value

@@ -14,7 +14,7 @@ STUCK_CHOICES = ("none", "forward", "pan")
 @dataclass(frozen=True)
 class FaultConfig:
     """Sensor faults injected into the simulation (``sensing.faults``) and the on-board
-    monitor that detects them and degrades safely (``sim.failsafe``). With the defaults
+    monitor that detects them and degrades safely (``onboard.monitor``). With the defaults
     no fault is injected and the monitor changes nothing."""
 
     onset_s: float = param(0.0, "s", "time at which every configured fault begins", 0, 36000)

@@ -184,13 +184,15 @@ def _boolean(key: str, value: Any, strict: bool) -> bool:
     raise ConfigError(f"{key} must be true or false, got {value!r}")
 
 
-def register_group(name: str) -> Callable[[type[G]], type[G]]:
+def register_group(name: str, *, stored_default: bool = True) -> Callable[[type[G]], type[G]]:
     """Class decorator: the frozen dataclass is the parameter group ``name``.
 
     Every field must be a ``param`` (unit and meaning); its ``__post_init__`` should call
     ``check_ranges(self)``. A name taken already, not a lower-case identifier, or that of
     a key's old group (``ALIASES``) with a key of the same name is refused
-    (``ValueError``).
+    (``ValueError``). A group added after experiments were stored takes
+    ``stored_default=False``: ``Config.to_dict`` then leaves it out while it holds its
+    defaults, so that every experiment stored before keeps its id.
     """
     def decorate(cls: type[G]) -> type[G]:
         if not (name.isidentifier() and name == name.lower()):
@@ -206,9 +208,14 @@ def register_group(name: str) -> Callable[[type[G]], type[G]]:
                                  "spelling of another key")
         _GROUPS[name] = cls
         _NAMES[cls] = name
+        if not stored_default:
+            UNSTORED_AT_DEFAULT.add(name)
         return cls
 
     return decorate
+
+
+UNSTORED_AT_DEFAULT: set[str] = set()   # groups ``to_dict`` writes only when changed
 
 
 def registered_groups() -> dict[str, type[Any]]:

@@ -119,7 +119,7 @@ class _Latest:
         self.readings: dict[str, Reading] = {}
         self.path: list[tuple[float, float]] = []
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
         self.path.append((state.x, state.y))
 
@@ -410,7 +410,9 @@ class SonarNavEnv(gym.Env):
         return self.sim.state.pose.distance_to(self.sim.goal)
 
     def _observation(self) -> dict[str, np.ndarray]:
-        state, sonar = self.sim.state, self.config.sonar
+        # what the vehicle knows: its estimated state (the true one only with
+        # localization.method = truth) and its own map
+        state, sonar = self.sim.autopilot.state, self.config.sonar
         ranges = [self._latest.readings.get(name) for name in ("forward", "pan")]
         pan = ranges[1]
         dx, dy = self.sim.goal[0] - state.x, self.sim.goal[1] - state.y

@@ -97,9 +97,9 @@ class _CorpusRecorder:
     _state: VehicleState | None = None
     _grid: CertaintyGrid | None = None
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
-        self._state, self._grid = state, grid
+        self._state, self._grid = estimate, grid       # what the planner sees
 
     def on_reading(self, reading: Reading) -> None:
         self.readings.append(reading)

@@ -6,8 +6,9 @@ the truth world. The ``Decision`` carrying the command has typed fields for what
 planner shares and a typed, planner-specific ``record`` of what a person wants to inspect
 afterwards (histograms, candidates, search tree); planners never draw or print.
 
-The pose in the observation is the true pose: the simulation assumes perfect
-localisation, as the thesis does (§2.1).
+The state in the observation is the on-board stack's estimate (``onboard.Autopilot``,
+``localization.method``): the true state only with ``truth``, the perfect localisation
+the thesis assumes (§2.1).
 """
 
 from __future__ import annotations

@@ -132,7 +132,7 @@ class FlightAnimator:
         self.frames.append(Frame(t_s, state, len(self.path_xy), grid.counts.copy(),
                                  tuple(self._readings.values()), self._decision))
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
         self.path_xy.append((state.x, state.y))
         self._last = (tick, t_s, state, grid)

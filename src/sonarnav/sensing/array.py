@@ -4,6 +4,8 @@
   1 in quantisation, missed echoes and spurious returns (:func:`noisy_range`).
 * **Mounts** (§2.2): one sonar fixed forward, one panning ±90° in front of the vehicle, one
   looking down for altitude (:class:`SonarArray`). All sonars sit at the vehicle centre.
+  A measurement is reported in the body frame (``types.Measurement``); the vehicle places
+  it on the pose it believes it has.
 
 The beam and the noise-free echo are in ``sensing.sonar``.
 """
@@ -15,9 +17,9 @@ import math
 import numpy as np
 
 from sonarnav.config import SonarConfig
-from sonarnav.geometry import Pose, wrap_angle
+from sonarnav.geometry import Pose
 from sonarnav.sensing.sonar import Beam, nearest_echo
-from sonarnav.types import Reading
+from sonarnav.types import Measurement
 
 
 def _quantise_clamp(r: float, config: SonarConfig) -> float:
@@ -90,25 +92,27 @@ class SonarArray:
             phase += 2.0
         return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
 
-    def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
-        """Readings of the forward and the panning sonar (in that order) at ``pose``, or
-        of one of them in turn with ``alternate``.
+    def measure(self, world, pose: Pose, t_s: float,
+                rng: np.random.Generator) -> list[Measurement]:
+        """Measurements of the forward and the panning sonar (in that order) flying at
+        the true ``pose``, or of one of them in turn with ``alternate``.
 
-        ``world`` needs only ``surface`` (``World.surface``, or anything
-        :func:`nearest_echo` accepts). Draws from ``rng`` as :func:`noisy_range` does,
-        forward first.
+        The echo is found in the true ``world`` (it needs only ``surface``:
+        ``World.surface``, or anything :func:`nearest_echo` accepts); what comes out is
+        what the sensor reports, in the body frame, with no pose. Draws from ``rng`` as
+        :func:`noisy_range` does, forward first.
         """
         surface = world.surface
-        readings = []
-        sonars: tuple[tuple[str, float], ...] = (
-            ("forward", pose.yaw), ("pan", wrap_angle(pose.yaw + self.pan_angle(t_s))))
+        measurements = []
+        sonars: tuple[tuple[str, float], ...] = (("forward", 0.0), ("pan", self.pan_angle(t_s)))
         if self.alternate:
             sonars, self._pings = (sonars[self._pings % 2],), self._pings + 1
-        for name, heading in sonars:
-            true = nearest_echo(surface, pose.x, pose.y, heading, self.beam)
-            readings.append(Reading(t_s, name, pose.x, pose.y, heading,
-                                    noisy_range(true, self.config, rng), true))
-        return readings
+        for name, bearing in sonars:
+            beam = Measurement(t_s, name, bearing, math.nan).placed(pose)
+            true = nearest_echo(surface, pose.x, pose.y, beam.heading, self.beam)
+            measurements.append(Measurement(t_s, name, bearing,
+                                            noisy_range(true, self.config, rng)))
+        return measurements
 
     def read_altitude(self, altitude_m: float, rng: np.random.Generator) -> float:
         """Downward sonar: ``altitude·(1 + noise_frac·z)`` (m), quantised and clamped.

@@ -7,7 +7,7 @@ is configured (so a fault-free flight is unchanged, draw for draw), otherwise a
 * **stuck sonar** — the forward or panning sonar reports ``stuck_range_m`` whatever it
   sees (a frozen echo timer);
 * **dead pan servo** — the panning beam stays at ``pan_stuck_deg`` from forward; the
-  servo's position feedback reports that angle, so readings carry the true beam heading;
+  servo's position feedback reports that angle, so measurements carry the true bearing;
 * **dropout bursts** — bursts of ``dropout_burst_s`` start at random (Poisson, mean rate
   ``dropout_rate_hz``); during one, the forward and panning sonars return nothing;
 * **cross-talk** — with probability ``crosstalk_p`` a horizontal sonar hears the other
@@ -28,7 +28,7 @@ import numpy as np
 from sonarnav.config import Config, FaultConfig, SonarConfig
 from sonarnav.geometry import Pose
 from sonarnav.sensing.array import SonarArray
-from sonarnav.types import Reading
+from sonarnav.types import Measurement
 
 
 def sonar_array(config: Config) -> SonarArray:
@@ -80,9 +80,11 @@ class FaultySonarArray(SonarArray):
             return math.radians(self.faults.pan_stuck_deg)
         return super().pan_angle(t_s)
 
-    def read(self, world, pose: Pose, t_s: float, rng: np.random.Generator) -> list[Reading]:
-        """Forward and panning readings (``SonarArray.read``) with the faults applied."""
-        readings = super().read(world, pose, t_s, rng)
+    def measure(self, world, pose: Pose, t_s: float,
+                rng: np.random.Generator) -> list[Measurement]:
+        """Forward and panning measurements (``SonarArray.measure``) with the faults
+        applied."""
+        readings = super().measure(world, pose, t_s, rng)
         self._t_s = t_s
         if not self._active(t_s):
             return readings
@@ -97,7 +99,7 @@ class FaultySonarArray(SonarArray):
         for i, reading in enumerate(readings):
             if f.stuck_sonar == reading.sonar:
                 ranges[i] = f.stuck_range_m
-        return [Reading(r.t_s, r.sonar, r.x, r.y, r.heading, value, r.true_range_m)
+        return [Measurement(r.t_s, r.sonar, r.bearing, value)
                 for r, value in zip(readings, ranges, strict=True)]
 
     def read_altitude(self, altitude_m: float, rng: np.random.Generator) -> float:

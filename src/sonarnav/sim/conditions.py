@@ -140,3 +140,18 @@ def standard_conditions(world, config) -> list[EndCondition]:
     return [Collision(world, config.vehicle.radius_m), GoalReached(sim.goal_tolerance_m),
             Progress(sim.progress_m, math.ceil(sim.trapped_time_s / dt)),
             TimeLimit(math.ceil(sim.time_limit_s / dt))]
+
+
+class Failsafe:
+    """End condition: the monitor has landed the vehicle in place (outcome ``failsafe``)."""
+
+    outcome = "failsafe"
+
+    def __init__(self, monitor) -> None:
+        self.monitor = monitor
+
+    def reset(self, state: VehicleState, goal: tuple[float, float]) -> None:
+        """Nothing to remember (the monitor is reset by the simulator)."""
+
+    def check(self, tick) -> bool:
+        return self.monitor.landed and tick.after.speed <= 0.05

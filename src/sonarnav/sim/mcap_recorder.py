@@ -204,7 +204,7 @@ class McapRecorder:
         self._write("/vehicle/path", "foxglove.PosesInFrame", t_s, {
             "timestamp": fx.stamp(t_s), "frame_id": "map", "poses": self._path_poses})
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
         if self._last is None:
             self._start(t_s)

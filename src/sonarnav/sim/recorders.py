@@ -1,7 +1,8 @@
 """Recorders: what the ``Simulator`` tells about an episode while it flies.
 
 A recorder has four methods, called in this order: ``on_tick`` before each physics tick
-and once more with the final state, ``on_reading`` for every sonar reading,
+and once more with the final state (the true state and the on-board estimate),
+``on_reading`` for every sonar reading as placed on board,
 ``on_decision`` for every planner decision, and ``close`` when the episode has ended.
 ``TraceRecorder`` keeps everything in memory as a ``Trace``; ``sim.mcap_recorder.McapRecorder``
 (MCAP files for Foxglove) and ``plotting.animation.FlightAnimator`` (GIF, MP4) follow the
@@ -43,9 +44,10 @@ class Snapshot:
 class Recorder(Protocol):
     """What the simulator calls while an episode flies."""
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
-        """The state at the start of tick number ``tick`` (time ``t_s``, s)."""
+        """The true ``state`` and the on-board stack's ``estimate`` at the start of tick
+        number ``tick`` (time ``t_s``, s), and the vehicle's map."""
 
     def on_reading(self, reading: Reading) -> None:
         """A sonar reading (it carries its own time)."""
@@ -63,7 +65,9 @@ class Trace:
 
     Arrays are sampled every physics tick: ``t`` (s), ``x``, ``y`` (m), ``yaw`` (rad),
     ``speed`` (m/s), ``yaw_rate`` (rad/s), ``altitude`` and ``altitude_error`` (m, true
-    minus held altitude).
+    minus held altitude) of the true state, and ``est_x``, ``est_y`` (m), ``est_yaw``
+    (rad) of the on-board estimate (equal to the truth with ``localization.method =
+    truth``).
     ``readings`` are every sonar reading, ``decisions`` every ``DecisionRecord``,
     ``snapshots`` copies of the certainty grid (``Snapshot``).
     """
@@ -79,6 +83,9 @@ class Trace:
     yaw_rate: np.ndarray
     altitude: np.ndarray
     altitude_error: np.ndarray
+    est_x: np.ndarray
+    est_y: np.ndarray
+    est_yaw: np.ndarray
     readings: list[Reading] = field(default_factory=list)
     decisions: list[DecisionRecord] = field(default_factory=list)
     snapshots: list[Snapshot] = field(default_factory=list)
@@ -86,7 +93,7 @@ class Trace:
 
 MAX_TRACE_BYTES = 1 << 30   # an in-memory Trace may be expected to grow to 1 GiB at most
 # rough sizes of what a Trace keeps (bytes): a tick's sample, a reading, a decision record
-_TICK_BYTES, _READING_BYTES, _DECISION_BYTES = 200, 250, 6000
+_TICK_BYTES, _READING_BYTES, _DECISION_BYTES = 275, 250, 6000
 
 
 def trace_bytes(config, grid_cells: int) -> int:
@@ -107,7 +114,8 @@ class TraceRecorder:
     The certainty grid is copied every ``snapshot_every`` ticks and at the end.
     """
 
-    COLUMNS = ("t", "x", "y", "yaw", "speed", "yaw_rate", "altitude", "altitude_error")
+    COLUMNS = ("t", "x", "y", "yaw", "speed", "yaw_rate", "altitude", "altitude_error",
+               "est_x", "est_y", "est_yaw")
 
     def __init__(self, world, start: Pose, goal: tuple[float, float], held_altitude_m: float,
                  snapshot_every: int) -> None:
@@ -121,12 +129,13 @@ class TraceRecorder:
         self.trace: Trace | None = None
         self._last: tuple[int, float, CertaintyGrid] | None = None
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
                 grid: CertaintyGrid) -> None:
         if tick % self.snapshot_every == 0:
             self.snapshots.append(Snapshot(t_s, grid.counts.copy()))
         self.samples.append((t_s, state.x, state.y, state.yaw, state.speed, state.yaw_rate,
-                             state.altitude, state.altitude - self.held_altitude_m))
+                             state.altitude, state.altitude - self.held_altitude_m,
+                             estimate.x, estimate.y, estimate.yaw))
         self._last = (tick, t_s, grid)
 
     def on_reading(self, reading: Reading) -> None:

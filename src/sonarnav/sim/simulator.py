@@ -8,15 +8,22 @@ goal reached, no progress (trapped), time limit. Both periods must be whole numb
 physics ticks (``Config`` refuses others). Recorders (``sim.recorders``) are told of every
 tick, reading and decision.
 
-Randomness (sonar noise, gusts) comes only from the ``rng`` given to ``reset``; the planner
-gets its own generator spawned from it, so the same seed gives the same episode, bit for
-bit. The planner is given the true pose (perfect localisation, as in the thesis).
+Only the simulator sees the truth: the world, the true state and the true ranges. The
+vehicle's side is the on-board stack (``onboard.Autopilot``): it gets the sonars'
+body-frame measurements and the motion sensors' odometry (``sensing.odometry``), places
+the readings on the pose it believes it has, maps, localises and plans. With
+``localization.method = truth`` (the default, as in the thesis) a perfect positioning
+system hands it the true state with every odometry sample, and the flight is bit for bit
+the thesis's known-pose flight. Collisions, the goal and the other end conditions are
+judged on the true state.
+
+Randomness (sonar noise, gusts) comes only from the ``rng`` given to ``reset``; the
+planner, the faults, the pose estimator and the odometry get their own generators spawned
+from it in that order, so the same seed gives the same episode, bit for bit.
 """
 
 from __future__ import annotations
 
-import math
-import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -25,11 +32,12 @@ from sonarnav import detmath
 from sonarnav.config import Config, whole_ticks
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning.base import Observation, Planner, map_config
+from sonarnav.onboard.autopilot import Autopilot
+from sonarnav.planning.base import Planner, map_config
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
-from sonarnav.sim.conditions import EndCondition, Tick, standard_conditions
+from sonarnav.sensing.odometry import Odometry
+from sonarnav.sim.conditions import EndCondition, Failsafe, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats
-from sonarnav.sim.failsafe import Failsafe, SensorMonitor
 from sonarnav.sim.recorders import (
     MAX_TRACE_BYTES,
     DecisionRecord,
@@ -37,7 +45,7 @@ from sonarnav.sim.recorders import (
     TraceRecorder,
     trace_bytes,
 )
-from sonarnav.types import Command, VehicleState
+from sonarnav.types import Command, OdometrySample, VehicleState
 from sonarnav.vehicle.quadrotor import step_altitude, step_planar
 
 
@@ -76,11 +84,13 @@ class Simulator:
                  conditions: Sequence[EndCondition] | None = None) -> None:
         self.world, self.planner, self.config = world, planner, config
         self.recorders = list(recorders)
-        self.monitor = SensorMonitor(config) if config.faults.failsafe else None
+        self.autopilot = Autopilot(planner, config)
         self.conditions = (list(conditions) if conditions is not None
                            else standard_conditions(world, config))
-        if self.monitor is not None and conditions is None:
-            self.conditions.append(Failsafe(self.monitor))
+        if self.autopilot.monitor is not None and conditions is None:
+            self.conditions.append(Failsafe(self.autopilot.monitor))
+        self.known_pose = config.localization.method == "truth"
+        self.odometry = Odometry(config.odometry)
         dt = config.sim.physics_dt_s
         self.sonar_every = whole_ticks(config.sonar.period_s, dt, "sonar.period_s")
         self.plan_every = whole_ticks(config.sim.planner_period_s, dt, "sim.planner_period_s")
@@ -101,14 +111,17 @@ class Simulator:
         check_task(self.world, start, self.goal, vehicle.radius_m)
         self.rng = rng
         self.start = start
+        # the map covers the area the mission is flown in (thesis §3.1: "the approximate
+        # size of the environment is estimated"), empty
         self.grid = CertaintyGrid.for_world(self.world, self.config,
                                             map_config(self.planner, self.config))
-        self.planner.reset(rng.spawn(1)[0])
+        planner_rng = rng.spawn(1)[0]
         if isinstance(self.sonars, FaultySonarArray):   # faults draw from their own stream
             self.sonars.reset(rng.spawn(1)[0])
-        if self.monitor is not None:
-            self.monitor.reset()
+        estimator_rng, odometry_rng = rng.spawn(2)
         self.state = VehicleState(start.x, start.y, start.yaw, 0.0, vehicle.altitude_m)
+        self.autopilot.reset(planner_rng, self.state, self.goal, self.grid, estimator_rng)
+        self.odometry.reset(odometry_rng)
         self.measured_altitude = vehicle.altitude_m
         self.command = Command(heading=start.yaw, speed=0.0)
         self.tick = 0
@@ -133,8 +146,9 @@ class Simulator:
         if self.outcome is not None:
             raise RuntimeError("the episode has ended; call reset() first")
         t, dt = self.t_s, self.config.sim.physics_dt_s
+        estimate = self.autopilot.state
         for recorder in self.recorders:
-            recorder.on_tick(self.tick, t, self.state, self.grid)
+            recorder.on_tick(self.tick, t, self.state, estimate, self.grid)
         if self.tick % self.sonar_every == 0:
             self._sense(t)
         if self.tick % self.plan_every == 0:
@@ -144,6 +158,7 @@ class Simulator:
                                  self.config.vehicle, self.rng)
         self.state = step_planar(before, self.command, dt, self.config.vehicle, altitude)
         self.tick += 1
+        self.autopilot.on_odometry(self._odometry(before, self.state, self.t_s, dt))
         step_m = detmath.hypot(self.state.x - before.x, self.state.y - before.y)
         self.path_length_m += step_m
         clearance = (float(self.world.clearance(self.state.x, self.state.y))
@@ -160,43 +175,40 @@ class Simulator:
             self._finish()
         return self.outcome
 
+    def _odometry(self, before: VehicleState, after: VehicleState, t: float,
+                  dt: float) -> OdometrySample:
+        """What the motion sensors report of the tick from ``before`` to ``after``: with
+        the known pose, the perfect positioning system's fix alone."""
+        if self.known_pose:
+            return OdometrySample(t, dt, after.speed, 0.0, after.yaw_rate, fix=after)
+        return self.odometry.sample(before, after, t, dt)
+
     def _sense(self, t: float) -> None:
-        readings = self.sonars.read(self.world, self.state.pose, t, self.rng)
-        used = {id(r) for r in (readings if self.monitor is None else
-                                self.monitor.filter(readings, self.state.pose, self.grid, t))}
-        if self.monitor is not None:
-            self.sonars.alternate = self.monitor.alternate
+        measurements = self.sonars.measure(self.world, self.state.pose, t, self.rng)
+        readings, _ = self.autopilot.on_measurements(measurements, t)
+        self.sonars.alternate = self.autopilot.alternate
         for reading in readings:
-            if id(reading) in used:
-                self.grid.update(reading)
             for recorder in self.recorders:
                 recorder.on_reading(reading)
         measured = self.sonars.read_altitude(self.state.altitude, self.rng)
-        usable = (math.isfinite(measured) if self.monitor is None
-                  else self.monitor.altitude_ok(measured, t))
-        if usable:   # a silent downward sonar leaves the altitude loop its last value
+        if self.autopilot.on_altitude(measured, t):
+            # a silent downward sonar leaves the altitude loop its last value
             self.measured_altitude = measured
 
     def _decide(self, t: float) -> None:
-        sim = self.config.sim
-        observation = Observation(self.grid, self.state, self.goal, t, sim.planner_period_s,
-                                  sim.goal_tolerance_m)
-        started = time.perf_counter()
-        decision = self.planner.decide(observation)
-        elapsed = time.perf_counter() - started
-        self.decision_times.append(elapsed)
+        decided = self.autopilot.decide(t)
+        decision = decided.decision
+        self.decision_times.append(decided.compute_s)
         self.searches += bool(decision.searched)
         self.trapped_count += bool(decision.trapped)
-        self.command = (decision.command if self.monitor is None else
-                        self.monitor.limit(decision.command, self.state, t,
-                                           sim.planner_period_s))
-        record = DecisionRecord(t, self.state.pose, decision, elapsed)
+        self.command = decided.command
+        record = DecisionRecord(t, decided.state.pose, decision, decided.compute_s)
         for recorder in self.recorders:
             recorder.on_decision(record)
 
     def _finish(self) -> None:
         for recorder in self.recorders:
-            recorder.on_tick(self.tick, self.t_s, self.state, self.grid)
+            recorder.on_tick(self.tick, self.t_s, self.state, self.autopilot.state, self.grid)
         for recorder in self.recorders:
             recorder.close(self.outcome or "error")
 

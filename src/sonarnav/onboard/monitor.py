@@ -252,18 +252,3 @@ def _mapped_echo(grid, reading: Reading, max_range_m: float) -> bool:
     ix, iy = geometry.world_to_cell(xs, ys)
     inside = geometry.contains_cell(ix, iy)
     return bool((grid.counts[iy[inside], ix[inside]] >= grid.threshold).any())
-
-
-class Failsafe:
-    """End condition: the monitor has landed the vehicle in place (outcome ``failsafe``)."""
-
-    outcome = "failsafe"
-
-    def __init__(self, monitor: SensorMonitor) -> None:
-        self.monitor = monitor
-
-    def reset(self, state: VehicleState, goal: tuple[float, float]) -> None:
-        """Nothing to remember (the monitor is reset by the simulator)."""
-
-    def check(self, tick) -> bool:
-        return self.monitor.landed and tick.after.speed <= 0.05

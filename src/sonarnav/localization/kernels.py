@@ -1,0 +1,252 @@
+"""Compiled kernels of the map-based pose correction (``sonarnav.jit``): the range a beam
+would measure on the vehicle's own map, and the Gauss–Newton sums of a window of returns.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sonarnav import detmath
+from sonarnav.jit import kernel
+from sonarnav.mapping.kernels import beam_rho
+
+NORMAL_REACH = 3        # cells either side whose sharp cells give a surface's normal
+MIN_INCIDENCE = 0.5     # n·u: returns hitting a surface more than 60° off its normal
+
+
+@kernel
+def segment_block(grid, x: float, y: float, c: float, s: float, half_w: float,
+                  near: float, far: float) -> tuple[int, int, int, int]:
+    """The cells ``ix0 … ix1``, ``iy0 … iy1`` (inclusive, clipped to the grid) of the
+    bounding box of the part of a beam from ``(x, y)`` (m) along ``(c, s)`` between the
+    distances ``near`` and ``far`` (m), ``half_w`` (m) wide at most on either side."""
+    ox, oy, res = grid[0], grid[1], grid[2]
+    width, height = int(grid[3]), int(grid[4])
+    ax, ay = x + near * c, y + near * s
+    bx, by = x + far * c, y + far * s
+    x_lo = min(ax, bx) - half_w * abs(s) - res
+    x_hi = max(ax, bx) + half_w * abs(s) + res
+    y_lo = min(ay, by) - half_w * abs(c) - res
+    y_hi = max(ay, by) + half_w * abs(c) + res
+    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
+    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
+    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
+    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
+    return ix0, ix1, iy0, iy1
+
+
+@kernel
+def nearest_in_beam(counts, grid, x: float, y: float, c: float, s: float, tan_a: float,
+                    half_w: float, near: float, far: float,
+                    sharp: int) -> tuple[float, int, int]:
+    """``(rho, ix, iy)``: the distance (m) from the sensor at ``(x, y)`` (m), looking along
+    ``(c, s)``, to the centre of the nearest cell ``(ix, iy)`` of the beam between the
+    distances ``near`` and ``far`` (m) whose count is at least ``sharp``; ``rho`` = −1
+    when there is none.
+
+    The cell test is the grid's own (``mapping.kernels.beam_rho``), so the range a cell
+    predicts is the range whose arc votes it: a return at r votes the cells whose centres
+    lie r − h/2 … r + h/2 from the sensor.
+    """
+    ix0, ix1, iy0, iy1 = segment_block(grid, x, y, c, s, half_w, near, far)
+    best, bix, biy = -1.0, -1, -1
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if counts[iy, ix] < sharp:
+                continue
+            rho = beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, far)
+            if rho >= near and (best < 0 or rho < best):
+                best, bix, biy = rho, ix, iy
+    return best, bix, biy
+
+
+@kernel
+def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
+                   uy: float) -> tuple[float, float]:
+    """The unit normal of the mapped surface at cell ``(ix, iy)``, on the side the beam
+    ``(ux, uy)`` comes from (n·u > 0): the minor axis of the sharp cells within ``reach``
+    cells (their structure tensor), where they lie along a line (major axis ≥ 4 × the
+    minor); else ``(ux, uy)`` itself (a post, a corner, a lone cell: the point's own
+    direction)."""
+    height, width = counts.shape
+    n, sx, sy, sxx, sxy, syy = 0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for jy in range(max(iy - reach, 0), min(iy + reach + 1, height)):
+        for jx in range(max(ix - reach, 0), min(ix + reach + 1, width)):
+            if counts[jy, jx] >= sharp:
+                dx, dy = float(jx - ix), float(jy - iy)
+                n += 1
+                sx += dx
+                sy += dy
+                sxx += dx * dx
+                sxy += dx * dy
+                syy += dy * dy
+    if n < 4:
+        return ux, uy
+    mx, my = sx / n, sy / n
+    a, b, d = sxx / n - mx * mx, sxy / n - mx * my, syy / n - my * my
+    half_trace, det = 0.5 * (a + d), a * d - b * b
+    gap = math.sqrt(max(half_trace * half_trace - det, 0.0))
+    major, minor = half_trace + gap, half_trace - gap
+    if major <= 0.0 or major < 4.0 * max(minor, 0.0):
+        return ux, uy
+    if abs(b) > 1e-12:                       # the eigenvector of the minor eigenvalue
+        nx, ny = b, minor - a
+    elif a <= d:
+        nx, ny = 1.0, 0.0
+    else:
+        nx, ny = 0.0, 1.0
+    norm = detmath.hypot(nx, ny)
+    nx, ny = nx / norm, ny / norm
+    if nx * ux + ny * uy < 0.0:
+        nx, ny = -nx, -ny
+    return nx, ny
+
+
+@kernel
+def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: float,
+               dx: float, dy: float, dtheta: float, tan_a: float, half_w: float,
+               gate: float, sigma_floor: float, sigma_frac: float, sharp: int):
+    """Gauss–Newton sums of a window of returns under the correction ``(dx, dy, dtheta)``
+    (m, m, rad) of the pose track about the pivot (m).
+
+    Each return was placed at ``(xs[i], ys[i])`` along ``headings[i]`` and measured
+    ``ranges[i]`` (m). Corrected, its sensor sits at p' = pivot + R(dθ)(p − pivot) + d and
+    looks along heading + dθ; the map predicts the range ρ̂ to the nearest sharp cell in
+    that beam within ``gate`` of the measured range (``nearest_in_beam``: a return
+    whose range the map cannot explain within the gate is not matched). A matched return
+    has the residual e = r − ρ̂, the weight 1/σ², σ = max(``sigma_floor``,
+    ``sigma_frac``·r), and the Jacobian row of ρ̂ in (dx, dy, dθ):
+    J = −[n_x, n_y, n·J⁹⁰(p − pivot)] / (n·u), with u the unit vector from the sensor to
+    the cell and n the mapped surface's normal there (``surface_normal``): moving the
+    sensor by t along the wall changes no range, across it by −n·t / (n·u) whether the
+    nearest point is the foot of the perpendicular (u = n) or lies on the beam's edge.
+    Returns at grazing incidence (n·u < ``MIN_INCIDENCE``) are not matched.
+
+    Returns ``(A, b, used, cost)``: A = Σ w JᵀJ (3 × 3), b = Σ w Jᵀe (3,), the number of
+    returns used and Σ w e².
+    """
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    used = 0
+    cost = 0.0
+    ct, st = detmath.cos(dtheta), detmath.sin(dtheta)
+    for i in range(xs.size):
+        r = ranges[i]
+        ox, oy = xs[i] - pivot_x, ys[i] - pivot_y
+        px = pivot_x + ct * ox - st * oy + dx
+        py = pivot_y + st * ox + ct * oy + dy
+        h = headings[i] + dtheta
+        rho, ix, iy = nearest_in_beam(counts, grid, px, py, detmath.cos(h), detmath.sin(h),
+                                      tan_a, half_w, max(r - gate, 0.0), r + gate, sharp)
+        if rho <= 0:
+            continue
+        e = r - rho
+        ux = (grid[0] + (ix + 0.5) * grid[2] - px) / rho
+        uy = (grid[1] + (iy + 0.5) * grid[2] - py) / rho
+        nx, ny = surface_normal(counts, ix, iy, sharp, NORMAL_REACH, ux, uy)
+        incidence = nx * ux + ny * uy
+        if incidence < MIN_INCIDENCE:
+            continue                              # grazing: the range says little
+        lx, ly = ct * ox - st * oy, st * ox + ct * oy       # lever p' − pivot − d
+        j0, j1 = -nx / incidence, -ny / incidence
+        j2 = j0 * -ly + j1 * lx
+        sigma = max(sigma_floor, sigma_frac * r)
+        w = 1.0 / (sigma * sigma)
+        jac = (j0, j1, j2)
+        for m in range(3):
+            b[m] += w * jac[m] * e
+            for n in range(3):
+                A[m, n] += w * jac[m] * jac[n]
+        used += 1
+        cost += w * e * e
+    return A, b, used, cost
+
+
+@kernel
+def dead_reckon(state, P, forward: float, left: float, yaw_rate: float, dt: float,
+                var_v: float, var_w: float, var_walk: float) -> None:
+    """One odometry step of the estimate ``state`` = (x, y, yaw, gyro bias) (m, m, rad,
+    rad/s) and its 4 × 4 covariance ``P``, in place.
+
+    The yaw turns by (ω − b)·dt; the position moves by the body velocity (forward, left,
+    m/s) rotated to the mid-step yaw, as the vehicle model integrates (``vehicle``). P ←
+    F P Fᵀ + G Q Gᵀ with F the Jacobian of the step in the state and Q = diag(var_v,
+    var_v, var_w, var_walk) the variances of the two velocities, the yaw rate and the
+    bias's walk over the step (m²/s², m²/s², rad²/s², rad²/s²).
+    """
+    x, y, psi, b = state[0], state[1], state[2], state[3]
+    dpsi = (yaw_rate - b) * dt
+    mid = psi + 0.5 * dpsi
+    c, s = detmath.cos(mid), detmath.sin(mid)
+    dx = (forward * c - left * s) * dt
+    dy = (forward * s + left * c) * dt
+    state[0] = x + dx
+    state[1] = y + dy
+    state[2] = math.pi - (math.pi - (psi + dpsi)) % (2.0 * math.pi)
+    F = np.eye(4)
+    F[0, 2], F[0, 3] = -dy, 0.5 * dy * dt
+    F[1, 2], F[1, 3] = dx, -0.5 * dx * dt
+    F[2, 3] = -dt
+    G = np.zeros((4, 4))
+    G[0, 0], G[0, 1] = c * dt, -s * dt
+    G[1, 0], G[1, 1] = s * dt, c * dt
+    G[2, 2] = dt
+    G[3, 3] = 1.0
+    q = np.array([var_v, var_v, var_w, var_walk])
+    FP = matmul(F, P)
+    for i in range(4):
+        for j in range(4):
+            acc = 0.0
+            for k in range(4):
+                acc += FP[i, k] * F[j, k] + G[i, k] * q[k] * G[j, k]
+            P[i, j] = acc
+
+
+@kernel
+def matmul(A, B):
+    """A·B of two small matrices, summed in index order (no BLAS: the same bits on
+    every CPU)."""
+    n, m, p = A.shape[0], A.shape[1], B.shape[1]
+    out = np.zeros((n, p))
+    for i in range(n):
+        for j in range(p):
+            acc = 0.0
+            for k in range(m):
+                acc += A[i, k] * B[k, j]
+            out[i, j] = acc
+    return out
+
+
+@kernel
+def solve(A, B):
+    """X with A·X = B for a small square A, by Gaussian elimination with partial pivoting
+    in a fixed order (no LAPACK: the same bits on every CPU)."""
+    n, m = A.shape[0], B.shape[1]
+    a = A.copy()
+    x = B.copy()
+    for col in range(n):
+        pivot = col
+        for row in range(col + 1, n):
+            if abs(a[row, col]) > abs(a[pivot, col]):
+                pivot = row
+        if pivot != col:
+            for k in range(n):
+                a[col, k], a[pivot, k] = a[pivot, k], a[col, k]
+            for k in range(m):
+                x[col, k], x[pivot, k] = x[pivot, k], x[col, k]
+        d = a[col, col]
+        for row in range(col + 1, n):
+            f = a[row, col] / d
+            for k in range(col, n):
+                a[row, k] -= f * a[col, k]
+            for k in range(m):
+                x[row, k] -= f * x[col, k]
+    for col in range(n - 1, -1, -1):
+        for k in range(m):
+            acc = x[col, k]
+            for j in range(col + 1, n):
+                acc -= a[col, j] * x[j, k]
+            x[col, k] = acc / a[col, col]
+    return x

@@ -1,0 +1,166 @@
+"""Pose estimators (``sonarnav.localization``): the known pose, dead reckoning against the
+closed-form arc, and the nearest-neighbour map correction on hand-built maps whose
+geometry fixes all three of (x, y, yaw) (a corner) or leaves a direction free (a wall, a
+corridor)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sonarnav.config import Config
+from sonarnav.geometry import GridGeometry
+from sonarnav.localization import make_estimator
+from sonarnav.localization.kernels import nearest_in_beam
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.sensing.sonar import Beam
+from sonarnav.types import OdometrySample, Reading, VehicleState
+
+START = VehicleState(1.0, 2.0, 0.3, 0.0, 1.0)
+
+
+def estimator(method: str, *overrides: str):
+    est = make_estimator(Config().with_overrides([f"localization.method={method}",
+                                                  *overrides]))
+    est.reset(np.random.default_rng(0), START)
+    return est
+
+
+def test_known_pose_is_the_fix_bit_for_bit_and_needs_it():
+    est = estimator("truth")
+    assert est.state == START
+    fix = VehicleState(1.5, 2.5, -0.7, 0.9, 1.02, 0.1)
+    est.predict(OdometrySample(0.01, 0.01, 99.0, 9.0, 9.0, fix=fix))
+    assert est.state is fix and not est.covariance.any()
+    with pytest.raises(RuntimeError, match="needs the positioning fix"):
+        est.predict(OdometrySample(0.02, 0.01, 0.0, 0.0, 0.0))
+
+
+def test_dead_reckoning_follows_the_closed_form_arc():
+    est = estimator("dead-reckoning", "odometry.preset=perfect")
+    v, w, dt, n = 1.2, 0.4, 0.01, 500                  # 5 s on an arc of radius 3 m
+    for k in range(n):
+        est.predict(OdometrySample((k + 1) * dt, dt, v, 0.0, w))
+    T, radius = n * dt, v / w
+    x = START.x + radius * (math.sin(START.yaw + w * T) - math.sin(START.yaw))
+    y = START.y - radius * (math.cos(START.yaw + w * T) - math.cos(START.yaw))
+    s = est.state
+    # the midpoint rule's chord errs by (ω·dt)²/24 of each step: 4e-6 m over the 6 m
+    assert (s.x, s.y) == pytest.approx((x, y), abs=1e-5)
+    assert s.yaw == pytest.approx(START.yaw + w * T, abs=1e-12)
+    assert (s.speed, s.yaw_rate) == (v, w)
+
+
+def test_dead_reckoning_uncertainty_grows_with_distance_and_time():
+    est = estimator("dead-reckoning", "odometry.preset=optical-flow")
+    sizes = []
+    for k in range(300):
+        est.predict(OdometrySample((k + 1) * 0.01, 0.01, 1.0, 0.0, 0.0))
+        if k % 100 == 99:
+            sizes.append(np.trace(est.covariance))
+    assert sizes[0] < sizes[1] < sizes[2]
+    P = est.covariance
+    assert np.allclose(P, P.T) and np.all(np.linalg.eigvalsh(P) > 0)
+
+
+# --------------------------------------------------------------------------- the correction
+
+RES = 0.05
+
+
+def sharp_map(walls) -> CertaintyGrid:
+    """A 10 m × 10 m map whose ``walls`` (rows and columns of cells) hold 20 votes."""
+    geometry = GridGeometry(0.0, 0.0, RES, 200, 200)
+    config = Config()
+    grid = CertaintyGrid(geometry, config.grid, Beam.from_config(config.sonar))
+    grid.counts[:] = 0
+    for kind, index in walls:
+        if kind == "row":
+            grid.counts[index, :] = 20
+        else:
+            grid.counts[:, index] = 20
+    return grid
+
+
+def window_readings(grid, track, pan_deg=range(-80, 81, 20)):
+    """Exact returns from the true sensor poses of ``track`` [(x, y, yaw)]: for each,
+    beams at the given angles from the yaw, ranged on the map itself."""
+    beam = Beam.from_config(Config().sonar)
+    out = []
+    for x, y, yaw in track:
+        for deg in pan_deg:
+            h = yaw + math.radians(deg)
+            rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x, y, math.cos(h),
+                                        math.sin(h), beam._shape.tan_a,
+                                        beam.max_half_width_m, 0.0, 5.5, 14)
+            if rho > 0:
+                out.append((x, y, h, rho))
+    return out
+
+
+PRIOR_SIGMA = (0.2, 0.2, math.radians(5))      # m, m, rad: the dead-reckoned estimate's
+
+
+def corrected(grid, track, error, prior_sigma=PRIOR_SIGMA):
+    """Fly the estimator's window with the pose ``error`` (dx, dy, dθ) applied to the
+    estimate, about the last true position; returns the estimator after its match."""
+    est = estimator("nn-correction", "localization.match_every=1000",
+                    "localization.window=200")
+    cx, cy, cyaw = track[-1]
+    ex, ey, eth = error
+    ct, st = math.cos(eth), math.sin(eth)
+    est.state4[:] = [cx + ex, cy + ey, cyaw + eth, 0.0]
+    est.P = np.diag([prior_sigma[0] ** 2, prior_sigma[1] ** 2, prior_sigma[2] ** 2, 1e-10])
+    readings = []
+    for x, y, h, r in window_readings(grid, track):
+        px = cx + ex + ct * (x - cx) - st * (y - cy)
+        py = cy + ey + st * (x - cx) + ct * (y - cy)
+        readings.append(Reading(0.0, "pan", px, py, h + eth, r))
+    est.correct(readings, grid)
+    est._match(grid)
+    return est
+
+
+TRACK = [(3.0 + 0.4 * k, 3.0 + 0.1 * k, math.radians(40)) for k in range(6)]
+
+
+def test_a_corner_fixes_x_y_and_yaw():
+    grid = sharp_map([("row", 140), ("col", 150)])       # walls at y = 7 m and x = 7.5 m
+    error = (0.12, -0.08, math.radians(2.0))
+    est = corrected(grid, TRACK, error)
+    x, y, yaw = TRACK[-1]
+    assert est.state.x == pytest.approx(x, abs=0.02)
+    assert est.state.y == pytest.approx(y, abs=0.02)
+    # the map gives ranges to cell centres (5 cm): over this 2 m track the yaw is fixed
+    # to a few tenths of a degree (from 2°)
+    assert est.state.yaw == pytest.approx(yaw, abs=math.radians(0.5))
+    assert np.all(np.diag(est.covariance) < np.array([0.2, 0.2, math.radians(5)]) ** 2 / 4)
+
+
+def test_a_single_wall_fixes_its_normal_only():
+    grid = sharp_map([("row", 140)])                     # one wall, y = 7 m: normal y
+    error = (0.15, -0.10, 0.0)
+    est = corrected(grid, TRACK, error, prior_sigma=(0.2, 0.2, math.radians(0.01)))
+    x, y, _ = TRACK[-1]
+    assert est.state.y == pytest.approx(y, abs=0.02)              # corrected
+    assert est.state.x == pytest.approx(x + 0.15, abs=1e-6)       # not invented
+    assert est.covariance[0, 0] == pytest.approx(0.2 ** 2, rel=1e-3)   # x unchanged
+    assert est.covariance[1, 1] < 0.02 ** 2
+
+
+def test_a_corridor_leaves_its_axis_free():
+    grid = sharp_map([("row", 40), ("row", 140)])        # walls at y = 2 m and y = 7 m
+    track = [(2.0 + 0.4 * k, 4.5, math.radians(10 * (k % 3) - 10)) for k in range(8)]
+    error = (0.2, 0.1, math.radians(1.5))
+    est = corrected(grid, track, error)
+    x, y, yaw = track[-1]
+    assert est.state.y == pytest.approx(y, abs=0.02)
+    assert est.state.yaw == pytest.approx(yaw, abs=math.radians(0.5))
+    assert est.state.x == pytest.approx(x + 0.2, abs=0.01)         # along the axis: free
+    assert est.covariance[0, 0] > 0.9 * 0.2 ** 2
+
+
+def test_no_match_without_enough_sharp_cells():
+    grid = sharp_map([])
+    est = corrected(grid, TRACK, (0.1, 0.1, 0.0))
+    assert est.matches == 0 and est.state.x == pytest.approx(TRACK[-1][0] + 0.1)

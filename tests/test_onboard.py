@@ -1,0 +1,88 @@
+"""The on-board stack (``onboard.Autopilot``) sees what a real vehicle sees: body-frame
+measurements, odometry and its own map. Nothing on board — monitor, pose estimator,
+map, planner — can reach the world or the true pose; the known pose of the thesis is a
+positioning fix handed over with the odometry, and only with
+``localization.method = truth``."""
+
+import gc
+
+import numpy as np
+import pytest
+
+from sonarnav import Config, load_world, make_planner
+from sonarnav.onboard.autopilot import Autopilot
+from sonarnav.planning.checker import _truth_forbidden
+from sonarnav.sim.simulator import Simulator
+from sonarnav.types import VehicleState
+from sonarnav.world import World
+
+ON_BOARD = ("on_odometry", "on_measurements", "on_altitude", "decide")
+
+
+def flight(*overrides: str, seconds: float = 6.0, planner: str = "vfh-star") -> Simulator:
+    config = Config().with_overrides([f"sim.time_limit_s={seconds}", *overrides])
+    return Simulator(load_world("fig3-1"), make_planner(planner, config), config)
+
+
+def reachable(root, limit: int = 200_000) -> list:
+    """Every object reachable from ``root`` through references (breadth first)."""
+    seen, queue, out = {id(root)}, [root], []
+    while queue and len(out) < limit:
+        obj = queue.pop()
+        out.append(obj)
+        for ref in gc.get_referents(obj):
+            if id(ref) not in seen and not isinstance(ref, type):
+                seen.add(id(ref))
+                queue.append(ref)
+    return out
+
+
+@pytest.mark.parametrize("method", ["dead-reckoning", "nn-correction"])
+@pytest.mark.parametrize("planner", ["vfh-star", "vfh-star-global", "bendy-ruler"])
+def test_nothing_on_board_reads_the_world_or_holds_the_true_state(method, planner,
+                                                                     monkeypatch):
+    sim = flight(f"localization.method={method}", "faults.failsafe=true", planner=planner)
+    for name in ON_BOARD:                       # the world is unreadable while on board
+        real = getattr(Autopilot, name)
+
+        def guarded(self, *args, _real=real, **kwargs):
+            with _truth_forbidden():
+                return _real(self, *args, **kwargs)
+
+        monkeypatch.setattr(Autopilot, name, guarded)
+    sim.reset(np.random.default_rng(3))
+    samples = []
+    spy = sim.autopilot.on_odometry
+    sim.autopilot.on_odometry = lambda s: (samples.append(s), spy(s))[1]
+    while sim.step() is None:
+        if sim.tick % 50 == 1:
+            held = reachable(sim.autopilot)
+            assert not any(isinstance(o, (World, Simulator)) for o in held)
+            assert all(o is not sim.state for o in held if isinstance(o, VehicleState))
+    assert samples and all(s.fix is None for s in samples)
+    assert sim.autopilot.state.pose != sim.state.pose          # it really dead-reckoned
+
+
+def test_with_the_known_pose_the_estimate_is_the_truth_bit_for_bit():
+    sim = flight()
+    sim.reset(np.random.default_rng(0))
+    while sim.step() is None:
+        assert sim.autopilot.state == sim.state
+
+
+def test_the_odometry_is_drawn_from_its_own_stream():
+    """Dead reckoning draws the odometry's noise; the sonar noise and the flight's other
+    streams are those of the known-pose flight until the estimates part."""
+    known, dead = flight(seconds=0.5), flight("localization.method=dead-reckoning",
+                                              seconds=0.5)
+    for sim in (known, dead):
+        sim.reset(np.random.default_rng(5))
+    readings = {id(sim): [] for sim in (known, dead)}
+    for sim in (known, dead):
+        sim.recorders.append(type("R", (), {
+            "on_tick": lambda *a: None, "on_decision": lambda *a: None,
+            "close": lambda *a: None,
+            "on_reading": lambda self, r, sim=sim: readings[id(sim)].append(r.range_m)})())
+        sim.step()                      # the first sonar tick: the same pose, the same draws
+    first = [readings[id(s)] for s in (known, dead)]
+    assert first[0] == first[1] and first[0]
