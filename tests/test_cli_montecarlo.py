@@ -65,6 +65,95 @@ def test_montecarlo_json_report_and_resume(tasks_csv, tmp_path, capsys):
     assert "time_limit_s: 3.0" in (out / "params.yaml").read_text()
 
 
+DETERMINISTIC = ("experiment_id", "planner", "task_id", "run", "seed", "outcome", "time_s",
+                 "path_length_m", "min_clearance_m", "steps")
+
+
+def _rows(db) -> list[tuple]:
+    conn = sqlite3.connect(db)
+    try:
+        return conn.execute(f"SELECT {', '.join(DETERMINISTIC)} FROM episodes ORDER BY "
+                            "planner, task_id, run").fetchall()
+    finally:
+        conn.close()
+
+
+def _sql(db, *statements) -> None:
+    conn = sqlite3.connect(db)
+    with conn:
+        for statement, values in statements:
+            conn.execute(statement, values)
+    conn.close()
+
+
+def test_resume_finds_the_experiment_by_its_content_not_its_path(tasks_csv, tmp_path,
+                                                                 monkeypatch, capsys):
+    db = tmp_path / "r.db"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "link.csv").symlink_to(tasks_csv)   # its maps are beside the target
+    common = ["--planners", "vfh", "--runs", "2", "--db", str(db), "--workers", "1", *FAST,
+              "--json"]
+    monkeypatch.chdir(tmp_path)
+    assert main(["montecarlo", "--tasks", "tasks.csv", *common]) == 0
+    eid = json.loads(capsys.readouterr().out)["experiment_id"]
+    full = _rows(db)
+    assert len(full) == 4
+    for cwd, spelling in ((tmp_path, "./tasks.csv"), (elsewhere, "../tasks.csv"),
+                          (elsewhere, str(tasks_csv)), (elsewhere, "link.csv")):
+        # as if the last run had been interrupted after its first two episodes
+        _sql(db, ("DELETE FROM episodes WHERE run = 1", ()))
+        monkeypatch.chdir(cwd)
+        assert main(["montecarlo", "--tasks", spelling, *common, "--resume"]) == 0, \
+            capsys.readouterr().err
+        assert json.loads(capsys.readouterr().out)["experiment_id"] == eid
+        assert _rows(db) == full            # continued: the same rows, once each
+        assert main(["report", str(db), "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["experiment_id"] == eid
+        conn = sqlite3.connect(db)
+        assert conn.execute("SELECT COUNT(*) FROM experiments").fetchone() == (1,)
+        conn.close()
+
+
+def test_resume_refuses_a_changed_map_and_continues_a_former_id(tasks_csv, tmp_path,
+                                                                 tiny_world_yaml, capsys):
+    from sonarnav.config import Config
+    from sonarnav.evaluation.experiment import make_experiment
+    from sonarnav.evaluation.tasks import read_tasks_csv
+
+    db = tmp_path / "r.db"
+    common = ["--planners", "vfh", "--runs", "2", "--db", str(db), "--workers", "1", *FAST,
+              "--json"]
+    assert main(["montecarlo", "--tasks", str(tasks_csv), *common]) == 0
+    eid = json.loads(capsys.readouterr().out)["experiment_id"]
+    full = _rows(db)
+
+    # the same file names, another map: another experiment, which --resume refuses
+    map_file = tmp_path / "maps" / "tiny.yaml"
+    map_file.write_text(
+        tiny_world_yaml.replace("[2.6, 2.6], max: [3.4, 3.4]", "[2.6, 3.6], max: [3.4, 4.4]"))
+    before = _hash(db)
+    err = _error(["montecarlo", "--tasks", str(tasks_csv), *common, "--resume"], capsys)
+    assert f"holds experiment {eid} with other settings: the tasks" in err
+    assert _hash(db) == before
+    map_file.write_text(tiny_world_yaml)
+
+    # a DB written when map files counted by their short name: the same experiment
+    # under the id it had then, interrupted, continues under that id
+    conn = sqlite3.connect(db)
+    params = json.loads(conn.execute("SELECT params FROM experiments").fetchone()[0])
+    conn.close()
+    former = make_experiment(read_tasks_csv(tasks_csv), ["vfh"], runs=2,
+                             config=Config.from_dict(params)).former_id
+    assert former is not None and former != eid
+    _sql(db, *((f"UPDATE {table} SET experiment_id = ?", (former,))
+               for table in ("experiments", "episodes", "paths")),
+         ("DELETE FROM episodes WHERE run = 1", ()))
+    assert main(["montecarlo", "--tasks", str(tasks_csv), *common, "--resume"]) == 0
+    assert json.loads(capsys.readouterr().out)["experiment_id"] == former
+    assert _rows(db) == [(former, *row[1:]) for row in full]
+
+
 def _error(argv, capsys) -> str:
     assert main(argv) == 2
     err = capsys.readouterr().err

@@ -1,7 +1,9 @@
 """Experiments: paired, executor-independent seeding; identical rows on every executor;
 interrupted runs resume to the same table; failures are recorded, never lose rows."""
 
+import hashlib
 import importlib.util
+import json
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
@@ -84,6 +86,42 @@ def test_experiment_id_depends_on_seed_parameters_and_tasks_only(tiny):
     slower = FAST.with_overrides(["vehicle.max_speed_mps=1.0"])
     assert base.experiment_id != make_experiment(_tasks(tiny), ["vfh"], seed=5,
                                                  config=slower).experiment_id
+
+
+def test_experiment_id_counts_a_map_file_by_its_content_not_its_path(tiny, tmp_path,
+                                                                    tiny_world_yaml):
+    base = _experiment(tiny)
+    elsewhere = tmp_path / "elsewhere" / "tiny.yaml"
+    elsewhere.parent.mkdir()
+    elsewhere.write_text(tiny_world_yaml)
+    assert _experiment(str(elsewhere)).experiment_id == base.experiment_id
+    moved = tmp_path / "moved" / "tiny.yaml"
+    moved.parent.mkdir()
+    moved.write_text(tiny_world_yaml.replace("[2.6, 2.6], max: [3.4, 3.4]",
+                                             "[2.6, 3.6], max: [3.4, 4.4]"))
+    changed = _experiment(str(moved))
+    assert changed.experiment_id != base.experiment_id
+    # the id of earlier versions counted the file's short name only: it cannot tell them
+    assert changed.former_id == base.former_id != base.experiment_id
+    # built-in worlds count by name, and their experiments keep the id they always had
+    builtin = random_experiment(["room"], ["vfh"], n_tasks=2, seed=0, config=FAST)
+    assert builtin.former_id is None
+    formula = {"seed": 0, "config": FAST.to_dict(), "tasks": [
+        [t.label, t.task_id, t.start.x, t.start.y, t.start.yaw, *t.goal]
+        for t in builtin.tasks]}
+    assert builtin.experiment_id == hashlib.sha256(
+        json.dumps(formula, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def test_a_map_file_changed_after_the_experiment_was_built_is_not_flown(tiny, tmp_path,
+                                                                        tiny_world_yaml):
+    experiment = _experiment(tiny)
+    with open(tiny, "w") as handle:
+        handle.write(tiny_world_yaml.replace("[2.6, 2.6]", "[2.5, 2.5]"))
+    with open_executor(workers=2) as pool:   # workers read the file as it is now
+        rows, _ = _run(experiment, tmp_path / "r.db", executor=pool)
+    assert {r["outcome"] for r in rows} == {"error"}
+    assert "has changed since the experiment was built" in rows[0]["message"]
 
 
 def test_random_tasks_of_a_world_do_not_depend_on_the_other_worlds(tiny, tmp_path,

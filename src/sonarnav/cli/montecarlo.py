@@ -131,9 +131,10 @@ def runs_value(text: str) -> int:
 
 
 def _read_tasks(path: Path) -> list:
-    """``read_tasks_csv`` (which bounds the file) with CSV errors in one line."""
+    """``read_tasks_csv`` (which bounds the file) with CSV errors in one line. A tasks
+    file reached through a symbolic link names its maps relative to where it is."""
     try:
-        return read_tasks_csv(path)
+        return read_tasks_csv(path.resolve() if path.is_symlink() else path)
     except csv.Error as exc:
         raise CliError(f"tasks file {path}: not a readable CSV file ({exc})") from None
 
@@ -153,10 +154,10 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
     # lazy: tqdm is needed only once an experiment starts, not for `sonarnav --help`
     from tqdm import tqdm
 
-    eid = experiment.experiment_id
     done = 0
     if check_compatible(db):
         with ResultStore(db, create=False) as store:
+            eid = experiment.match_store(store)   # also under an older sonarnav's id
             done = len(store.finished(eid))
             if strict_resume:
                 _check_resume(store, experiment)
@@ -165,6 +166,7 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
                              f"{eid}; add --resume to continue it or choose another --db")
     else:
         db.parent.mkdir(parents=True, exist_ok=True)
+    eid = experiment.experiment_id
     total = experiment.n_episodes
     tally: dict[str, list[int]] = {p: [0, 0] for p in experiment.planners}
 
@@ -203,6 +205,9 @@ def _check_resume(store: ResultStore, experiment: Experiment) -> None:
     if target is None:
         return
     differs = store.differences(target, experiment.definition())
+    if not differs and target != eid:
+        differs = [f"the tasks (experiment {target} stored, {eid} given: other tasks, or "
+                   "the same with a map file changed)"]
     if differs:
         raise StoreError(f"--resume: results DB {store.path} holds experiment {target} with "
                          f"other settings: {'; '.join(differs[:6])}"

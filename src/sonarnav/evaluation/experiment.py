@@ -16,6 +16,11 @@ episode's generator, so ``sonarnav fly --seed EPISODE_SEED`` replays any stored 
 Random tasks of a world come from ``spawn_key=(TASK_STREAM, key(world))``, so a world's
 tasks do not depend on which other worlds are in the experiment.
 
+Identity. The experiment id hashes what the episodes are made of (seed, parameters, and
+each task: world, id, start, goal), never how a file was named: a built-in world counts
+by its name, a map file by its content (``world_fingerprint``), so a tasks file reached
+by another path, from another folder or through a link is the same experiment.
+
 Executors. ``None`` runs episodes in this process; otherwise any
 ``concurrent.futures.Executor``: ``open_executor`` gives a local process pool or a Dask
 cluster's executor (``distributed.Client.get_executor``). Each finished episode is
@@ -40,7 +45,6 @@ from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -49,7 +53,7 @@ from sonarnav.evaluation.store import StoreError
 from sonarnav.evaluation.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
 from sonarnav.planning import make_planner
 from sonarnav.sim import check_task, run_episode
-from sonarnav.world import load_world
+from sonarnav.world import World, builtin_names, load_world
 
 TASK_STREAM, EPISODE_STREAM = 0, 1
 MAX_TASKS = 10_000        # tasks of one experiment
@@ -79,10 +83,54 @@ def task_rng(seed: int, world: str) -> np.random.Generator:
         entropy=seed, spawn_key=(TASK_STREAM, stable_key(world))))
 
 
-@lru_cache(maxsize=8)
-def _world(source: str):
-    """Load a world once per process (worlds are read-only during episodes)."""
-    return load_world(source)
+WORLD_CACHE = 8                      # worlds a process keeps loaded
+_worlds: dict[str, tuple[World, str]] = {}   # source → (world, fingerprint), oldest first
+
+
+def _world(source: str, fingerprint: str | None = None, *, fresh: bool = False) -> World:
+    """A world loaded once per process (worlds are read-only during episodes).
+
+    ``fingerprint`` asks for that content (``world_fingerprint``; "" for a built-in
+    world): a map file cached with another content is read again, and one that no longer
+    has it is a ``TaskError`` (the file changed after the experiment was built). With
+    ``fresh``, a map file is read again in any case (an experiment being built)."""
+    cached = _worlds.pop(source, None)
+    if cached is not None and not (fresh and not _is_builtin(source)) and \
+            fingerprint in (None, cached[1]):
+        _worlds[source] = cached
+        return cached[0]
+    world = load_world(source)
+    found = "" if _is_builtin(source) else world_fingerprint(world)
+    if fingerprint is not None and found != fingerprint:
+        raise TaskError(f"world {source} has changed since the experiment was built (or "
+                        "this worker reads another file there); build the experiment again "
+                        "(another id) or restore the file")
+    _worlds[source] = (world, found)
+    while len(_worlds) > WORLD_CACHE:
+        del _worlds[next(iter(_worlds))]
+    return world
+
+
+def _fingerprint_of(source: str) -> str:
+    """The fingerprint of the world ``_world`` holds for ``source`` ("" if built-in)."""
+    _world(source)
+    return _worlds[source][1]
+
+
+def world_fingerprint(world: World) -> str:
+    """SHA-256 (hex) of what a flight sees of a world: the truth grid's placement and
+    every cell's occupancy. Two map files with the same grid are the same world, whatever
+    their names, paths or formats."""
+    geometry = world.geometry
+    digest = hashlib.sha256(json.dumps(
+        [float(geometry.origin_x).hex(), float(geometry.origin_y).hex(),
+         float(geometry.resolution).hex(), list(world.occupied.shape)]).encode())
+    digest.update(np.packbits(world.occupied, axis=None).tobytes())
+    return digest.hexdigest()
+
+
+def _is_builtin(source: str) -> bool:
+    return source in builtin_names()
 
 
 @dataclass(frozen=True)
@@ -97,6 +145,7 @@ class EpisodeSpec:
     config: Config
     shortest_path_m: float
     record_path: bool
+    world_fingerprint: str = ""   # of a map-file world: the content the episode flies
 
     @property
     def key(self) -> tuple[str, str, int]:
@@ -119,16 +168,57 @@ class Experiment:
     shortest_path_m: dict[str, float] = field(default_factory=dict)
     path_runs: int = 1
     description: str = ""
+    #: ``world_fingerprint`` of every map-file world, by source (``make_experiment``
+    #: fills it from the worlds it loads; a missing one is computed when needed)
+    world_fingerprints: dict[str, str] = field(default_factory=dict, repr=False)
+    #: the id under which a results store already holds this experiment, when that is
+    #: the id of an older sonarnav (``match_store``); None: the content id
+    stored_id: str | None = field(default=None, repr=False)
 
     @property
     def experiment_id(self) -> str:
         """12 hex digits identifying seed, parameters and tasks (not planners or runs,
-        so adding either later extends the same paired experiment)."""
-        definition = {"seed": self.seed, "config": self.config.to_dict(), "tasks": [
-            [t.label, t.task_id, t.start.x, t.start.y, t.start.yaw, *t.goal]
-            for t in self.tasks]}
+        so adding either later extends the same paired experiment).
+
+        A task counts by its world (a built-in world by name, a map file by
+        ``world_fingerprint``, never by the path it was read from), id, start and goal.
+        """
+        return self.stored_id or self._hash(fingerprints=True)
+
+    @property
+    def former_id(self) -> str | None:
+        """The id earlier sonarnav versions gave this experiment, when map files counted by
+        their short name instead of their content, if it differs from the content id:
+        results DBs written then hold the experiment under this id."""
+        former = self._hash(fingerprints=False)
+        return None if former == self._hash(fingerprints=True) else former
+
+    def _hash(self, *, fingerprints: bool) -> str:
+        tasks = []
+        for t in self.tasks:
+            entry: list = [t.label, t.task_id, t.start.x, t.start.y, t.start.yaw, *t.goal]
+            if fingerprints and not _is_builtin(t.world):
+                entry.append(self._fingerprint(t.world))
+            tasks.append(entry)
+        # a task list of built-in worlds only hashes exactly as it always has
+        definition = {"seed": self.seed, "config": self.config.to_dict(), "tasks": tasks}
         text = json.dumps(definition, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+    def _fingerprint(self, source: str) -> str:
+        if source not in self.world_fingerprints:
+            self.world_fingerprints[source] = _fingerprint_of(source)
+        return self.world_fingerprints[source]
+
+    def match_store(self, store) -> str:
+        """The id to run and read this experiment under in ``store``: its content id, or
+        ``former_id`` when only that one is stored (a DB of an older sonarnav), which is
+        then kept in ``stored_id``; returns ``experiment_id``."""
+        content = self._hash(fingerprints=True)
+        former = self.former_id
+        stored = {e["experiment_id"] for e in store.experiments()}
+        self.stored_id = former if former in stored and content not in stored else None
+        return self.experiment_id
 
     def definition(self) -> dict:
         """What the results store keeps of the experiment (``ResultStore.register``)."""
@@ -146,7 +236,7 @@ class Experiment:
         eid = self.experiment_id
         return [EpisodeSpec(eid, task, planner, run, episode_seed(self.seed, task.task_id, run),
                             self.config, self.shortest_path_m.get(task.task_id, math.nan),
-                            run < self.path_runs)
+                            run < self.path_runs, self.world_fingerprints.get(task.world, ""))
                 for task in self.tasks for run in range(self.runs) for planner in self.planners]
 
 
@@ -191,9 +281,11 @@ def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int
                         f"{', '.join(repeated)}")
     free: dict[str, FreeSpace] = {}
     shortest: dict[str, float] = {}
+    fingerprints: dict[str, str] = {}
     for task in tasks:
-        try:
-            world = _world(task.world)
+        try:   # each map file read as it is now, once per experiment
+            world = _world(task.world, fresh=task.world not in fingerprints)
+            fingerprints[task.world] = _fingerprint_of(task.world)
             check_task(world, task.start, task.goal, config.vehicle.radius_m)
         except ValueError as exc:
             raise TaskError(f"{task.origin or task.task_id}: {exc}") from None
@@ -202,7 +294,8 @@ def make_experiment(tasks: Sequence[Task], planners: Sequence[str], *, runs: int
         shortest[task.task_id] = free[task.world].shortest_path_m(
             task.start.xy, task.goal, config.sim.goal_tolerance_m)
     return Experiment(list(tasks), canonical_planners(planners, config), runs, seed, config,
-                      shortest, path_runs, description)
+                      shortest, path_runs, description,
+                      {source: fp for source, fp in fingerprints.items() if fp})
 
 
 def random_experiment(worlds: Sequence[str], planners: Sequence[str], *, n_tasks: int = 25,
@@ -213,7 +306,7 @@ def random_experiment(worlds: Sequence[str], planners: Sequence[str], *, n_tasks
     _check_size(n_tasks * len(worlds), 1, len(planners))
     tasks: list[Task] = []
     for source in worlds:
-        world = _world(source)
+        world = _world(source, fresh=True)
         tasks += sample_tasks(world, n_tasks, task_rng(seed, world_label(source)), config,
                               source=source, **sampling)
     return make_experiment(tasks, planners, runs=1, seed=seed, config=config,
@@ -249,7 +342,8 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
     started = time.perf_counter()
     path = None
     try:
-        episode = run_episode(_world(task.world), make_planner(spec.planner, spec.config),
+        world = _world(task.world, spec.world_fingerprint or None)
+        episode = run_episode(world, make_planner(spec.planner, spec.config),
                               spec.config, np.random.default_rng(spec.seed), start=task.start,
                               goal=task.goal, record=spec.record_path)
     except Exception as exc:  # recorded, not raised: the experiment goes on
@@ -273,6 +367,8 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
     Parameters
     ----------
     experiment : Experiment
+        An experiment that ``store`` holds under the id of an older sonarnav is
+        continued under that id (``Experiment.match_store``).
     store : ResultStore
         Each finished episode is committed before ``on_result`` is called.
     executor : concurrent.futures.Executor, optional
@@ -284,7 +380,7 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         Called with each stored row (e.g. to advance a progress bar). An exception it
         raises (including ``KeyboardInterrupt``) stops the run; stored rows are kept.
     """
-    eid = experiment.experiment_id
+    eid = experiment.match_store(store)
     store.claim(eid)
     try:
         return _run_claimed(experiment, store, executor, resume, on_result)

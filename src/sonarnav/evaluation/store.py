@@ -385,12 +385,17 @@ class ResultStore:
 
     def differences(self, experiment_id: str, definition: dict) -> list[str]:
         """What differs between the stored experiment ``experiment_id`` and
-        ``definition`` (keys ``seed``, ``runs``, ``planners``, ``n_tasks``, ``params``,
-        ``description``): one phrase per difference, parameters as ``group.key``."""
+        ``definition`` (keys ``seed``, ``runs``, ``planners``, ``n_tasks``, ``params``):
+        one phrase per difference, parameters as ``group.key``.
+
+        The ``description`` is not compared: it says where the tasks came from as the
+        command that created the experiment spelled it (``tasks file ../t.csv``), while
+        the experiment is the same whatever path leads to the same tasks (its id covers
+        the tasks themselves)."""
         stored = self.experiment(experiment_id)
         stored_params = json.loads(stored["params"])
         out = []
-        for key in ("seed", "runs", "n_tasks", "description"):
+        for key in ("seed", "runs", "n_tasks"):
             if stored[key] != definition[key]:
                 out.append(f"{key} {stored[key]!r} stored, {definition[key]!r} given")
         if json.loads(stored["planners"]) != list(definition["planners"]):
