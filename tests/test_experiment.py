@@ -6,6 +6,7 @@ import importlib.util
 import json
 import multiprocessing
 import os
+import signal
 from concurrent.futures import ProcessPoolExecutor
 
 import pytest
@@ -14,6 +15,7 @@ from sonarnav import planning as planners
 from sonarnav.config import Config
 from sonarnav.evaluation.experiment import (
     ExperimentError,
+    WorkerPool,
     episode_seed,
     make_experiment,
     open_executor,
@@ -147,21 +149,54 @@ def test_tasks_the_vehicle_cannot_fly_are_refused_with_their_origin(tiny):
 # --------------------------------------------------------------------------- executors
 
 def test_serial_two_processes_and_dask_give_identical_rows(tiny, tmp_path):
-    experiment = _experiment(tiny)
-    serial, serial_paths = _run(experiment, tmp_path / "serial.db")
-    assert len(serial) == 4
-    assert {r["outcome"] for r in serial} <= {"reached", "timeout", "trapped", "collision"}
-    assert serial_paths and all(len(p) >= 2 for p in serial_paths.values())
+    # 12 episodes: the pool ships them in chunks of 3, 2 and 1; then a second experiment
+    # on the same (warm) pool and cluster
+    experiments = [_experiment(tiny, runs=3, path_runs=2),
+                   make_experiment(_tasks(tiny), ["vfh-plus"], runs=2, seed=6, config=FAST)]
+    serial = [_run(e, tmp_path / f"serial{i}.db") for i, e in enumerate(experiments)]
+    rows, paths = serial[0]
+    assert len(rows) == 12 and len(serial[1][0]) == 4
+    assert {r["outcome"] for r in rows} <= {"reached", "timeout", "trapped", "collision"}
+    assert len(paths) == 8 and all(len(p) >= 2 for p in paths.values())
     with open_executor(workers=2) as pool:
-        pooled, pooled_paths = _run(experiment, tmp_path / "pool.db", executor=pool)
-    assert _deterministic(pooled) == _deterministic(serial)
-    assert pooled_paths == serial_paths
+        assert isinstance(pool, WorkerPool)
+        pooled = [_run(e, tmp_path / f"pool{i}.db", executor=pool)
+                  for i, e in enumerate(experiments)]
+    for (rows, paths), (other_rows, other_paths) in zip(serial, pooled, strict=True):
+        assert _deterministic(other_rows) == _deterministic(rows)
+        assert other_paths == paths
     if importlib.util.find_spec("distributed") is None:
         pytest.skip("dask[distributed] is not installed")
     with open_executor(workers=2, dask="local") as dask:
-        dasked, dask_paths = _run(experiment, tmp_path / "dask.db", executor=dask)
-    assert _deterministic(dasked) == _deterministic(serial)
-    assert dask_paths == serial_paths
+        dasked = [_run(e, tmp_path / f"dask{i}.db", executor=dask)
+                  for i, e in enumerate(experiments)]
+    for (rows, paths), (other_rows, other_paths) in zip(serial, dasked, strict=True):
+        assert _deterministic(other_rows) == _deterministic(rows)
+        assert other_paths == paths
+
+
+def test_a_killed_pool_worker_stops_the_run_and_the_pool_resumes_it(tiny, tmp_path):
+    experiment = _experiment(tiny, runs=2)
+    full, _ = _run(experiment, tmp_path / "full.db")
+    db = tmp_path / "cut.db"
+    with open_executor(workers=2) as pool, ResultStore(db) as store:
+        assert isinstance(pool, WorkerPool)
+        pool.wait_ready()
+        victim, killed = pool.pids[0], []
+
+        def kill_a_worker(row):
+            if not killed:            # once: the pid is free again after that
+                killed.append(os.kill(victim, signal.SIGKILL))
+
+        with pytest.raises(ExperimentError, match=r"worker process died after \d+ of 8 "
+                                                  r"episodes.*exit status -9.*--resume"):
+            run_experiment(experiment, store, executor=pool, on_result=kill_a_worker)
+        stored = len(store.episodes())
+        assert 1 <= stored < 8
+        # the pool starts new workers for its next run, which stores only what is missing
+        assert run_experiment(experiment, store, executor=pool, resume=True) == 8 - stored
+        assert victim not in pool.pids
+        assert _deterministic(store.episodes()) == _deterministic(full)
 
 
 @pytest.mark.parametrize("workers", [1, 2])

@@ -11,6 +11,8 @@ import argparse
 import csv
 import json
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 from sonarnav.cli.common import (
@@ -28,6 +30,8 @@ from sonarnav.evaluation.experiment import (
     MAX_EPISODES,
     Experiment,
     ExperimentError,
+    WorkerPool,
+    default_workers,
     make_experiment,
     open_executor,
     random_experiment,
@@ -145,12 +149,28 @@ def _check_executor(args: argparse.Namespace) -> None:
                        "workers); a remote Dask cluster has its own workers, drop --workers")
 
 
+# --------------------------------------------------------------------------- executors
+
+@contextmanager
+def _local_pool(args: argparse.Namespace) -> Iterator[WorkerPool | None]:
+    """The local worker pool of ``--workers N`` (N ≥ 2, the default: every core), started
+    at once so that its workers warm up while the tasks are built; None for one worker
+    or Dask (``_run`` opens those)."""
+    if args.dask is not None or (args.workers or default_workers()) == 1:
+        yield None
+        return
+    with WorkerPool(args.workers or default_workers(), planners=args.planners) as pool:
+        yield pool
+
+
 def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | None,
-         resume: bool, quiet: bool, strict_resume: bool = False) -> None:
-    """Check the DB, start the executor, run with a progress bar (on a terminal, not with
-    ``quiet``); the DB is untouched on bad input. With ``strict_resume`` (``montecarlo
-    --resume``), the experiment must already be in the DB, or the DB empty: a resume
-    with other settings is refused with what differs."""
+         resume: bool, quiet: bool, strict_resume: bool = False,
+         executor=None) -> None:
+    """Check the DB, start the executor (unless one is given, to run several experiments
+    on it), run with a progress bar (on a terminal, not with ``quiet``); the DB is
+    untouched on bad input. With ``strict_resume`` (``montecarlo --resume``), the
+    experiment must already be in the DB, or the DB empty: a resume with other settings
+    is refused with what differs."""
     # lazy: tqdm is needed only once an experiment starts, not for `sonarnav --help`
     from tqdm import tqdm
 
@@ -169,8 +189,10 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
     eid = experiment.experiment_id
     total = experiment.n_episodes
     tally: dict[str, list[int]] = {p: [0, 0] for p in experiment.planners}
+    opened = (nullcontext(executor) if executor is not None
+              else open_executor(workers, dask, planners=experiment.planners))
 
-    with open_executor(workers, dask) as executor, ResultStore(db) as store, \
+    with opened as executor, ResultStore(db) as store, \
             tqdm(total=total, initial=done, unit="episode", disable=True if quiet else None,
                  desc=f"experiment {eid}", dynamic_ncols=True) as bar:
         def on_result(row: dict) -> None:
@@ -249,22 +271,25 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
             args.time_limit = rules.time_limit_s
     config = config_from_args(args)
     check_compatible(args.db)   # an unusable DB is refused before the tasks are built
-    if args.worlds:
-        experiment = random_experiment(args.worlds, args.planners, n_tasks=args.runs or 25,
-                                       seed=args.seed, config=config)
-    elif args.benchmark:
-        experiment = make_experiment(read_tasks_csv(BENCHMARKS[args.benchmark].tasks),
-                                     args.planners, runs=args.runs or 1, seed=args.seed,
-                                     config=config, description=f"benchmark {args.benchmark}")
-    else:
-        experiment = make_experiment(_read_tasks(Path(args.tasks)), args.planners,
-                                     runs=args.runs or 1, seed=args.seed, config=config,
-                                     description=f"tasks file {args.tasks}")
-    db = Path(args.db)
-    if args.record_failures is not None:   # the optional extra: fail before the run
-        require_mcap("--record-failures")
-    _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
-         quiet=args.json, strict_resume=args.resume)
+    with _local_pool(args) as pool:
+        if args.worlds:
+            experiment = random_experiment(args.worlds, args.planners,
+                                           n_tasks=args.runs or 25, seed=args.seed,
+                                           config=config)
+        elif args.benchmark:
+            experiment = make_experiment(read_tasks_csv(BENCHMARKS[args.benchmark].tasks),
+                                         args.planners, runs=args.runs or 1, seed=args.seed,
+                                         config=config,
+                                         description=f"benchmark {args.benchmark}")
+        else:
+            experiment = make_experiment(_read_tasks(Path(args.tasks)), args.planners,
+                                         runs=args.runs or 1, seed=args.seed, config=config,
+                                         description=f"tasks file {args.tasks}")
+        db = Path(args.db)
+        if args.record_failures is not None:   # the optional extra: fail before the run
+            require_mcap("--record-failures")
+        _run(experiment, db, workers=args.workers, dask=args.dask, resume=args.resume,
+             quiet=args.json, strict_resume=args.resume, executor=pool)
     with ResultStore(db, create=False) as store:
         rows = store.episodes(experiment.experiment_id)
     summary = summarize(rows)
@@ -361,15 +386,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = output_folder(args.out, "--out")
     db = out / "results.db"
     summaries, written, ids = {}, [], {}
-    for name, config in configs.items():
-        experiment = random_experiment(COURSES, REPRODUCE_PLANNERS, n_tasks=args.runs,
-                                       seed=args.seed, config=config)
-        _run(experiment, db, workers=args.workers, dask=args.dask, resume=True,
-             quiet=args.json)
-        ids[name] = experiment.experiment_id
-        with ResultStore(db, create=False) as store:
-            written += write_report(store, experiment.experiment_id, out / name)
-            summaries[name] = summarize(store.episodes(experiment.experiment_id))
+    # one executor for every preset, started before their tasks are built
+    with open_executor(args.workers, args.dask, planners=REPRODUCE_PLANNERS) as executor:
+        for name, config in configs.items():
+            experiment = random_experiment(COURSES, REPRODUCE_PLANNERS, n_tasks=args.runs,
+                                           seed=args.seed, config=config)
+            _run(experiment, db, workers=args.workers, dask=args.dask, resume=True,
+                 quiet=args.json, executor=executor)
+            ids[name] = experiment.experiment_id
+            with ResultStore(db, create=False) as store:
+                written += write_report(store, experiment.experiment_id, out / name)
+                summaries[name] = summarize(store.episodes(experiment.experiment_id))
     table = preset_table(summaries)
     written.append(_write_presets(out / "presets.md", table, ids, args))
     if args.json:

@@ -33,7 +33,13 @@ from sonarnav.evaluation.bench_corpus import (
     square_world,
     warm,
 )
-from sonarnav.evaluation.experiment import open_executor, random_experiment, run_experiment
+from sonarnav.evaluation.experiment import (
+    WorkerPool,
+    open_executor,
+    random_experiment,
+    run_experiment,
+    warm_up,
+)
 from sonarnav.evaluation.store import ResultStore
 from sonarnav.planning import make_planner, planner_names
 from sonarnav.planning.base import map_config
@@ -189,21 +195,33 @@ def episode_speeds(config: Config, seconds: float) -> dict[str, dict]:
     return out
 
 
-def montecarlo_rate(config: Config, plan: BenchPlan) -> dict[str, float]:
+MC_PLANNERS = ("vfh-plus", "vfh-star")
+
+
+def montecarlo_rate(config: Config, plan: BenchPlan) -> tuple[dict[str, float],
+                                                             dict[str, float]]:
     """Episodes per wall second of a small fixed random experiment (VFH+ and VFH* on
-    course-a) for each worker count, pool start-up included."""
+    course-a) for each worker count, once the executor is up and warm, and the seconds
+    (wall) it took to get there: a pool starts once for any number of experiments, so
+    the two are reported apart. One worker is this process, warmed up the same way."""
     cfg = config.with_overrides([f"sim.time_limit_s={plan.mc_time_s}"])
-    experiment = random_experiment(["course-a"], ["vfh-plus", "vfh-star"],
+    experiment = random_experiment(["course-a"], list(MC_PLANNERS),
                                    n_tasks=plan.mc_tasks, seed=0, config=cfg)
-    rates = {}
+    rates, starts = {}, {}
     for workers in plan.mc_workers:
         with (tempfile.TemporaryDirectory() as folder,
               ResultStore(Path(folder) / "bench.db") as store):
             started = time.perf_counter()
-            with open_executor(workers) as executor:
+            with open_executor(workers, planners=MC_PLANNERS) as executor:
+                if isinstance(executor, WorkerPool):
+                    executor.wait_ready()
+                else:
+                    warm_up(MC_PLANNERS)
+                ready = time.perf_counter()
                 n = run_experiment(experiment, store, executor=executor)
-            rates[str(workers)] = n / (time.perf_counter() - started)
-    return rates
+                rates[str(workers)] = n / (time.perf_counter() - ready)
+            starts[str(workers)] = ready - started
+    return rates, starts
 
 
 def cold_start(runs: int, *, compiled: bool = False) -> float:
@@ -280,7 +298,7 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
     step("episodes")
     episodes = episode_speeds(config, plan.episode_s)
     step("montecarlo")
-    montecarlo = montecarlo_rate(config, plan)
+    montecarlo, montecarlo_start = montecarlo_rate(config, plan)
     step("cold start")
     cold = cold_start(plan.cold_runs)
     cold_compiled = cold_start(plan.cold_runs, compiled=True)
@@ -298,6 +316,7 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
         "vfh_star_depth_ms": depth, **kernels,
         "episode_sim_s_per_s": {n: e["sim_s_per_s"] for n, e in episodes.items()},
         "episodes": episodes, "montecarlo_episodes_per_s": montecarlo,
+        "montecarlo_start_s": montecarlo_start,
         "cold_start_s": cold, "cold_start_compiled_s": cold_compiled, "world_prep": prep,
         "world_size": sizes,
         "ratios": {"vfh_star_speedup_vs_thesis_matlab":
@@ -335,7 +354,9 @@ def format_report(report: dict) -> str:
                      f"{e['sim_s_per_s']:>9.1f}  {e['outcome']}")
     lines.append("")
     for workers, rate in report["montecarlo_episodes_per_s"].items():
-        lines.append(f"Monte Carlo, {workers} worker(s): {rate:.2f} episodes/s")
+        start = report.get("montecarlo_start_s", {}).get(workers)
+        lines.append(f"Monte Carlo, {workers} worker(s): {rate:.2f} episodes/s"
+                     + ("" if start is None else f" (after {start:.2f} s of start-up)"))
     lines.append(f"cold start (import + 2 s episode): {report['cold_start_s']:.2f} s first "
                  f"run (kernels compiled), {report['cold_start_compiled_s']:.2f} s after")
     prep = report["world_prep"]

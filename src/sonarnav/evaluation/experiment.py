@@ -21,11 +21,13 @@ each task: world, id, start, goal), never how a file was named: a built-in world
 by its name, a map file by its content (``world_fingerprint``), so a tasks file reached
 by another path, from another folder or through a link is the same experiment.
 
-Executors. ``None`` runs episodes in this process; otherwise any
-``concurrent.futures.Executor``: ``open_executor`` gives a local process pool or a Dask
-cluster's executor (``distributed.Client.get_executor``). Each finished episode is
-committed to the ``ResultStore`` before the next result is awaited, so an interruption
-loses only the episodes still running.
+Executors. ``None`` runs episodes in this process; a ``WorkerPool`` (``open_executor``'s
+local processes) keeps warm workers for the life of the pool, ships them episodes in
+chunks and streams every finished episode back; any other ``concurrent.futures.Executor``
+(a Dask cluster's, ``distributed.Client.get_executor``) gets one task per episode. In
+every case each finished episode is committed to the ``ResultStore`` by this process
+before the next result is awaited, so an interruption loses only the episodes still
+running.
 """
 
 from __future__ import annotations
@@ -36,21 +38,24 @@ import logging
 import math
 import multiprocessing
 import os
+import queue
 import signal
 import threading
 import time
-from collections import Counter
-from collections.abc import Callable, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from collections import Counter, deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, as_completed
 from concurrent.futures.process import BrokenProcessPool
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
+from multiprocessing.connection import Connection, wait
 
 import numpy as np
 
 from sonarnav.config import Config
 from sonarnav.evaluation.store import StoreError
 from sonarnav.evaluation.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
+from sonarnav.geometry import Pose
 from sonarnav.planning import make_planner
 from sonarnav.sim import check_task, run_episode
 from sonarnav.world import World, builtin_names, load_world
@@ -359,8 +364,8 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
 
 # --------------------------------------------------------------------------- running
 
-def run_experiment(experiment: Experiment, store, *, executor: Executor | None = None,
-                   resume: bool = False,
+def run_experiment(experiment: Experiment, store, *,
+                   executor: WorkerPool | Executor | None = None, resume: bool = False,
                    on_result: Callable[[dict], None] | None = None) -> int:
     """Run the episodes of ``experiment`` not yet in ``store``; returns how many ran.
 
@@ -371,8 +376,8 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         continued under that id (``Experiment.match_store``).
     store : ResultStore
         Each finished episode is committed before ``on_result`` is called.
-    executor : concurrent.futures.Executor, optional
-        None runs serially in this process.
+    executor : WorkerPool or concurrent.futures.Executor, optional
+        None runs serially in this process; ``open_executor`` gives the others.
     resume : bool
         Skip episodes already stored. Without it, an experiment that already has rows in
         the store is refused (``StoreError``) so that nothing is overwritten.
@@ -388,8 +393,8 @@ def run_experiment(experiment: Experiment, store, *, executor: Executor | None =
         store.release(eid)
 
 
-def _run_claimed(experiment: Experiment, store, executor: Executor | None, resume: bool,
-                 on_result: Callable[[dict], None] | None) -> int:
+def _run_claimed(experiment: Experiment, store, executor: WorkerPool | Executor | None,
+                 resume: bool, on_result: Callable[[dict], None] | None) -> int:
     """``run_experiment`` once this process holds the experiment's claim."""
     eid = experiment.experiment_id
     done = store.finished(eid)
@@ -399,37 +404,64 @@ def _run_claimed(experiment: Experiment, store, executor: Executor | None, resum
                          "--db")
     store.register(eid, **experiment.definition())
     todo = [s for s in experiment.specs() if s.key not in done]
+    stored = 0
 
     def finish(result) -> None:
+        nonlocal stored
         row, path = result
         store.add(row, path)
+        stored += 1
         if on_result is not None:
             on_result(row)
+
+    def died(exc: BaseException) -> ExperimentError:
+        return ExperimentError(
+            f"a worker process died after {stored} of {len(todo)} episodes of experiment "
+            f"{eid}{f' ({exc})' if isinstance(exc, WorkerDied) else ''}; the finished ones "
+            "are stored, run again with --resume")
 
     if executor is None:
         for spec in todo:
             finish(run_episode_spec(spec))
         return len(todo)
+    # longest first (the shortest path is the best guess of a flight's length), so that
+    # the workers end together on short ones; the rows do not depend on the order
+    todo.sort(key=lambda s: -s.shortest_path_m if math.isfinite(s.shortest_path_m)
+              else -math.inf)
+    if isinstance(executor, WorkerPool):
+        try:
+            executor.run(todo, finish)
+        except WorkerDied as exc:
+            raise died(exc) from exc
+        return len(todo)
     futures = [executor.submit(run_episode_spec, spec) for spec in todo]
-    stored = 0
     try:
         for future in as_completed(futures):
             finish(future.result())
-            stored += 1
     except BrokenProcessPool as exc:
-        raise ExperimentError(
-            f"a worker process died after {stored} of {len(todo)} episodes of experiment "
-            f"{eid}; the finished ones are stored, run again with --resume") from exc
+        raise died(exc) from exc
     finally:
         for future in futures:
             future.cancel()
     return len(todo)
 
 
-# --------------------------------------------------------------------------- executors
+# --------------------------------------------------------------------------- workers
 
 class ExecutorError(ValueError):
     """An executor that cannot be started: a bad worker count or Dask address."""
+
+
+class WorkerDied(RuntimeError):
+    """A worker process of a ``WorkerPool`` ended during a run (its episodes in flight
+    are lost; the finished ones were handed on)."""
+
+
+WARM_PLANNERS = ("vfh", "vfh-plus", "vfh-star")   # warmed by default: the thesis's and the CLI's
+WARM_WORLD = "room"
+WARM_UP_S = 1.0          # simulated seconds of each warm-up flight
+PARENT_POLL_S = 0.25     # a worker checks this often that the process it serves is alive
+CHUNK_MAX = 8            # episodes shipped to a worker at once, at most
 
 
 def default_workers() -> int:
@@ -437,52 +469,288 @@ def default_workers() -> int:
     return os.cpu_count() or 1
 
 
-def _init_worker(parent_pid: int) -> None:
-    """Worker initializer: Ctrl-C is handled by the parent, which stops the workers; and
-    a worker ends itself within ``PARENT_POLL_S`` once the parent process is gone (even
-    when it was killed with SIGKILL and could stop nobody)."""
+def warm_up(planners: Sequence[str] = WARM_PLANNERS) -> None:
+    """Load the compiled kernels into this process before its first episode: a short
+    flight (``WARM_UP_S``) of each of ``planners`` in a small built-in world, so that Numba
+    reads them from its disk cache now (or compiles them, after an install) rather than
+    in the middle of a timed experiment. A planner that cannot fly here is skipped: its
+    first episode loads its kernels instead."""
+    config = Config().with_overrides([f"sim.time_limit_s={WARM_UP_S}"])
+    world = load_world(WARM_WORLD)
+    for name in planners:
+        with suppress(Exception):
+            run_episode(world, make_planner(name, config), config, np.random.default_rng(0),
+                        start=Pose(1.0, 1.0, 0.0), goal=(3.0, 3.0))
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:   # the pid was reused by another user's process
+        return False
+    return True
+
+
+def _exit_with_parent(parent_pid: int, parent_of_mine: int) -> None:
+    """End this worker process within ``PARENT_POLL_S`` of the process it serves.
+
+    A thread of the worker watches, rather than the kernel (``PR_SET_PDEATHSIG``) or the
+    parent: the parent cannot stop anybody when it is killed with SIGKILL; the kernel's
+    parent-death signal is Linux-only and fires when the *thread* that started the
+    worker ends, and Dask starts workers from a helper thread of its own; and a pipe
+    that reads EOF when the parent exits stays open while any other child of the parent
+    inherited its write end. ``os.getppid()`` changes the moment the process that
+    started this one exits (the worker is re-parented), even when that process is left
+    a zombie and its pid still answers ``kill(pid, 0)``, and it cannot be fooled by a
+    reused pid; ``parent_of_mine`` is that process (for a pool worker the forkserver,
+    which exits with ``parent_pid``)."""
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent_of_mine or not _alive(parent_pid):
+                os._exit(1)
+            time.sleep(PARENT_POLL_S)
+
+    threading.Thread(target=watch, daemon=True, name="sonarnav-parent-watch").start()
+
+
+def _pool_worker(conn: Connection, parent_pid: int, planners: tuple[str, ...]) -> None:
+    """A ``WorkerPool`` process: warm up, then fly the chunks of episodes it is sent,
+    sending back each finished episode at once.
+
+    Messages to the parent: ``("more", None)`` asks for a chunk (once warm, then when
+    the last episode of a chunk starts, so the next chunk is there when it ends);
+    ``("row", result)`` is one finished episode (``run_episode_spec``); ``("failed",
+    text)`` an exception outside any episode, after which the worker ends. ``None``
+    from the parent, or its end, ends the worker."""
+    # Ctrl-C goes to the whole process group: the parent handles it and stops us
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_exit_with_parent, args=(parent_pid,), daemon=True,
-                     name="sonarnav-parent-watch").start()
+    _exit_with_parent(parent_pid, os.getppid())
+    warm_up(planners)
+    # a thread takes in what the parent sends at once, so that the parent never waits on
+    # a full pipe while this worker waits to send it a row
+    inbox: queue.SimpleQueue = queue.SimpleQueue()
+
+    def receive() -> None:
+        while True:
+            try:
+                message = conn.recv()
+            except (EOFError, OSError):
+                message = None
+            inbox.put(message)
+            if message is None:
+                return
+
+    threading.Thread(target=receive, daemon=True, name="sonarnav-inbox").start()
+    try:
+        conn.send(("more", None))
+        while (chunk := inbox.get()) is not None:
+            for i, spec in enumerate(chunk):
+                if i == len(chunk) - 1:
+                    conn.send(("more", None))
+                conn.send(("row", run_episode_spec(spec)))
+    except BaseException as exc:
+        with suppress(Exception):
+            conn.send(("failed", f"{type(exc).__name__}: {exc}"))
+        raise
 
 
-PARENT_POLL_S = 0.5
+@dataclass(eq=False)
+class _Worker:
+    process: multiprocessing.process.BaseProcess
+    conn: Connection
+    hungry: bool = False      # asked for a chunk that it has not been sent
 
 
-def _exit_with_parent(parent_pid: int) -> None:
-    while True:
-        time.sleep(PARENT_POLL_S)
+class WorkerPool:
+    """Local worker processes for ``run_experiment``, started once and kept warm for
+    every experiment run on the pool (``open_executor(workers=N)`` with N ≥ 2).
+
+    * Start-up costs once per pool, not per episode or experiment, and runs in the
+      background: the constructor returns at once (the caller builds its tasks
+      meanwhile). The processes are forked by a forkserver that has imported sonarnav
+      (``set_forkserver_preload``), so the imports are paid once, and each worker flies
+      ``warm_up(planners)`` to load the compiled kernels before its first episode.
+    * Episodes are shipped in chunks (at most ``CHUNK_MAX``, fewer as the run nears
+      its end so the workers finish together), and a worker asks for its next chunk as
+      it starts the last episode of the current one.
+    * Every finished episode is sent back at once and handed to the caller, which stores
+      it: an interrupted run loses only the episodes in flight, one per worker.
+    * Workers ignore Ctrl-C (the parent stops them) and end within ``PARENT_POLL_S`` of
+      the parent, even when it is killed (``_exit_with_parent``).
+
+    Use as a context manager, or call ``close()``.
+    """
+
+    def __init__(self, workers: int, *, planners: Sequence[str] = WARM_PLANNERS):
+        if workers < 1:
+            raise ExecutorError(f"--workers must be >= 1, got {workers}")
+        self.workers = workers
+        self.planners = tuple(planners)
+        self._members: list[_Worker] = []
+        self._failure: BaseException | None = None
+        self._starter: threading.Thread | None = None
+        self._in_flight = 0   # episodes sent to the workers and not yet back
+        self._start()
+
+    def _start(self) -> None:
+        self._members, self._failure = [], None
+        self._starter = threading.Thread(target=self._spawn, daemon=True,
+                                         name="sonarnav-pool-start")
+        self._starter.start()
+
+    def _spawn(self) -> None:
         try:
-            os.kill(parent_pid, 0)
-        except ProcessLookupError:
-            os._exit(1)
-        except PermissionError:  # the pid was reused by another user's process
-            os._exit(1)
+            context = multiprocessing.get_context("forkserver")
+            # imported once by the forkserver, then shared by every worker it forks
+            # (no effect if this process already runs a forkserver: its workers import it)
+            context.set_forkserver_preload([__name__])
+            for _ in range(self.workers):
+                ours, theirs = context.Pipe(duplex=True)
+                process = context.Process(target=_pool_worker, daemon=True,
+                                          name="sonarnav-worker",
+                                          args=(theirs, os.getpid(), self.planners))
+                process.start()
+                theirs.close()
+                self._members.append(_Worker(process, ours))
+        except BaseException as exc:  # handed to the thread that uses the pool
+            self._failure = exc
+
+    def _started(self) -> list[_Worker]:
+        if self._starter is None:   # aborted: start afresh
+            self._start()
+        assert self._starter is not None
+        self._starter.join()
+        if self._failure is not None:
+            raise ExecutorError(f"cannot start {self.workers} worker processes "
+                                f"({type(self._failure).__name__}: {self._failure})")
+        return self._members
+
+    @property
+    def pids(self) -> list[int]:
+        """Process ids of the workers (once started)."""
+        return [m.process.pid for m in self._started() if m.process.pid is not None]
+
+    def wait_ready(self) -> None:
+        """Block until every worker has warmed up and waits for episodes."""
+        members = self._started()
+        try:
+            while not all(m.hungry for m in members):
+                self._receive(members, lambda result: None)
+        except BaseException:
+            self._abort()
+            raise
+
+    def run(self, specs: Sequence[EpisodeSpec], finish: Callable[[tuple], None]) -> None:
+        """Fly ``specs`` on the workers, calling ``finish(run_episode_spec(spec))`` in
+        this thread as each one ends (in any order). ``WorkerDied`` if a worker ends;
+        an exception of ``finish`` (or Ctrl-C) stops the workers at once, and the pool
+        starts new ones for its next run."""
+        members = self._started()
+        pending = deque(specs)
+        try:
+            while pending or self._in_flight:
+                for member in members:
+                    if member.hungry and pending:
+                        size = max(1, min(CHUNK_MAX, len(pending) // (2 * len(members))))
+                        chunk = [pending.popleft() for _ in range(min(size, len(pending)))]
+                        member.conn.send(chunk)
+                        member.hungry = False
+                        self._in_flight += len(chunk)
+                self._receive(members, finish)
+        except BaseException:
+            self._abort()
+            raise
+
+    def _receive(self, members: list[_Worker], finish: Callable[[tuple], None]) -> None:
+        """Wait for the workers and handle every message that has come in; a worker
+        that has ended (its pipe closed or its process gone) raises ``WorkerDied`` once
+        what it sent before is handled."""
+        by_conn = {id(m.conn): m for m in members}
+        by_sentinel = {m.process.sentinel: m for m in members}
+        for ready in wait([*(m.conn for m in members), *by_sentinel]):
+            if isinstance(ready, int):
+                member = by_sentinel[ready]
+            else:
+                member = by_conn[id(ready)]
+                if self._handle(member, finish):
+                    continue
+            while self._handle(member, finish):   # it has ended: take what it sent
+                pass
+            member.process.join(PARENT_POLL_S)
+            raise WorkerDied(f"exit status {member.process.exitcode}")
+
+    def _handle(self, member: _Worker, finish: Callable[[tuple], None]) -> bool:
+        """Handle one message of ``member``; False if there is none or its pipe is
+        closed."""
+        try:
+            if not member.conn.poll():
+                return False
+            kind, payload = member.conn.recv()
+        except (EOFError, OSError):
+            return False
+        if kind == "more":
+            member.hungry = True
+        elif kind == "row":
+            self._in_flight -= 1
+            finish(payload)
+        else:
+            raise WorkerDied(f"worker {member.process.pid} failed: {payload}")
+        return True
+
+    def _abort(self) -> None:
+        """Stop every worker now; the next run starts new ones."""
+        if self._starter is not None:
+            self._starter.join()
+        for member in self._members:
+            member.process.kill()
+        for member in self._members:
+            member.process.join()
+            member.conn.close()
+        self._members, self._starter, self._in_flight = [], None, 0
+
+    def close(self) -> None:
+        """Let idle workers end, and stop the others (a warm-up still running)."""
+        if self._starter is None:
+            return
+        self._starter.join()
+        for member in self._members:
+            with suppress(OSError):
+                member.conn.send(None)
+        deadline = time.monotonic() + 1.0
+        for member in self._members:
+            member.process.join(max(0.0, deadline - time.monotonic()))
+        self._abort()
+
+    def __enter__(self) -> WorkerPool:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
-def _terminate(pool: ProcessPoolExecutor) -> None:
-    """Stop running workers at once (their unfinished episodes are simply not stored)."""
-    stop = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-    if stop is not None:
-        stop()
-        return
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        process.terminate()
-
+# --------------------------------------------------------------------------- executors
 
 @contextmanager
-def open_executor(workers: int | None = None, dask: str | None = None):
-    """An executor for ``run_experiment`` (a context manager).
+def open_executor(workers: int | None = None, dask: str | None = None, *,
+                  planners: Sequence[str] = WARM_PLANNERS) -> Iterator[
+                      WorkerPool | Executor | None]:
+    """An executor for ``run_experiment`` (a context manager); run any number of
+    experiments on it, one after the other.
 
     Parameters
     ----------
     workers : int, optional
-        Local worker processes (default: every core); 1 means serial (yields None). With
-        ``dask="local"``, the number of LocalCluster workers.
+        Local worker processes (default: every core): a ``WorkerPool``; 1 means serial
+        (yields None). With ``dask="local"``, the number of LocalCluster workers.
     dask : str, optional
         ``"local"`` to start a ``distributed.LocalCluster``, or a scheduler address such as
         ``"tcp://10.0.0.5:8786"``. Needs the optional extra ``sonarnav[dask]``; the
         workers must have sonarnav installed and see the same map files.
+    planners : sequence of str
+        The planners whose kernels the local worker processes load as they start
+        (``warm_up``); others load on their first episode.
     """
     if workers is not None and workers < 1:
         raise ExecutorError(f"--workers must be >= 1, got {workers}")
@@ -494,16 +762,8 @@ def open_executor(workers: int | None = None, dask: str | None = None):
     if n == 1:
         yield None
         return
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_init_worker,
-                               initargs=(os.getpid(),),
-                               mp_context=multiprocessing.get_context("forkserver"))
-    try:
+    with WorkerPool(n, planners=planners) as pool:
         yield pool
-    except BaseException:
-        _terminate(pool)
-        raise
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
 
 
 @contextmanager
