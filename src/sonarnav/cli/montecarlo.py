@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import signal
 import sys
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
@@ -163,6 +165,30 @@ def _local_pool(args: argparse.Namespace) -> Iterator[WorkerPool | None]:
         yield pool
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM during a run: stopped as Ctrl-C stops it (workers and cluster closed, the
+    stored count printed), exit status 143."""
+
+
+@contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """While an experiment runs, SIGTERM raises ``_Terminated`` instead of ending the
+    process on the spot, so that the executor is closed on the way out (Python runs no
+    cleanup on a default SIGTERM; the workers would still end by themselves)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | None,
          resume: bool, quiet: bool, strict_resume: bool = False,
          executor=None) -> None:
@@ -192,7 +218,7 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
     opened = (nullcontext(executor) if executor is not None
               else open_executor(workers, dask, planners=experiment.planners))
 
-    with opened as executor, ResultStore(db) as store, \
+    with _sigterm_interrupts(), opened as executor, ResultStore(db) as store, \
             tqdm(total=total, initial=done, unit="episode", disable=True if quiet else None,
                  desc=f"experiment {eid}", dynamic_ncols=True) as bar:
         def on_result(row: dict) -> None:
@@ -206,11 +232,12 @@ def _run(experiment: Experiment, db: Path, *, workers: int | None, dask: str | N
         try:
             run_experiment(experiment, store, executor=executor, resume=resume,
                            on_result=on_result)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
             stored = len(store.finished(eid))
-            print(f"sonarnav: interrupted; {stored} of {total} episodes are stored in {db}, "
+            how = "terminated" if isinstance(exc, _Terminated) else "interrupted"
+            print(f"sonarnav: {how}; {stored} of {total} episodes are stored in {db}, "
                   "run the same command with --resume to continue", file=sys.stderr)
-            raise SystemExit(130) from None
+            raise SystemExit(143 if isinstance(exc, _Terminated) else 130) from None
         except (ExperimentError, StoreError) as exc:
             stored = len(store.finished(eid))
             print(f"sonarnav: error: {exc} ({stored} of {total} episodes are stored)",

@@ -44,7 +44,8 @@ import threading
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor
+from concurrent.futures import wait as futures_wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
@@ -434,16 +435,33 @@ def _run_claimed(experiment: Experiment, store, executor: WorkerPool | Executor 
         except WorkerDied as exc:
             raise died(exc) from exc
         return len(todo)
-    futures = [executor.submit(run_episode_spec, spec) for spec in todo]
+    # a few episodes per worker submitted at a time, not all of them: a cluster is not
+    # flooded with tasks, and an interrupted run has only those few to cancel
+    pending, window = deque(todo), 2 * _slots(executor) + 2
+    futures: set = set()
     try:
-        for future in as_completed(futures):
-            finish(future.result())
+        while pending or futures:
+            while pending and len(futures) < window:
+                futures.add(executor.submit(run_episode_spec, pending.popleft()))
+            done, futures = futures_wait(futures, return_when=FIRST_COMPLETED)
+            for future in done:
+                finish(future.result())
     except BrokenProcessPool as exc:
         raise died(exc) from exc
     finally:
         for future in futures:
             future.cancel()
     return len(todo)
+
+
+def _slots(executor: Executor) -> int:
+    """How many episodes ``executor`` runs at once: its processes, or the threads of
+    the Dask cluster behind distributed's ``ClientExecutor`` (at the start of a run)."""
+    client = getattr(executor, "_client", None)
+    if client is not None:
+        with suppress(Exception):
+            return max(1, sum(client.nthreads().values()))
+    return getattr(executor, "_max_workers", None) or default_workers()
 
 
 # --------------------------------------------------------------------------- workers
@@ -504,8 +522,8 @@ def _exit_with_parent(parent_pid: int, parent_of_mine: int) -> None:
     inherited its write end. ``os.getppid()`` changes the moment the process that
     started this one exits (the worker is re-parented), even when that process is left
     a zombie and its pid still answers ``kill(pid, 0)``, and it cannot be fooled by a
-    reused pid; ``parent_of_mine`` is that process (for a pool worker the forkserver,
-    which exits with ``parent_pid``)."""
+    reused pid; ``parent_of_mine`` is that process (``parent_pid`` itself for a Dask
+    worker, the forkserver, which exits with ``parent_pid``, for a pool worker)."""
     def watch() -> None:
         while True:
             if os.getppid() != parent_of_mine or not _alive(parent_pid):
@@ -749,13 +767,13 @@ def open_executor(workers: int | None = None, dask: str | None = None, *,
         ``"tcp://10.0.0.5:8786"``. Needs the optional extra ``sonarnav[dask]``; the
         workers must have sonarnav installed and see the same map files.
     planners : sequence of str
-        The planners whose kernels the local worker processes load as they start
-        (``warm_up``); others load on their first episode.
+        The planners whose kernels the local workers (pool or LocalCluster) load as they
+        start (``warm_up``); others load on their first episode.
     """
     if workers is not None and workers < 1:
         raise ExecutorError(f"--workers must be >= 1, got {workers}")
     if dask is not None:
-        with _dask_executor(dask, workers) as executor:
+        with _dask_executor(dask, workers, planners) as executor:
             yield executor
         return
     n = workers or default_workers()
@@ -766,8 +784,56 @@ def open_executor(workers: int | None = None, dask: str | None = None, *,
         yield pool
 
 
+# The Dask workers of ``--dask local`` find here the process they serve and what to warm
+DASK_PARENT_ENV = "SONARNAV_DASK_PARENT_PID"
+DASK_PLANNERS_ENV = "SONARNAV_DASK_WARM_PLANNERS"
+
+
+def dask_setup(worker) -> None:
+    """Dask worker preload (``--preload sonarnav.evaluation.experiment``): warm up the
+    kernels before the worker takes tasks. A worker of the LocalCluster that
+    ``open_executor`` starts also ignores Ctrl-C (its parent closes the cluster) and ends
+    with its parent process, even one killed with SIGKILL (``_exit_with_parent``)."""
+    parent = os.environ.get(DASK_PARENT_ENV)
+    if parent:
+        with suppress(ValueError):   # signals are set from the main thread only
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _exit_with_parent(int(parent), int(parent))
+    planners = os.environ.get(DASK_PLANNERS_ENV)
+    warm_up(planners.split(",") if planners else WARM_PLANNERS)
+
+
+class _HeartbeatAtShutdown(logging.Filter):
+    """Drops the one record a worker may log as its cluster closes (see
+    ``_quiet_shutdown``)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not str(record.msg).startswith(
+            "Failed to communicate with scheduler during heartbeat")
+
+
+def _stop_heartbeat(dask_worker) -> None:
+    dask_worker.periodic_callbacks["heartbeat"].stop()
+    logging.getLogger("distributed.worker").addFilter(_HeartbeatAtShutdown())
+
+
+def _quiet_shutdown(client) -> None:
+    """Stop the heartbeats of our LocalCluster's workers before it closes.
+
+    A worker heartbeats its scheduler every 0.5 s or so. When the cluster closes, each
+    nanny asks its worker to stop; the worker stops its heartbeat timer, but a heartbeat
+    already sent keeps waiting for the scheduler's answer, and the worker then closes
+    its connections under it: distributed logs "Failed to communicate with scheduler
+    during heartbeat" with a traceback. The scheduler lives in this process, so on a
+    loaded machine (this process slow to answer) that happens often. Stopped first, while
+    the scheduler still answers, no heartbeat is in flight when the workers close; the
+    filter drops the message should one still be."""
+    with suppress(Exception):
+        client.run(_stop_heartbeat)
+
+
 @contextmanager
-def _dask_executor(address: str, workers: int | None):
+def _dask_executor(address: str, workers: int | None, planners: Sequence[str]):
     try:  # optional extra, and slow to import: only when --dask is asked for
         from distributed import Client, LocalCluster
     except ImportError:
@@ -778,7 +844,10 @@ def _dask_executor(address: str, workers: int | None):
         if address == "local":
             cluster = LocalCluster(n_workers=workers or default_workers(),
                                    threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.ERROR,
+                                   preload=[__name__],
+                                   env={DASK_PARENT_ENV: str(os.getpid()),
+                                        DASK_PLANNERS_ENV: ",".join(planners)})
             client = Client(cluster)
         else:
             client = Client(address, timeout="5s")
@@ -791,6 +860,8 @@ def _dask_executor(address: str, workers: int | None):
     try:
         yield client.get_executor(pure=False)
     finally:
+        if cluster is not None:
+            _quiet_shutdown(client)
         client.close()
         if cluster is not None:
             cluster.close()

@@ -1,0 +1,121 @@
+"""The worker processes sonarnav starts end with it, however it ends; a LocalCluster
+closes without a traceback, even when the process that runs it is slow to answer."""
+
+import importlib.util
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import pytest
+
+psutil = pytest.importorskip("psutil")
+
+DASK = importlib.util.find_spec("distributed") is not None
+ORPHAN_DEADLINE_S = 10.0     # a poll timeout, not a measured time
+
+
+def _stored(db) -> int:
+    """Episodes in the results DB being written, 0 while it does not exist yet."""
+    try:
+        conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5)
+        try:
+            return conn.execute("SELECT COUNT(*) FROM episodes").fetchone()[0]
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _alive(processes) -> list:
+    out = []
+    for process in processes:
+        try:
+            if process.is_running() and process.status() != psutil.STATUS_ZOMBIE:
+                out.append(process)
+        except psutil.NoSuchProcess:
+            pass
+    return out
+
+
+@pytest.mark.parametrize("executor, stop", [
+    ("pool", signal.SIGKILL), ("pool", signal.SIGTERM),
+    pytest.param("dask", signal.SIGKILL, marks=pytest.mark.skipif(
+        not DASK, reason="dask[distributed] is not installed")),
+    pytest.param("dask", signal.SIGTERM, marks=pytest.mark.skipif(
+        not DASK, reason="dask[distributed] is not installed")),
+], ids=["pool-kill", "pool-term", "dask-kill", "dask-term"])
+def test_workers_end_with_their_parent(tmp_path, tiny_world_yaml, executor, stop):
+    (tmp_path / "tiny.yaml").write_text(tiny_world_yaml)
+    tasks = tmp_path / "tasks.csv"
+    tasks.write_text("world,start_x,start_y,start_yaw,goal_x,goal_y\n"
+                     "tiny.yaml,1,1,0,5,5\ntiny.yaml,1,3,0.3,5,3\n")
+    db = tmp_path / "r.db"
+    argv = [sys.executable, "-m", "sonarnav", "montecarlo", "--tasks", str(tasks),
+            "--planners", "vfh-star", "--runs", "500", "--time-limit", "20",
+            "--workers", "2", "--db", str(db), "--json"]
+    if executor == "dask":
+        argv += ["--dask", "local"]
+    parent = subprocess.Popen(argv, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+    descendants: list = []
+    try:
+        tree = psutil.Process(parent.pid)
+        deadline = time.monotonic() + 180
+        while _stored(db) == 0:          # killed mid-run: its workers are up and flying
+            assert parent.poll() is None, parent.stderr.read()
+            assert time.monotonic() < deadline, "no episode stored in 180 s"
+            time.sleep(0.2)
+        descendants = tree.children(recursive=True)
+        assert len(descendants) >= 2       # the workers (and their helpers)
+        parent.send_signal(stop)
+        status = parent.wait(timeout=60)
+        deadline = time.monotonic() + ORPHAN_DEADLINE_S
+        while _alive(descendants) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not _alive(descendants), [p.cmdline()[:4] for p in _alive(descendants)]
+        if stop == signal.SIGTERM:   # stopped like Ctrl-C: closed, and says what is kept
+            err = parent.stderr.read()
+            assert status == 143, err
+            assert "sonarnav: terminated; " in err and "--resume" in err
+            assert "Traceback" not in err
+            assert _stored(db) >= 1
+    finally:   # whatever failed, leave nothing of ours running
+        if parent.poll() is None:
+            parent.kill()
+        for process in _alive(descendants):
+            process.kill()
+        parent.wait(timeout=30)
+
+
+SLOW_PARENT = """
+import sys, threading, time
+from sonarnav.evaluation.experiment import open_executor
+
+def spin(stop):
+    while not stop.is_set():
+        sum(range(1000))
+
+if __name__ == "__main__":
+    sys.setswitchinterval(0.05)      # busy threads keep the scheduler slow to answer
+    stop = threading.Event()
+    with open_executor(2, dask="local") as executor:
+        print(executor.submit(sum, [1, 2]).result())
+        for _ in range(4):
+            threading.Thread(target=spin, args=(stop,), daemon=True).start()
+        time.sleep(1.5)              # heartbeats in flight when the cluster closes
+    stop.set()
+"""
+
+
+@pytest.mark.skipif(not DASK, reason="dask[distributed] is not installed")
+def test_a_local_cluster_closes_cleanly_when_its_process_is_slow(tmp_path):
+    script = tmp_path / "slow_parent.py"
+    script.write_text(SLOW_PARENT)
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "3"
+    assert "Traceback" not in done.stderr, done.stderr
+    assert "heartbeat" not in done.stderr, done.stderr
