@@ -57,7 +57,7 @@ import math
 import numpy as np
 
 from sonarnav.jit import kernel
-from sonarnav.mapping.kernels import beam_block, beam_rho
+from sonarnav.mapping.kernels import beam_block, beam_rho, stamp_tiles
 
 SEEN_MAX = 255  # free_seen and arc_seen are uint8
 
@@ -66,7 +66,7 @@ SEEN_MAX = 255  # free_seen and arc_seen are uint8
 def carve_reading(counts, explored, echoed, free_seen, arc_seen, grid, x: float, y: float,
                   c: float, s: float, tan_a: float, half_w: float, limit: float, r: float,
                   vote_up: int, vote_down: int, c_max: int, carve_free: int,
-                  carve_ratio: int) -> None:
+                  carve_ratio: int, stamps, seq: int) -> None:
     """Apply one reading in place with arc carving (module docstring, steps 1–5).
 
     The arguments are those of ``mapping.kernels.vote_reading`` plus ``free_seen`` and
@@ -74,9 +74,11 @@ def carve_reading(counts, explored, echoed, free_seen, arc_seen, grid, x: float,
     their centres and the beam test are the same, in the same arithmetic. Two passes over
     the beam: the first asks whether any arc cell is not carved, the second votes and
     de-votes (a reading's free sweep never touches its own arc, so the order of the cells
-    does not matter).
+    does not matter). The tiles of the box are stamped ``seq``
+    (``mapping.kernels.stamp_tiles``).
     """
     ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
+    stamp_tiles(stamps, ix0, ix1, iy0, iy1, seq)
     hit = not math.isnan(r)
     arc_from = r - 0.5 * grid[2]
     any_open = False

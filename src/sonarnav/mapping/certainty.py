@@ -25,7 +25,9 @@ those that other returns have not seen free.
 
 from __future__ import annotations
 
+import itertools
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -39,7 +41,7 @@ from sonarnav import detmath
 from sonarnav.config import GridConfig, SonarConfig
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.carving import carve_reading, carve_reference
-from sonarnav.mapping.kernels import devote_miss_unhidden, vote_reading
+from sonarnav.mapping.kernels import TILE, devote_miss_unhidden, stamp_tiles, vote_reading
 from sonarnav.sensing.sonar import Beam
 from sonarnav.world.mapio import read_ros_map, write_ros_map
 
@@ -47,6 +49,7 @@ from sonarnav.world.mapio import read_ros_map, write_ros_map
 OCCUPIED_PIXEL = 0
 UNEXPLORED_PIXEL = 128
 FREE_PIXEL = 255
+_LINEAGES = itertools.count()   # CertaintyGrid.lineage: (process, number), never reused
 
 
 class CertaintyGrid:
@@ -56,6 +59,15 @@ class CertaintyGrid:
     (``echoed``). With ``config.model == "carving"``, ``free_seen[iy, ix]`` and
     ``arc_seen[iy, ix]`` (uint8) count the returns whose beams swept each cell free and
     the returns that voted it (``mapping.carving``; empty arrays for the thesis's voting).
+
+    Change tracking: ``update_count`` readings have been applied, and
+    ``tile_stamps[ty, tx]`` (int64) is the number of the last one whose beam reached a cell
+    of the tile of ``mapping.kernels.TILE`` × ``TILE`` cells at ``(tx, ty)`` (0: none).
+    ``lineage`` names the grid, copies included (``copy.deepcopy`` keeps it; two grids
+    made apart never share it, unlike ``id``, which a later grid may reuse): a layer that
+    derives state from the map (``mapping.tracking``) rereads only the tiles stamped since
+    it last looked. Code that writes ``counts``, ``explored`` or ``echoed`` directly calls
+    ``touch`` afterwards.
 
     Parameters
     ----------
@@ -78,6 +90,16 @@ class CertaintyGrid:
         seen_shape = geometry.shape if self.config.model == "carving" else (0, 0)
         self.free_seen = np.zeros(seen_shape, dtype=np.uint8)
         self.arc_seen = np.zeros(seen_shape, dtype=np.uint8)
+        h, w = geometry.shape
+        self.tile_stamps = np.zeros((-(-h // TILE), -(-w // TILE)), dtype=np.int64)
+        self.update_count = 0
+        self.lineage = (os.getpid(), next(_LINEAGES))
+
+    def touch(self) -> None:
+        """Record that any cell may have changed (stamp every tile): for code that writes
+        ``counts``, ``explored`` or ``echoed`` itself instead of through ``update``."""
+        self.update_count += 1
+        self.tile_stamps[...] = self.update_count
 
     @classmethod
     def for_world(cls, world, config, grid: GridConfig | None = None) -> CertaintyGrid:
@@ -217,23 +239,24 @@ class CertaintyGrid:
             raise ValueError(f"reading.range_m must be a range >= 0 m or nan (no "
                              f"return), got {reading.range_m!r}")
         heading = reading.heading
+        self.update_count = seq = self.update_count + 1
         if math.isnan(r) and cfg.miss_shadow and vote_down:
             devote_miss_unhidden(self.counts, self.explored, self.echoed, self._grid_params,
                                  reading.x, reading.y, detmath.cos(heading), detmath.sin(heading),
                                  self.beam._shape.tan_a, self.beam.max_half_width_m, limit,
-                                 vote_down, cfg.threshold)
+                                 vote_down, cfg.threshold, self.tile_stamps, seq)
             return
         if cfg.model == "carving":
             carve_reading(self.counts, self.explored, self.echoed, self.free_seen,
                           self.arc_seen, self._grid_params, reading.x, reading.y,
                           detmath.cos(heading), detmath.sin(heading), self.beam._shape.tan_a,
                           self.beam.max_half_width_m, limit, r, cfg.vote_up, vote_down,
-                          cfg.c_max, cfg.carve_free, cfg.carve_ratio)
+                          cfg.c_max, cfg.carve_free, cfg.carve_ratio, self.tile_stamps, seq)
             return
         vote_reading(self.counts, self.explored, self.echoed, self._grid_params,
                      reading.x, reading.y, detmath.cos(heading), detmath.sin(heading),
                      self.beam._shape.tan_a, self.beam.max_half_width_m, limit, r,
-                     cfg.vote_up, vote_down, cfg.c_max)
+                     cfg.vote_up, vote_down, cfg.c_max, self.tile_stamps, seq)
 
     @cached_property
     def _grid_params(self) -> np.ndarray:
@@ -251,6 +274,7 @@ class CertaintyGrid:
         r = float(reading.range_m)
         half = 0.5 * self.geometry.resolution
         cfg = self.config
+        self.update_count += 1
         # a missed echo changes nothing but counts, so carving and voting agree on it
         if cfg.model == "carving" and not (math.isnan(r) and cfg.miss_shadow):
             self._carve_reference(reading, r, half)
@@ -261,6 +285,7 @@ class CertaintyGrid:
             if block is None:
                 return
             rows, cols, mask, _ = block
+            self._stamp(rows, cols)
             self.explored[rows, cols] |= mask
             if not cfg.devote_on_miss or cfg.vote_down == 0:
                 return
@@ -276,6 +301,7 @@ class CertaintyGrid:
             if block is None:
                 return
             rows, cols, mask, rho = block
+            self._stamp(rows, cols)
             self.explored[rows, cols] |= mask
             arc = mask & (rho >= r - half)
             self.echoed[rows, cols] |= arc
@@ -284,6 +310,11 @@ class CertaintyGrid:
         sub += delta
         np.maximum(sub, 0, out=sub)
         np.minimum(sub, cfg.c_max, out=sub)
+
+    def _stamp(self, rows: slice, cols: slice) -> None:
+        """``mapping.kernels.stamp_tiles`` for the reference: the tiles of a beam block."""
+        stamp_tiles(self.tile_stamps, cols.start, cols.stop - 1, rows.start, rows.stop - 1,
+                    self.update_count)
 
     def _hidden_reference(self, reading, rows: slice, cols: slice) -> np.ndarray:
         """For each cell of the block: is an occupied cell other than itself on the line of
@@ -321,6 +352,7 @@ class CertaintyGrid:
         block = self._beam_block(reading.x, reading.y, reading.heading, limit)
         if block is None:
             return
+        self._stamp(block[0], block[1])
         carve_reference(self.counts, self.explored, self.echoed, self.free_seen,
                         self.arc_seen, block, r, half, cfg.vote_up, vote_down, cfg.c_max,
                         cfg.carve_free, cfg.carve_ratio)

@@ -1,6 +1,13 @@
 """Compiled kernels of the certainty grid (``sonarnav.jit``): one reading's votes and
 de-votes, cell by cell, and a missed echo's de-votes that stop behind occupied cells;
-the reference is ``CertaintyGrid.update_reference``."""
+the reference is ``CertaintyGrid.update_reference``.
+
+Each kernel also stamps the change-tracking tiles its beam's box of cells overlaps
+(``stamp_tiles``): ``TILE`` × ``TILE`` cells, ``stamps[ty, tx]`` the number of the last
+reading that may have changed a cell of tile ``(tx, ty)``. A layer that keeps state
+derived from the map (the route of ``vfh-star-global``) reads only the tiles stamped
+since it last looked (``mapping.tracking``); the thesis's planners never read them, and
+the stamps cost a few writes per reading."""
 
 from __future__ import annotations
 
@@ -10,6 +17,20 @@ import numpy as np
 
 from sonarnav import detmath
 from sonarnav.jit import kernel
+
+TILE_SHIFT = 4                # change-tracking tiles of 2**TILE_SHIFT cells a side
+TILE = 1 << TILE_SHIFT
+
+
+@kernel
+def stamp_tiles(stamps, ix0: int, ix1: int, iy0: int, iy1: int, seq: int) -> None:
+    """Write ``seq`` into every tile of ``stamps[ty, tx]`` that the cells ``ix0 … ix1``,
+    ``iy0 … iy1`` (inclusive, inside the grid) overlap; nothing when the box is empty."""
+    if ix0 > ix1 or iy0 > iy1:
+        return
+    for ty in range(iy0 >> TILE_SHIFT, (iy1 >> TILE_SHIFT) + 1):
+        for tx in range(ix0 >> TILE_SHIFT, (ix1 >> TILE_SHIFT) + 1):
+            stamps[ty, tx] = seq
 
 
 @kernel
@@ -52,7 +73,7 @@ def beam_rho(grid, ix: int, iy: int, x: float, y: float, c: float, s: float, tan
 @kernel
 def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s: float,
                  tan_a: float, half_w: float, limit: float, r: float, vote_up: int,
-                 vote_down: int, c_max: int) -> None:
+                 vote_down: int, c_max: int, stamps, seq: int) -> None:
     """Apply one reading in place (``CertaintyGrid.update``, §3.1–3.2).
 
     ``grid`` = (origin_x, origin_y, resolution, width, height); the sensor at ``(x, y)``
@@ -61,9 +82,11 @@ def vote_reading(counts, explored, echoed, grid, x: float, y: float, c: float, s
     ``rho >= r − h/2`` and de-votes ``vote_down`` in front of it; ``r`` = nan (no return)
     de-votes every beam cell by ``vote_down`` (0: marks them explored only). Counts are
     clamped to ``[0, c_max]``. The cells, their centres and the beam test are those of
-    ``CertaintyGrid._beam_block`` and ``Beam.contains``, in the same arithmetic.
+    ``CertaintyGrid._beam_block`` and ``Beam.contains``, in the same arithmetic. The
+    tiles of the box are stamped ``seq`` (``stamp_tiles``).
     """
     ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
+    stamp_tiles(stamps, ix0, ix1, iy0, iy1, seq)
     hit = not math.isnan(r)
     arc_from = r - 0.5 * grid[2]
     for iy in range(iy0, iy1 + 1):
@@ -105,17 +128,18 @@ def hidden(counts, grid, x: float, y: float, ix: int, iy: int, threshold: int) -
 @kernel
 def devote_miss_unhidden(counts, explored, echoed, grid, x: float, y: float, c: float,
                          s: float, tan_a: float, half_w: float, limit: float, vote_down: int,
-                         threshold: int) -> None:
+                         threshold: int, stamps, seq: int) -> None:
     """A reading with no return (``grid.miss_shadow``): mark every beam cell out to
     ``limit`` (m) explored and de-vote by ``vote_down`` those a return has voted before
     (``echoed``) that no occupied cell hides from the sensor (``hidden``, judged on the
     counts before this reading). The first occupied cell on a line of sight is de-voted,
     the cells behind it are not, and cells no return ever voted keep their count: a lost
     echo clears an arc smeared across a door, but does not declare the room behind a
-    wall free."""
+    wall free. The tiles of the box are stamped ``seq`` (``stamp_tiles``)."""
     ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, limit)
     if ix0 > ix1 or iy0 > iy1:
         return
+    stamp_tiles(stamps, ix0, ix1, iy0, iy1, seq)
     free = np.zeros((iy1 - iy0 + 1, ix1 - ix0 + 1), dtype=np.bool_)
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
