@@ -42,6 +42,7 @@ from scipy import ndimage
 from sonarnav import detmath
 from sonarnav.config import GRID_MODELS, check_ranges, param, register_group
 from sonarnav.jit import kernel
+from sonarnav.planning.route_kernels import farthest_seen
 
 SQRT2 = math.sqrt(2.0)
 
@@ -101,10 +102,9 @@ class Route:
 
     ``path`` (N, 2) cell centres (m) from the vehicle's cell to the target; ``target``
     the cell (m) planned to: the goal's, or when ``reachable`` is False the reachable
-    cell nearest the goal; ``cost`` the cost map used (``[iy, ix]``, inf = blocked) and
-    ``clearance`` the distance (m) from each cell centre to the nearest occupied cell
-    centre; ``relaxed`` True when the blocking radius had to be relaxed; ``t_s`` the
-    time of the plan (s).
+    cell nearest the goal; ``cost`` the cost map used (``[iy, ix]``, inf = blocked; never
+    changed afterwards); ``relaxed`` True when the blocking radius had to be relaxed;
+    ``t_s`` the time of the plan (s).
     """
 
     path: np.ndarray
@@ -112,7 +112,6 @@ class Route:
     reachable: bool
     relaxed: bool
     cost: np.ndarray
-    clearance: np.ndarray
     t_s: float
 
     @property
@@ -267,8 +266,8 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
         inside = g.contains_cell(ix, iy)
         near_previous[iy[inside], ix[inside]] = True
         near_previous = ndimage.binary_dilation(near_previous, iterations=2)
-    sx, sy = _clip_cell(g, *start_xy)
-    gx, gy = _clip_cell(g, *goal)
+    sx, sy = clip_cell(g, *start_xy)
+    gx, gy = clip_cell(g, *goal)
     costs = []
     for relax in (False, True):    # the blocking radius relaxed before giving up the goal
         cost = cost_map(grid, clearance, route, radius_m, previous=near_previous,
@@ -277,8 +276,8 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
         from_goal = grid_dijkstra(cost, gx, gy, g.resolution)
         if np.isfinite(from_goal[sy, sx]) or _open_near(from_goal, sx, sy):
             sx, sy = _entry_cell(from_goal, sx, sy)
-            cells = descend(from_goal, cost, sx, sy, g.resolution)
-            return _route(g, cells, goal, True, relax, cost, clearance, t_s)
+            ix, iy = np.array(descend(from_goal, cost, sx, sy, g.resolution)).T
+            return route_of(g, ix, iy, goal, True, relax, cost, t_s)
     for relaxed, cost in zip((False, True), costs, strict=True):
         from_start = grid_dijkstra(cost, sx, sy, g.resolution)
         reachable = np.isfinite(from_start)
@@ -290,14 +289,15 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
                 score = score + route.visit_m * visits
             ty, tx = np.unravel_index(np.argmin(np.where(reachable, score, np.inf)),
                                       score.shape)
-            cells = descend(from_start, cost, int(tx), int(ty), g.resolution)[::-1]
+            ix, iy = np.array(descend(from_start, cost, int(tx), int(ty), g.resolution)).T
             target = g.cell_to_world(int(tx), int(ty))
-            return _route(g, cells, target, False, relaxed, cost, clearance, t_s)
-    return _route(g, [(sx, sy)], g.cell_to_world(sx, sy), False, True, costs[-1], clearance,
-                  t_s)
+            return route_of(g, ix[::-1], iy[::-1], target, False, relaxed, cost, t_s)
+    return route_of(g, np.array([sx]), np.array([sy]), g.cell_to_world(sx, sy), False, True,
+                    costs[-1], t_s)
 
 
-def _clip_cell(g, x: float, y: float) -> tuple[int, int]:
+def clip_cell(g, x: float, y: float) -> tuple[int, int]:
+    """The cell ``(ix, iy)`` of the point ``(x, y)`` (m), clipped to the grid ``g``."""
     ix, iy = g.world_to_cell(x, y)
     return min(max(ix, 0), g.width - 1), min(max(iy, 0), g.height - 1)
 
@@ -322,14 +322,12 @@ def _entry_cell(dist: np.ndarray, ix: int, iy: int, reach: int = 3) -> tuple[int
     return int(jx[k] + x0), int(jy[k] + y0)
 
 
-def _route(g, cells, target, reachable: bool, relaxed: bool, cost, clearance,
-           t_s: float) -> Route:
-    ix = np.array([c[0] for c in cells])
-    iy = np.array([c[1] for c in cells])
+def route_of(g, ix: np.ndarray, iy: np.ndarray, target, reachable: bool, relaxed: bool,
+             cost: np.ndarray, t_s: float) -> Route:
+    """The ``Route`` through the cells ``(ix[k], iy[k])`` of the grid ``g``."""
     x, y = g.cell_to_world(ix, iy)
     path = np.column_stack([np.atleast_1d(x), np.atleast_1d(y)])
-    return Route(path, (float(target[0]), float(target[1])), reachable, relaxed, cost,
-                 clearance, t_s)
+    return Route(path, (float(target[0]), float(target[1])), reachable, relaxed, cost, t_s)
 
 
 def carrot(route: Route, grid, start_xy, goal, carrot_m: float) -> tuple[float, float]:
@@ -342,15 +340,11 @@ def carrot(route: Route, grid, start_xy, goal, carrot_m: float) -> tuple[float, 
     if len(path) < 2:
         return route.target if route.reachable is False else (float(goal[0]), float(goal[1]))
     g = grid.geometry
-    blocked = ~np.isfinite(route.cost) | undeclared(grid)
     along = np.concatenate([[0.0], np.cumsum(detmath.hypot_array(*np.diff(path, axis=0).T))])
-    best = 1
-    for k in range(1, len(path)):
-        if along[k] > carrot_m:
-            break
-        if line_open(blocked, float(start_xy[0]), float(start_xy[1]), float(path[k, 0]),
-                     float(path[k, 1]), g.origin_x, g.origin_y, g.resolution):
-            best = k
+    # blocked: ~isfinite(route.cost) | undeclared(grid), read cell by cell along each line
+    best = farthest_seen(path, along, carrot_m, float(start_xy[0]), float(start_xy[1]),
+                         route.cost.reshape(-1), grid.counts, grid.explored, grid.echoed,
+                         max(grid.config.initial, 1), g.origin_x, g.origin_y, g.resolution)
     if best == len(path) - 1 and route.reachable:
         return float(goal[0]), float(goal[1])
     return float(path[best, 0]), float(path[best, 1])
@@ -367,16 +361,16 @@ def narrowest_gap_m(route: Route, grid, ahead_m: float, reach_m: float = 2.0) ->
         return math.inf
     along = np.concatenate([[0.0], np.cumsum(detmath.hypot_array(*np.diff(path, axis=0).T))])
     g = grid.geometry
-    return gap_along(grid.occupied, path[along <= ahead_m + 1e-9], g.origin_x, g.origin_y,
-                     g.resolution, reach_m)
+    return gap_along(grid.counts, grid.config.threshold, path[along <= ahead_m + 1e-9],
+                     g.origin_x, g.origin_y, g.resolution, reach_m)
 
 
 @kernel
-def gap_along(occupied, path, origin_x: float, origin_y: float, resolution: float,
-              reach_m: float) -> float:
+def gap_along(counts, threshold: int, path, origin_x: float, origin_y: float,
+              resolution: float, reach_m: float) -> float:
     """``narrowest_gap_m`` over the points of ``path`` (N, 2), the normal of each taken
-    from its neighbours on the path."""
-    h, w = occupied.shape
+    from its neighbours on the path; a cell is occupied when ``counts >= threshold``."""
+    h, w = counts.shape
     n = path.shape[0]
     step = 0.25 * resolution
     narrowest = math.inf
@@ -394,7 +388,7 @@ def gap_along(occupied, path, origin_x: float, origin_y: float, resolution: floa
             while t <= reach_m:
                 ix = math.floor((path[k, 0] + side * t * nx - origin_x) / resolution)
                 iy = math.floor((path[k, 1] + side * t * ny - origin_y) / resolution)
-                if ix < 0 or iy < 0 or ix >= w or iy >= h or occupied[iy, ix]:
+                if ix < 0 or iy < 0 or ix >= w or iy >= h or counts[iy, ix] >= threshold:
                     width += t
                     sides += 1
                     break

@@ -10,9 +10,10 @@ cuts through the wall's first unmapped cell.
 
 Each decision:
 
-1. **Route** (``planning.route``): replanned every ``route.replan_s``, and at once when
-   the last local decision was trapped or the sub-goal can no longer be seen; the
-   previous path is favoured (hysteresis) so that it does not flip as walls appear.
+1. **Route** (``planning.route``'s ``plan_route``, its state kept between plans and
+   repaired by ``planning.route_incremental``): replanned every ``route.replan_s``, and
+   at once when the last local decision was trapped or the sub-goal can no longer be
+   seen; the previous path is favoured (hysteresis) so that it does not flip as walls appear.
    When the goal is out of reach on the current map the route heads for the reachable
    cell nearest the goal, with a cost on cells already visited.
 2. **Sub-goal** (``route.carrot``): the farthest path point within ``route.carrot_m``
@@ -52,11 +53,10 @@ from sonarnav.planning.route import (
     RouteConfig,
     block_radius_m,
     carrot,
-    clearance_field,
-    line_open,
     narrowest_gap_m,
-    plan_route,
 )
+from sonarnav.planning.route_incremental import IncrementalRoute
+from sonarnav.planning.route_kernels import LINE_INFLATED, LINE_OCCUPIED, line_clear
 from sonarnav.planning.vfh_star import VFHStarPlanner
 from sonarnav.types import Command
 
@@ -89,6 +89,8 @@ class GlobalVFHStarPlanner:
             model=route.map_model))
         self.local = VFHStarPlanner(self.config.replace(
             planner=dataclasses.replace(config.planner, brake_travel=True)))
+        self.engine = IncrementalRoute(route, self.config.vehicle.radius_m)
+        self._inflate: dict[float, np.ndarray] = {}
         self.reset()
 
     @property
@@ -100,20 +102,21 @@ class GlobalVFHStarPlanner:
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Forget the route, the visits and the local planner's state."""
         self.local.reset(rng)
+        self.engine.reset()
         self.route: Route | None = None
-        self.visits: np.ndarray | None = None
         self._trapped = False
         self._look_until = -1.0
 
     def decide(self, observation: Observation) -> Decision:
         """Replan if due, pick the sub-goal, and let VFH* steer for it."""
         grid, pose = observation.grid, observation.pose
-        self._visit(grid, pose.x, pose.y)
+        self.engine.visit(grid, pose.x, pose.y)
         reason, subgoal = self._replan_reason(observation)
         if reason:
-            self.route = plan_route(grid, pose.xy, observation.goal, self.route_config,
-                                    self.config.vehicle.radius_m, observation.t_s,
-                                    previous=self.route, visits=self.visits)
+            # plan_route(grid, …, previous=self.route, visits=self.visits), repaired; the
+            # old route is let go first, so that its cost map need not be copied
+            self.route = None
+            self.route = self.engine.plan(grid, pose.xy, observation.goal, observation.t_s)
             subgoal = self._subgoal(observation)
         assert self.route is not None and subgoal is not None
         narrow = self._narrow_ahead(grid)
@@ -203,10 +206,11 @@ class GlobalVFHStarPlanner:
         if distance > self.route_config.final_m:
             return None
         g = grid.geometry
-        radius = block_radius_m(self.config.vehicle.radius_m, g.resolution)
-        blocked = clearance_field(grid.occupied, g.resolution) <= radius
-        if not line_open(blocked, pose.x, pose.y, float(goal[0]), float(goal[1]), g.origin_x,
-                         g.origin_y, g.resolution):
+        # line_open across clearance_field(grid.occupied) <= block radius, cell by cell
+        if not line_clear(LINE_INFLATED, pose.x, pose.y, float(goal[0]), float(goal[1]),
+                          self._no_cost, grid.counts, grid.explored, grid.echoed,
+                          grid.config.threshold, 0, self._inflation(g.resolution),
+                          g.origin_x, g.origin_y, g.resolution):
             return None
         v = self.config.vehicle
         speed = min(self.route_config.narrow_speed_mps,
@@ -237,10 +241,12 @@ class GlobalVFHStarPlanner:
         plan blocked nor cells occupied since."""
         assert self.route is not None
         grid, pose = observation.grid, observation.pose
-        blocked = ~np.isfinite(self.route.cost) | grid.occupied
         g = grid.geometry
-        return bool(line_open(blocked, pose.x, pose.y, subgoal[0], subgoal[1], g.origin_x,
-                              g.origin_y, g.resolution))
+        # line_open across ~isfinite(route.cost) | grid.occupied, cell by cell
+        return bool(line_clear(LINE_OCCUPIED, pose.x, pose.y, subgoal[0], subgoal[1],
+                               self.route.cost.reshape(-1), grid.counts, grid.explored,
+                               grid.echoed, grid.config.threshold, 0, self._no_offsets,
+                               g.origin_x, g.origin_y, g.resolution))
 
     def _narrow_ahead(self, grid) -> bool:
         """True when the path ahead passes a gap the enlargement would close or leave too
@@ -249,13 +255,27 @@ class GlobalVFHStarPlanner:
         gap = narrowest_gap_m(self.route, grid, self.route_config.narrow_ahead_m)
         return gap < 2 * self.config.r_obs_m + self.route_config.narrow_margin_m
 
-    def _visit(self, grid, x: float, y: float) -> None:
-        g = grid.geometry
-        if self.visits is None or self.visits.shape != g.shape:
-            self.visits = np.zeros(g.shape)
-        ix, iy = g.world_to_cell(x, y)
-        if g.contains_cell(ix, iy):
-            self.visits[max(iy - 1, 0):iy + 2, max(ix - 1, 0):ix + 2] += 1.0 / 9.0
+    _no_cost = np.zeros(0)
+    _no_offsets = np.zeros((0, 2), dtype=np.int64)
+
+    def _inflation(self, resolution: float) -> np.ndarray:
+        """The offsets (dx, dy) of the cells whose centre is within the blocking radius
+        (``route.block_radius_m``) of a cell's centre, as ``clearance_field`` measures."""
+        table = self._inflate.get(resolution)
+        if table is None:
+            radius = block_radius_m(self.config.vehicle.radius_m, resolution)
+            reach = int(radius / resolution) + 1
+            d = np.arange(-reach, reach + 1)
+            dy, dx = np.meshgrid(d, d, indexing="ij")
+            near = np.sqrt((dx * dx + dy * dy).astype(float)) * resolution <= radius
+            table = self._inflate[resolution] = np.column_stack([dx[near], dy[near]])
+        return table
+
+    @property
+    def visits(self) -> np.ndarray | None:
+        """Visits per cell of the current map (1/9 on the vehicle's cell and each
+        neighbour per decision), None before the first decision."""
+        return self.engine.visits
 
     @property
     def r_obs(self) -> float:
