@@ -212,3 +212,70 @@ def test_a_stuck_sonar_would_fly_into_the_wall_and_the_failsafe_prevents_it():
     assert unsafe.outcome == "collision"
     assert safe.outcome == "reached"
     assert any(d.what == "stuck" for d in safe.autopilot.monitor.detections)
+
+
+# ----------------------------------------------------------------- dropout bursts (issue 18)
+
+def test_a_silent_sonar_is_trusted_while_the_other_one_returns():
+    # a burst silences both sonars: with the other one hearing echoes, a silent sonar
+    # is looking at open space (or at a map that is wrong there), so its reading erases
+    # and it neither counts towards a burst nor holds the vehicle, even after a burst
+    from sonarnav.geometry import Pose
+
+    monitor, sweep = SensorMonitor(Config()), SonarArray()
+    grid, t = _Grid(), 0.0
+
+    def tick(forward_m: float, pan_m: float) -> list[Reading]:
+        return monitor.filter([_reading(t, "forward", forward_m),
+                               _reading(t, "pan", pan_m, heading=sweep.pan_angle(t))],
+                              Pose(0, 0, 0), grid, t)
+
+    for _ in range(DROPOUT_READINGS):                   # a burst against a mapped echo
+        tick(math.nan, math.nan)
+        t += 0.05
+    assert [d.what for d in monitor.detections] == ["dropout"]
+    t += 1.0                                            # after the burst and its hold
+    for _ in range(4 * DROPOUT_READINGS):
+        kept = tick(math.nan, 1.5)
+        assert [r.sonar for r in kept] == ["forward", "pan"]
+        t += 0.05
+    assert len(monitor.detections) == 1
+    healthy = Command(0.3, 1.2)
+    assert monitor.limit(healthy, VehicleState(0, 0, 0), t, 0.2).speed > 0
+
+
+def test_silence_of_both_sonars_is_still_distrusted_after_a_burst():
+    from sonarnav.geometry import Pose
+
+    monitor = SensorMonitor(Config())
+    grid = _Grid()
+    for i in range(DROPOUT_READINGS):
+        monitor.filter([_reading(i * 0.05, "forward", math.nan),
+                        _reading(i * 0.05, "pan", math.nan)], Pose(0, 0, 0), grid, i * 0.05)
+    later = monitor.filter([_reading(5.0, "forward", math.nan),
+                            _reading(5.0, "pan", math.nan)], Pose(0, 0, 0), grid, 5.0)
+    assert later == []
+
+
+def test_a_dropout_silences_the_one_sonar_that_fires_when_they_alternate():
+    array = FaultySonarArray(Config().sonar, faulty("faults.dropout_rate_hz=0.5").faults)
+    array.reset(np.random.default_rng(0))
+    array.alternate = True
+    t = array._next_burst_s + 0.1                       # inside the first burst
+    room = load_world("room")
+    readings = array.measure(room, room.start, t, np.random.default_rng(1))
+    assert len(readings) == 1 and math.isnan(readings[0].range_m)
+
+
+def test_a_flight_through_dropout_bursts_reaches_the_goal():
+    # course C, task 9 of `sonarnav montecarlo --worlds course-c --runs 25` (seed 0): with
+    # the fail-safe it used to hover at each silent beam on a map it could no longer
+    # erase and ended trapped after 82 s; the healthy flight takes 19 s
+    from sonarnav.geometry import Pose
+
+    config = faulty("faults.onset_s=5", "faults.dropout_rate_hz=0.2", time_limit_s=60)
+    episode = run_episode(load_world("course-c"), make_planner("vfh-star", config), config,
+                          np.random.default_rng(9188873048312171810),
+                          start=Pose(0.95, 4.45, 2.40506370924819), goal=(14.75, 16.85))
+    assert episode.stats.outcome == "reached"
+    assert episode.stats.time_s < 45

@@ -12,11 +12,15 @@ sonars and the certainty grid (``filter``) and between the planner and the vehic
   (its readings no longer reach the grid);
 * **dead pan servo** — over the last ``PAN_WINDOW`` readings the pan feedback moved less
   than ``PAN_STILL_DEG`` while the commanded sweep moved more than ``PAN_SWEEP_DEG``;
-* **dropout burst** — ``DROPOUT_READINGS`` readings in a row without a return although
-  the map holds an occupied cell on the beam within range: the vehicle hovers until a
-  sonar returns again (and ``DROPOUT_HOLD_S`` after), and from then on readings without
-  a return are dropped — silence from a sonar known to drop out proves nothing, and
-  would erase the map and declare unexplored space free;
+* **dropout burst** — a burst silences both horizontal sonars at once, so it is counted
+  over the ticks in which neither of them returned: ``DROPOUT_READINGS`` readings without
+  a return against an occupied cell of the map on the beam within range, with no return
+  of either sonar in between: the vehicle hovers until a sonar returns again (and
+  ``DROPOUT_HOLD_S`` after), and from then on the readings of a tick in which neither
+  sonar returned are dropped — such silence proves nothing, and would erase the map and
+  declare unexplored space free. A silent sonar whose partner hears echoes in the same
+  tick is trusted as before: it is no burst, and distrusting it would leave every stale
+  cell on the map for good (and, counted as a dropout, hold the vehicle at it);
 * **cross-talk** — of the last ``CROSSTALK_WINDOW`` reading pairs whose beams do not
   overlap, ``CROSSTALK_COINCIDENT`` or more report the same range: from then on the
   sonars fire one after the other (``alternate``: each at half rate, neither can hear
@@ -113,8 +117,8 @@ class SensorMonitor:
         self.quarantined: set[str] = set()
         self.pan_feedback: deque[tuple[float, float]] = deque(maxlen=PAN_WINDOW)
         self.pan_dead = False
-        self.silent = {"forward": 0, "pan": 0}
-        self.hold_until_s = -math.inf
+        self.expected_silent = 0           # silent readings against a mapped echo since
+        self.hold_until_s = -math.inf      # ... the last return of either sonar
         self.flaky = False                 # a dropout has been seen: silence is distrusted
         self.pairs: deque[bool] = deque(maxlen=CROSSTALK_WINDOW)
         self.crosstalk = False
@@ -146,8 +150,8 @@ class SensorMonitor:
             self.landed = True
             self._detect(t_s, "both", "stuck")
         self._watch_crosstalk(readings)
-        self._watch_dropouts(readings, grid, t_s)
-        distrust = self.flaky or t_s < self.hold_until_s
+        silent = self._watch_dropouts(readings, grid, t_s)
+        distrust = self.flaky and silent
         return [r for r in readings if r.sonar not in self.quarantined
                 and not (distrust and not math.isfinite(r.range_m))]
 
@@ -182,19 +186,29 @@ class SensorMonitor:
             self.crosstalk = True
             self._detect(forward.t_s, "both", "crosstalk")
 
-    def _watch_dropouts(self, readings: list[Reading], grid, t_s: float) -> None:
-        for reading in readings:
-            if reading.sonar not in self.silent:
-                continue
-            if math.isfinite(reading.range_m):
-                self.silent[reading.sonar] = 0
-            elif _mapped_echo(grid, reading, self.config.sonar.max_range_m):
-                self.silent[reading.sonar] += 1
-                if self.silent[reading.sonar] >= DROPOUT_READINGS:
-                    if t_s >= self.hold_until_s:
-                        self._detect(t_s, reading.sonar, "dropout")
-                    self.hold_until_s = t_s + DROPOUT_HOLD_S
-                    self.flaky = True
+    def _watch_dropouts(self, readings: list[Reading], grid, t_s: float) -> bool:
+        """Watch for a dropout burst; returns whether this tick is silent: it has a
+        reading of a horizontal sonar in use and none of them returned.
+
+        A burst silences both sonars, so a return of either one ends the count and any
+        hold: a sonar that stays silent while the other one hears echoes is looking at
+        open space (or the map is wrong there), and its silence is trusted.
+        """
+        watched = [r for r in readings
+                   if r.sonar in ("forward", "pan") and r.sonar not in self.quarantined]
+        if not watched:
+            return False
+        if any(math.isfinite(r.range_m) for r in watched):
+            self.expected_silent = 0
+            return False
+        self.expected_silent += sum(
+            _mapped_echo(grid, r, self.config.sonar.max_range_m) for r in watched)
+        if self.expected_silent >= DROPOUT_READINGS:
+            if t_s >= self.hold_until_s:
+                self._detect(t_s, "both", "dropout")
+            self.hold_until_s = t_s + DROPOUT_HOLD_S
+            self.flaky = True
+        return True
 
     def altitude_ok(self, measured_m: float, t_s: float) -> bool:
         """Count a downward reading; False (and ``landed``) once it has been silent for

@@ -9,7 +9,8 @@ is configured (so a fault-free flight is unchanged, draw for draw), otherwise a
 * **dead pan servo** — the panning beam stays at ``pan_stuck_deg`` from forward; the
   servo's position feedback reports that angle, so measurements carry the true bearing;
 * **dropout bursts** — bursts of ``dropout_burst_s`` start at random (Poisson, mean rate
-  ``dropout_rate_hz``); during one, the forward and panning sonars return nothing;
+  ``dropout_rate_hz``); during one, the forward and panning sonars return nothing (both,
+  or the one that fires when they fire in turn);
 * **cross-talk** — with probability ``crosstalk_p`` a horizontal sonar hears the other
   one's ping and reports the other beam's echo instead of its own (not when the sonars
   fire one after the other, ``SonarArray.alternate``);
@@ -94,8 +95,8 @@ class FaultySonarArray(SonarArray):
             heard = self.rng.random(2) < f.crosstalk_p
             ranges = [ranges[1] if heard[0] else ranges[0],
                       ranges[0] if heard[1] else ranges[1]]
-        if self.in_dropout(t_s):
-            ranges = [math.nan, math.nan]
+        if self.in_dropout(t_s):     # one reading or two (the sonars may fire in turn)
+            ranges = [math.nan] * len(ranges)
         for i, reading in enumerate(readings):
             if f.stuck_sonar == reading.sonar:
                 ranges[i] = f.stuck_range_m
