@@ -48,6 +48,7 @@ def test_fly_json_reports_the_outcome_and_writes_the_figure(capsys, tmp_path):
 @pytest.mark.parametrize(("argv", "message"), [
     (["fly", "--world", "no-such-world"], "no-such-world"),
     (["fly", "--planner", "astar"], "unknown planner 'astar'"),
+    (["fly", "--planner", "vfh-str"], "unknown planner 'vfh-str'; did you mean 'vfh-star'"),
     (["fly", "--world", "missing/map.yaml"], "map.yaml"),
     (["fly", "--set", "planner.mu1=1"], "mu1 > mu2 \\+ mu3"),
     (["fly", "--set", "sim.time_limit=3"], "did you mean 'time_limit_s'"),

@@ -1,6 +1,7 @@
 """VFH and VFH+ planners on synthetic certainty grids, hand-computed choices."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -34,6 +35,18 @@ def test_registry_names_and_aliases():
     assert make_planner("vfh-star", cfg).name == "vfh-star"
     with pytest.raises(ValueError, match=r"unknown planner 'vfh\+\+'"):
         make_planner("vfh++", cfg)
+
+
+@pytest.mark.parametrize(("name", "suggestion"), [
+    ("vfh-str", "vfh-star"), ("vhf-plus", "vfh-plus"), ("bendy_rular", "bendyruler"),
+    ("vfh*-globl", "vfh*-global")])
+def test_an_unknown_planner_name_gets_a_did_you_mean(name, suggestion):
+    with pytest.raises(ValueError, match=re.escape(f"unknown planner {name!r}; did you mean "
+                                                   f"{suggestion!r}? (accepted: ")):
+        make_planner(name, Config())
+    with pytest.raises(ValueError) as nothing_close:
+        make_planner("zzzzzz", Config())
+    assert "did you mean" not in str(nothing_close.value)
 
 
 @pytest.mark.parametrize(("values", "message"), [

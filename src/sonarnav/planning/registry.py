@@ -11,6 +11,7 @@ from collections.abc import Callable
 from typing import TypeVar
 
 from sonarnav.config import Config
+from sonarnav.config.schema import unknown
 from sonarnav.planning.base import Planner
 
 T = TypeVar("T")
@@ -47,11 +48,11 @@ def unregister(name: str) -> None:
 
 
 def canonical_name(name: str) -> str:
-    """The registered name that ``name`` (any case, or an alias) stands for."""
+    """The registered name that ``name`` (any case, or an alias) stands for; an unknown
+    name is a ``ValueError`` with the closest registered name as "did you mean"."""
     key = _ALIASES.get(name.lower(), name.lower())
     if key not in _FACTORIES:
-        accepted = ", ".join(sorted(_FACTORIES) + sorted(_ALIASES))
-        raise ValueError(f"unknown planner {name!r} (accepted: {accepted})")
+        raise unknown("planner", name, [*_FACTORIES, *_ALIASES])
     return key
 
 
