@@ -101,16 +101,16 @@ def window_readings(grid, track, pan_deg=range(-80, 81, 20)):
 PRIOR_SIGMA = (0.2, 0.2, math.radians(5))      # m, m, rad: the dead-reckoned estimate's
 
 
-def corrected(grid, track, error, prior_sigma=PRIOR_SIGMA):
+def corrected(grid, track, error, prior_sigma=PRIOR_SIGMA, match_yaw=True):
     """Fly the estimator's window with the pose ``error`` (dx, dy, dθ) applied to the
     estimate, about the last true position; returns the estimator after its match."""
     est = estimator("nn-correction", "localization.match_every=1000",
-                    "localization.window=200")
+                    "localization.window=200", f"localization.match_yaw={match_yaw}")
     cx, cy, cyaw = track[-1]
     ex, ey, eth = error
     ct, st = math.cos(eth), math.sin(eth)
-    est.state4[:] = [cx + ex, cy + ey, cyaw + eth, 0.0]
-    est.P = np.diag([prior_sigma[0] ** 2, prior_sigma[1] ** 2, prior_sigma[2] ** 2, 1e-10])
+    est.mean[:] = [cx + ex, cy + ey, cyaw + eth, 0.0, 1.0]
+    est.P = np.diag([prior_sigma[0] ** 2, prior_sigma[1] ** 2, prior_sigma[2] ** 2, 1e-10, 1e-10])
     readings = []
     for x, y, h, r in window_readings(grid, track):
         px = cx + ex + ct * (x - cx) - st * (y - cy)
@@ -126,7 +126,7 @@ TRACK = [(3.0 + 0.4 * k, 3.0 + 0.1 * k, math.radians(40)) for k in range(6)]
 
 def test_a_corner_fixes_x_y_and_yaw():
     grid = sharp_map([("row", 140), ("col", 150)])       # walls at y = 7 m and x = 7.5 m
-    error = (0.12, -0.08, math.radians(2.0))
+    error = (0.06, -0.05, math.radians(1.0))          # what a few seconds of drift make
     est = corrected(grid, TRACK, error)
     x, y, yaw = TRACK[-1]
     assert est.state.x == pytest.approx(x, abs=0.02)
@@ -135,6 +135,15 @@ def test_a_corner_fixes_x_y_and_yaw():
     # to a few tenths of a degree (from 2°)
     assert est.state.yaw == pytest.approx(yaw, abs=math.radians(0.5))
     assert np.all(np.diag(est.covariance) < np.array([0.2, 0.2, math.radians(5)]) ** 2 / 4)
+
+
+def test_without_the_lever_term_a_match_fixes_the_position_not_the_yaw():
+    grid = sharp_map([("row", 140), ("col", 150)])
+    est = corrected(grid, TRACK, (0.06, -0.05, 0.0), match_yaw=False)
+    x, y, yaw = TRACK[-1]
+    assert (est.state.x, est.state.y) == pytest.approx((x, y), abs=0.02)
+    assert est.state.yaw == pytest.approx(yaw, abs=1e-9)          # no yaw information
+    assert est.covariance[2, 2] == pytest.approx(PRIOR_SIGMA[2] ** 2, rel=1e-6)
 
 
 def test_a_single_wall_fixes_its_normal_only():
@@ -164,3 +173,37 @@ def test_no_match_without_enough_sharp_cells():
     grid = sharp_map([])
     est = corrected(grid, TRACK, (0.1, 0.1, 0.0))
     assert est.matches == 0 and est.state.x == pytest.approx(TRACK[-1][0] + 0.1)
+
+
+def test_closing_on_a_mapped_wall_learns_the_flow_scale():
+    """Flying at a wall already mapped, the ranges shrink by the true distance flown while
+    a flow sensor reading 5 % high says 5 % more: the matches pull the estimate back, and
+    through the filter's correlations the correction k of the flow's scale (velocity =
+    k × flow) is learned: 1 / 1.05."""
+    grid = sharp_map([("col", 150)])                     # a wall at x = 7.5 m
+    beam = Beam.from_config(Config().sonar)
+    est = estimator("nn-correction", "odometry.preset=custom",
+                    "odometry.scale_error_frac=0.1", "odometry.velocity_noise_frac=0.01",
+                    "odometry.velocity_noise_floor_mps=0.01", "odometry.gyro_bias_deg_s=0",
+                    "odometry.gyro_noise_deg_s=0", "odometry.gyro_walk_deg_s_sqrt_s=0",
+                    "localization.match_every=4", "localization.window=20")
+    start = VehicleState(2.0, 5.0, 0.0, 1.0, 1.0)
+    est.reset(np.random.default_rng(0), start)
+    dt, speed, scale = 0.01, 1.0, 1.05
+    for k in range(1, 401):                              # 4 s: 4 m flown, 4.2 m counted
+        est.predict(OdometrySample(k * dt, dt, scale * speed, 0.0, 0.0))
+        if k % 5:
+            continue
+        x_true, seen = start.x + speed * k * dt, est.state
+        bearing = math.radians(30.0 * math.sin(k * dt * math.pi))      # the pan's sweep
+        readings = []
+        for sonar, b in (("forward", 0.0), ("pan", bearing)):
+            rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x_true, 5.0,
+                                        math.cos(b), math.sin(b), beam._shape.tan_a,
+                                        beam.max_half_width_m, 0.0, 5.5, 14)
+            if rho > 0:
+                readings.append(Reading(k * dt, sonar, seen.x, seen.y, seen.yaw + b, rho))
+        est.correct(readings, grid)
+    assert est.matches > 10
+    assert est.state.x == pytest.approx(start.x + 4.0, abs=0.05)   # dead reckoning: 4.2
+    assert est.mean[4] == pytest.approx(1.0 / scale, abs=0.01)

@@ -86,3 +86,24 @@ def test_the_odometry_is_drawn_from_its_own_stream():
         sim.step()                      # the first sonar tick: the same pose, the same draws
     first = [readings[id(s)] for s in (known, dead)]
     assert first[0] == first[1] and first[0]
+
+
+def test_the_pose_error_is_that_of_the_trace():
+    """``Episode.pose_error`` against the trace's true and estimated positions, at each
+    tick and at the end: the root mean square, the largest, and the last."""
+    from sonarnav import run_episode
+
+    config = Config().with_overrides(["sim.time_limit_s=4", "localization.method=dead-reckoning",
+                                      "odometry.preset=poor"])
+    episode = run_episode(load_world("fig3-1"), make_planner("vfh-star", config), config,
+                          np.random.default_rng(2))
+    t = episode.trace
+    errors = np.hypot(t.est_x - t.x, t.est_y - t.y)
+    error = episode.pose_error
+    assert error.ate_rmse_m == pytest.approx(np.sqrt(np.mean(errors * errors)), rel=1e-12)
+    assert error.max_m == errors.max() > 0.01
+    assert error.final_m == pytest.approx(errors[-1], rel=1e-12)
+    known = run_episode(load_world("fig3-1"), make_planner("vfh-star", Config()),
+                        Config().with_overrides(["sim.time_limit_s=4"]),
+                        np.random.default_rng(2))
+    assert known.pose_error.summary() == {"ate_rmse_m": 0.0, "final_m": 0.0, "max_m": 0.0}

@@ -112,6 +112,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             "collided": episode.collided, "time_s": round(episode.time_s, 3),
             "path_length_m": round(episode.path_length_m, 3), "steps": episode.steps,
             "min_clearance_m": round(episode.min_clearance_m, 3),
+            "pose_error": episode.pose_error.summary(),
             "figures": [str(p) for p in written],
         }))
     else:

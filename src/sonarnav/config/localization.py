@@ -34,6 +34,10 @@ class LocalizationConfig:
     sigma_m: float = param(0.05, "m", "σ of a matched range (at least; 1 % of the range "
                            "beyond 5 m)", 1e-3, 1)
     iterations: int = param(3, "", "nn-correction: Gauss–Newton steps of a match", 1, 20)
+    match_yaw: bool = param(False, "", "nn-correction: the returns' levers along the track "
+                            "correct the yaw directly (off: the returns fix the position, the "
+                            "yaw follows through the filter; over a 1 s window the levers "
+                            "are short and the yaw they give noisy)")
     min_returns: int = param(8, "returns", "a match needs at least this many returns to "
                              "match", 3, 1000)
     particles: int = param(300, "particles", "particle-filter: particles", 10, 100000)

@@ -13,7 +13,8 @@ from sonarnav.jit import kernel
 from sonarnav.mapping.kernels import beam_rho
 
 NORMAL_REACH = 3        # cells either side whose sharp cells give a surface's normal
-MIN_INCIDENCE = 0.5     # n·u: returns hitting a surface more than 60° off its normal
+HUBER_K = 1.5           # residuals beyond this many σ are down-weighted (Huber)
+MIN_FACING = 0.5        # a surface seen more than 60° off its normal is not matched
 
 
 @kernel
@@ -65,11 +66,10 @@ def nearest_in_beam(counts, grid, x: float, y: float, c: float, s: float, tan_a:
 @kernel
 def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
                    uy: float) -> tuple[float, float]:
-    """The unit normal of the mapped surface at cell ``(ix, iy)``, on the side the beam
-    ``(ux, uy)`` comes from (n·u > 0): the minor axis of the sharp cells within ``reach``
-    cells (their structure tensor), where they lie along a line (major axis ≥ 4 × the
-    minor); else ``(ux, uy)`` itself (a post, a corner, a lone cell: the point's own
-    direction)."""
+    """The unit normal of the mapped surface at cell ``(ix, iy)``, on the side of the unit
+    vector ``(ux, uy)`` (towards the sensor; n·u > 0): the minor axis of the sharp cells
+    within ``reach`` cells (their structure tensor), where they lie along a line (major
+    axis ≥ 4 × the minor); else ``(ux, uy)`` itself (a post, a corner, a lone cell)."""
     height, width = counts.shape
     n, sx, sy, sxx, sxy, syy = 0, 0.0, 0.0, 0.0, 0.0, 0.0
     for jy in range(max(iy - reach, 0), min(iy + reach + 1, height)):
@@ -107,30 +107,35 @@ def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
 @kernel
 def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: float,
                dx: float, dy: float, dtheta: float, tan_a: float, half_w: float,
-               gate: float, sigma_floor: float, sigma_frac: float, sharp: int):
+               gate: float, sigma_floor: float, sigma_frac: float, sharp: int,
+               match_yaw: bool):
     """Gauss–Newton sums of a window of returns under the correction ``(dx, dy, dtheta)``
-    (m, m, rad) of the pose track about the pivot (m).
+    (m, m, rad) of the pose track about the pivot (m): each return's range against the
+    range its beam would measure on the vehicle's own map.
 
-    Each return was placed at ``(xs[i], ys[i])`` along ``headings[i]`` and measured
-    ``ranges[i]`` (m). Corrected, its sensor sits at p' = pivot + R(dθ)(p − pivot) + d and
-    looks along heading + dθ; the map predicts the range ρ̂ to the nearest sharp cell in
-    that beam within ``gate`` of the measured range (``nearest_in_beam``: a return
-    whose range the map cannot explain within the gate is not matched). A matched return
-    has the residual e = r − ρ̂, the weight 1/σ², σ = max(``sigma_floor``,
-    ``sigma_frac``·r), and the Jacobian row of ρ̂ in (dx, dy, dθ):
-    J = −[n_x, n_y, n·J⁹⁰(p − pivot)] / (n·u), with u the unit vector from the sensor to
-    the cell and n the mapped surface's normal there (``surface_normal``): moving the
-    sensor by t along the wall changes no range, across it by −n·t / (n·u) whether the
-    nearest point is the foot of the perpendicular (u = n) or lies on the beam's edge.
-    Returns at grazing incidence (n·u < ``MIN_INCIDENCE``) are not matched.
+    Return i was placed at ``(xs[i], ys[i])`` along ``headings[i]`` and measured
+    ``ranges[i]`` = r (m). Corrected, its sensor sits at p' = pivot + R(dθ)(p − pivot) + d
+    and looks along h' = heading + dθ. Its beam on the map sees first the sharp cell m
+    at ρ̂ (``nearest_in_beam``: the nearest cell with at least ``sharp`` votes whose centre
+    lies in the beam, the range whose arc votes it). The residual is f = r − ρ̂. Moving
+    the sensor by t moves the range by −n·t / (n·u), with u the direction from the
+    sensor to m and n the mapped surface's normal at m facing the sensor
+    (``surface_normal``): whether m is the foot of the perpendicular (u = −n) or lies on
+    the beam's edge, a move along the wall changes no range. So J = [n_x, n_y,
+    n·J⁹⁰(p' − pivot)] / |n·u|, the last entry (the lever along the track) only with
+    ``match_yaw``. A return is not matched where the map sees nothing within r + ``gate``,
+    an obstacle nearer than r − ``gate``, or the surface at grazing incidence
+    (|n·u| < ``MIN_FACING``). Weight 1/σ², σ = max(``sigma_floor``, ``sigma_frac``·r),
+    reduced by Huber's rule beyond ``HUBER_K``·σ.
 
-    Returns ``(A, b, used, cost)``: A = Σ w JᵀJ (3 × 3), b = Σ w Jᵀe (3,), the number of
-    returns used and Σ w e².
+    Returns ``(A, b, used, cost)`` for the update of ``NearestNeighbourCorrection``:
+    A = Σ w JᵀJ (3 × 3), b = Σ w Jᵀ f (3,), the number of returns used and Σ w f².
     """
     A = np.zeros((3, 3))
     b = np.zeros(3)
     used = 0
     cost = 0.0
+    res = grid[2]
     ct, st = detmath.cos(dtheta), detmath.sin(dtheta)
     for i in range(xs.size):
         r = ranges[i]
@@ -138,69 +143,80 @@ def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: 
         px = pivot_x + ct * ox - st * oy + dx
         py = pivot_y + st * ox + ct * oy + dy
         h = headings[i] + dtheta
-        rho, ix, iy = nearest_in_beam(counts, grid, px, py, detmath.cos(h), detmath.sin(h),
-                                      tan_a, half_w, max(r - gate, 0.0), r + gate, sharp)
-        if rho <= 0:
-            continue
-        e = r - rho
-        ux = (grid[0] + (ix + 0.5) * grid[2] - px) / rho
-        uy = (grid[1] + (iy + 0.5) * grid[2] - py) / rho
-        nx, ny = surface_normal(counts, ix, iy, sharp, NORMAL_REACH, ux, uy)
-        incidence = nx * ux + ny * uy
-        if incidence < MIN_INCIDENCE:
-            continue                              # grazing: the range says little
-        lx, ly = ct * ox - st * oy, st * ox + ct * oy       # lever p' − pivot − d
-        j0, j1 = -nx / incidence, -ny / incidence
-        j2 = j0 * -ly + j1 * lx
+        ch, sh = detmath.cos(h), detmath.sin(h)
+        rho, ix, iy = nearest_in_beam(counts, grid, px, py, ch, sh, tan_a, half_w, 0.0,
+                                      r + gate, sharp)
+        if rho <= 0 or rho < r - gate:
+            continue                  # nothing the return can be, or an obstacle nearer
+        mx = grid[0] + (ix + 0.5) * res
+        my = grid[1] + (iy + 0.5) * res
+        ux, uy = (mx - px) / rho, (my - py) / rho          # the sensor towards the cell
+        nx, ny = surface_normal(counts, ix, iy, sharp, NORMAL_REACH, -ux, -uy)
+        facing = -(nx * ux + ny * uy)                      # n faces the sensor: n·u < 0
+        if facing < MIN_FACING:
+            continue                                       # grazing: the range says little
+        f = r - rho
+        lx, ly = px - pivot_x, py - pivot_y
+        jx, jy = nx / facing, ny / facing
+        jac = (jx, jy, jx * -ly + jy * lx if match_yaw else 0.0)
         sigma = max(sigma_floor, sigma_frac * r)
         w = 1.0 / (sigma * sigma)
-        jac = (j0, j1, j2)
+        if abs(f) > HUBER_K * sigma:           # Huber: a far residual weighs linearly
+            w *= HUBER_K * sigma / abs(f)
         for m in range(3):
-            b[m] += w * jac[m] * e
+            b[m] += w * jac[m] * f
             for n in range(3):
                 A[m, n] += w * jac[m] * jac[n]
         used += 1
-        cost += w * e * e
+        cost += w * f * f
     return A, b, used, cost
+
+
+STATE = 5   # the dead-reckoned state: x, y (m), yaw (rad), gyro bias (rad/s), k (velocity
+            # = k × flow: the correction of the flow's scale factor)
 
 
 @kernel
 def dead_reckon(state, P, forward: float, left: float, yaw_rate: float, dt: float,
                 var_v: float, var_w: float, var_walk: float) -> None:
-    """One odometry step of the estimate ``state`` = (x, y, yaw, gyro bias) (m, m, rad,
-    rad/s) and its 4 × 4 covariance ``P``, in place.
+    """One odometry step of the estimate ``state`` = (x, y, yaw, gyro bias b, flow scale
+    k) (m, m, rad, rad/s, 1) and its 5 × 5 covariance ``P``, in place.
 
     The yaw turns by (ω − b)·dt; the position moves by the body velocity (forward, left,
-    m/s) rotated to the mid-step yaw, as the vehicle model integrates (``vehicle``). P ←
-    F P Fᵀ + G Q Gᵀ with F the Jacobian of the step in the state and Q = diag(var_v,
-    var_v, var_w, var_walk) the variances of the two velocities, the yaw rate and the
-    bias's walk over the step (m²/s², m²/s², rad²/s², rad²/s²).
+    m/s) times k, rotated to the mid-step yaw, as the vehicle model integrates
+    (``vehicle``). P ← F P Fᵀ + G Q Gᵀ with F the Jacobian of the step in the state and
+    Q = diag(var_v, var_v, var_w, var_walk) the variances of the two velocities, the yaw
+    rate and the bias's walk over the step (m²/s², m²/s², rad²/s², rad²/s²); b and k
+    change only as the corrections move them.
     """
-    x, y, psi, b = state[0], state[1], state[2], state[3]
+    x, y, psi, b, k = state[0], state[1], state[2], state[3], state[4]
     dpsi = (yaw_rate - b) * dt
     mid = psi + 0.5 * dpsi
     c, s = detmath.cos(mid), detmath.sin(mid)
-    dx = (forward * c - left * s) * dt
-    dy = (forward * s + left * c) * dt
+    ux = (forward * c - left * s) * dt        # the step as measured (m) ...
+    uy = (forward * s + left * c) * dt
+    dx, dy = k * ux, k * uy                  # ... and as the scale says it was
     state[0] = x + dx
     state[1] = y + dy
     state[2] = math.pi - (math.pi - (psi + dpsi)) % (2.0 * math.pi)
-    F = np.eye(4)
-    F[0, 2], F[0, 3] = -dy, 0.5 * dy * dt
-    F[1, 2], F[1, 3] = dx, -0.5 * dx * dt
+    F = np.eye(STATE)
+    F[0, 2], F[0, 3], F[0, 4] = -dy, 0.5 * dy * dt, ux
+    F[1, 2], F[1, 3], F[1, 4] = dx, -0.5 * dx * dt, uy
     F[2, 3] = -dt
-    G = np.zeros((4, 4))
-    G[0, 0], G[0, 1] = c * dt, -s * dt
-    G[1, 0], G[1, 1] = s * dt, c * dt
+    G = np.zeros((STATE, 4))
+    G[0, 0], G[0, 1] = k * c * dt, -k * s * dt
+    G[1, 0], G[1, 1] = k * s * dt, k * c * dt
     G[2, 2] = dt
     G[3, 3] = 1.0
     q = np.array([var_v, var_v, var_w, var_walk])
     FP = matmul(F, P)
-    for i in range(4):
-        for j in range(4):
+    for i in range(STATE):
+        for j in range(STATE):
             acc = 0.0
-            for k in range(4):
-                acc += FP[i, k] * F[j, k] + G[i, k] * q[k] * G[j, k]
+            for m in range(STATE):
+                acc += FP[i, m] * F[j, m]
+            for m in range(4):
+                acc += G[i, m] * q[m] * G[j, m]
             P[i, j] = acc
 
 

@@ -5,34 +5,48 @@ inputs a pose correction so that the obstacles are aligned".
 
 Dead reckoning (``dead_reckoning``) predicts; every ``localization.match_every`` returns,
 the latest ``localization.window`` returns of both sonars are matched against the
-vehicle's own map:
+vehicle's own map (``kernels.match_sums``):
 
-1. **Association.** Each return i was placed at the sensor position p_i along h_i with
-   range r_i. Its obstacle is the nearest *sharp* cell — at least
-   ``localization.sharp_votes`` votes, i.e. confirmed from several views, not the smear of
-   one arc — inside its beam and within the gate ``localization.gate_m`` of r_i: the cell
-   whose arc the return would vote (``kernels.nearest_in_beam``). A return the map cannot
-   explain within the gate (a new obstacle, a spurious or missed echo) is not matched.
+1. **Association.** A return of range r says that an obstacle lies somewhere across its
+   beam at r, and nothing nearer. Its beam, laid on the vehicle's own map from the
+   corrected sensor pose, sees first a *sharp* cell m — at least
+   ``localization.sharp_votes`` votes, i.e. confirmed from several views, not the smear
+   of one arc — at the range ρ̂. The return is matched to m if ρ̂ lies within the gate
+   ``localization.gate_m`` of r; not if the map sees nothing there, or something nearer
+   than r − gate (a new obstacle, a spurious or a missed echo), or the surface at m at
+   grazing incidence (more than 60° off its normal).
 2. **Correction.** A rigid correction δ = (dx, dy, dθ) of the window's pose track about
-   the vehicle's current position c moves each sensor to p_i' = c + R(dθ)(p_i − c) + d.
-   The range the map predicts changes as ρ̂_i(δ) ≈ ρ̂_i + J_i δ with
-   J_i = −[u_x, u_y, u·J⁹⁰(p_i − c)], u the unit vector from the sensor to the cell, and
-   the matched returns weigh w_i = 1/σ_i² (σ = max(``localization.sigma_m``, 1 % of r)).
+   the vehicle's current position c moves each sensor with it. The residual is the range
+   residual f = r − ρ̂; moving the sensor by t changes ρ̂ by −n·t / |n·u| (n the mapped
+   surface's normal at m, from its sharp neighbours; a post or a corner: the direction to
+   the sensor; u the beam from the sensor to m), so a move along a wall changes nothing
+   and J = [n_x, n_y, lever] / |n·u|, the lever term n·J⁹⁰(p − c) only with
+   ``localization.match_yaw``. Weights 1/σ² (σ = max(``localization.sigma_m``, 1 % of
+   the range)), reduced beyond 1.5 σ (Huber). A return sits in ``window / match_every``
+   windows, so each match counts it that share: no measurement is used more than once
+   in all.
 3. **Fusion, only where the geometry constrains it.** δ is the iterated extended Kalman
-   update of the dead-reckoned prior (state x, y, ψ, gyro bias b; covariance P) with the
-   information A = Σ w_i J_iᵀJ_i and b = Σ w_i J_iᵀ e_i (e_i = r_i − ρ̂_i):
+   update of the dead-reckoned prior (state x, y, ψ, gyro bias b, flow scale k;
+   covariance P) with the
+   information A = Σ w JᵀJ and b = Σ w Jᵀf:
 
        δ_{k+1} = (P⁻¹ + A)⁻¹ (b + A δ_k) = (I + P A)⁻¹ P (b + A δ_k),   P⁺ = (I + P A)⁻¹ P,
 
-   re-associating at each of ``localization.iterations`` steps. A single straight wall
-   makes every u the wall's normal n, so A = Σ w JᵀJ has rank one in (dx, dy) and the
-   update moves the estimate along n only, leaving P unchanged along the wall; a corner
-   constrains x and y; the spread of the returns' positions along the track (the lever
-   p_i − c) constrains the yaw. Nothing is invented in a direction the returns do not see.
+   re-associating at each of ``localization.iterations`` steps. A straight wall makes
+   every n the same, so A has rank one in (dx, dy) and the update moves the estimate
+   across the wall only, leaving P unchanged along it; a corner constrains x and y.
+   Nothing is invented in a direction the returns do not see.
+
+The yaw: over a window of about a second the returns' levers along the track (p − c) are
+short, and the yaw they give is noisy (tenths of a degree to degrees per match); by
+default (``localization.match_yaw`` off) the third column of J is left out, the returns
+fix the position, and the yaw and the gyro's bias follow through the filter's
+correlations as the position is corrected again and again, and so does the flow's scale
+factor. ``match_yaw`` puts the lever term back.
 
 The window's stored returns move with the estimate, so the next match starts from the
 corrected track. The map itself is not moved: the vehicle is brought back to the map it
-has built.
+has built, so what error the map took in while it was built stays (no loop closure).
 """
 
 from __future__ import annotations
@@ -47,7 +61,7 @@ from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.localization.base import estimator
 from sonarnav.localization.dead_reckoning import DeadReckoning
-from sonarnav.localization.kernels import match_sums, matmul, solve
+from sonarnav.localization.kernels import STATE, match_sums, matmul, solve
 from sonarnav.sensing.sonar import Beam
 from sonarnav.types import Reading
 
@@ -91,22 +105,26 @@ class NearestNeighbourCorrection(DeadReckoning):
         if len(self.window) < p.min_returns:
             return
         xs, ys, hs, rs = (np.array(column) for column in zip(*self.window, strict=True))
-        cx, cy = float(self.state4[0]), float(self.state4[1])
+        cx, cy = float(self.mean[0]), float(self.mean[1])
         P = self.P
-        delta = np.zeros(4)
+        delta = np.zeros(STATE)
         posterior = P
         for _ in range(p.iterations):
             A3, b3, used, _ = match_sums(grid.counts, grid._grid_params, xs, ys, hs, rs, cx,
                                          cy, delta[0], delta[1], delta[2],
                                          self.beam._shape.tan_a, self.beam.max_half_width_m,
-                                         p.gate_m, p.sigma_m, RANGE_SIGMA_FRAC, p.sharp_votes)
+                                         p.gate_m, p.sigma_m, RANGE_SIGMA_FRAC, p.sharp_votes,
+                                         p.match_yaw)
             if used < p.min_returns:
                 return
-            A = np.zeros((4, 4))
-            A[:3, :3] = A3
-            b = np.zeros(4)
-            b[:3] = b3
-            posterior = solve(np.eye(4) + matmul(P, A), P)
+            # each return is matched in window / match_every windows: it counts that much
+            # less in each, so that no measurement is used more than once in all
+            share = min(1.0, p.match_every / p.window)
+            A = np.zeros((STATE, STATE))
+            A[:3, :3] = share * A3
+            b = np.zeros(STATE)
+            b[:3] = share * b3
+            posterior = solve(np.eye(STATE) + matmul(P, A), P)
             delta = matmul(posterior, (b + matmul(A, delta[:, None])[:, 0])[:, None])[:, 0]
         self._apply(delta, cx, cy)
         self.P = 0.5 * (posterior + posterior.T)
@@ -115,10 +133,10 @@ class NearestNeighbourCorrection(DeadReckoning):
     def _apply(self, delta: np.ndarray, cx: float, cy: float) -> None:
         """Move the estimate by ``delta`` and the window's track with it, about (cx, cy)."""
         dx, dy, dtheta = (float(v) for v in delta[:3])
-        self.state4[0] += dx
-        self.state4[1] += dy
-        self.state4[2] = math.pi - (math.pi - (self.state4[2] + dtheta)) % (2.0 * math.pi)
-        self.state4[3] += float(delta[3])
+        self.mean[0] += dx
+        self.mean[1] += dy
+        self.mean[2] = math.pi - (math.pi - (self.mean[2] + dtheta)) % (2.0 * math.pi)
+        self.mean[3:] += delta[3:]
         ct, st = detmath.cos(dtheta), detmath.sin(dtheta)
         self.window = deque(((cx + ct * (x - cx) - st * (y - cy) + dx,
                               cy + st * (x - cx) + ct * (y - cy) + dy, h + dtheta, r)

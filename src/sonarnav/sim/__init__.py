@@ -2,11 +2,11 @@
 ``Episode`` it produces and behaviour measures computed from a recorded trace."""
 
 from sonarnav.sim.conditions import Collision, EndCondition, GoalReached, Progress, TimeLimit
-from sonarnav.sim.episode import OUTCOMES, Episode, EpisodeStats
+from sonarnav.sim.episode import OUTCOMES, Episode, EpisodeStats, PoseError
 from sonarnav.sim.recorders import DecisionRecord, Recorder, Snapshot, Trace, TraceRecorder
 from sonarnav.sim.simulator import EpisodeError, Simulator, check_task, run_episode
 
 __all__ = ["OUTCOMES", "Collision", "DecisionRecord", "EndCondition", "Episode",
-           "EpisodeError", "EpisodeStats", "GoalReached", "Progress", "Recorder",
+           "EpisodeError", "EpisodeStats", "GoalReached", "PoseError", "Progress", "Recorder",
            "Simulator", "Snapshot", "TimeLimit", "Trace", "TraceRecorder", "check_task",
            "run_episode"]

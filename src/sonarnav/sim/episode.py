@@ -56,13 +56,31 @@ TIMING_FIELDS = ("decision_time_mean_s", "decision_time_p95_s")
 
 
 @dataclass(frozen=True)
+class PoseError:
+    """How far the on-board estimate was from the true position over a flight (m),
+    sampled every physics tick: the root mean square (the absolute trajectory error,
+    ``ate_rmse_m``), at the end (``final_m``) and the largest (``max_m``). All 0 with
+    ``localization.method = truth``."""
+
+    ate_rmse_m: float = 0.0
+    final_m: float = 0.0
+    max_m: float = 0.0
+
+    def summary(self) -> dict[str, float]:
+        """The three, rounded to 1 mm."""
+        return {k: round(v, 3) for k, v in dataclasses.asdict(self).items()}
+
+
+@dataclass(frozen=True)
 class Episode:
-    """One flight: its ``stats``, the final certainty ``grid`` and, when recorded, the
-    ``trace``. The statistics are also readable as attributes (``episode.outcome``)."""
+    """One flight: its ``stats``, the final certainty ``grid``, the ``pose_error`` of the
+    on-board estimate and, when recorded, the ``trace``. The statistics are also readable
+    as attributes (``episode.outcome``)."""
 
     stats: EpisodeStats
     grid: CertaintyGrid
     trace: Trace | None = None
+    pose_error: PoseError = PoseError()
 
     def __getattr__(self, name: str) -> Any:
         if name in STAT_FIELDS or name in ("reached", "collided"):

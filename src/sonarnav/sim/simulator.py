@@ -24,6 +24,7 @@ from it in that order, so the same seed gives the same episode, bit for bit.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -37,7 +38,7 @@ from sonarnav.planning.base import Planner, map_config
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.sensing.odometry import Odometry
 from sonarnav.sim.conditions import EndCondition, Failsafe, Tick, standard_conditions
-from sonarnav.sim.episode import Episode, EpisodeStats
+from sonarnav.sim.episode import Episode, EpisodeStats, PoseError
 from sonarnav.sim.recorders import (
     MAX_TRACE_BYTES,
     DecisionRecord,
@@ -130,6 +131,7 @@ class Simulator:
         self.min_clearance_m = float(self.world.clearance(start.x, start.y)) - vehicle.radius_m
         self.decision_times: list[float] = []
         self.searches = self.trapped_count = 0
+        self.error_sum2, self.error_max, self.error_count = 0.0, 0.0, 0
         for condition in self.conditions:
             condition.reset(self.state, self.goal)
         self._started = True
@@ -147,6 +149,7 @@ class Simulator:
             raise RuntimeError("the episode has ended; call reset() first")
         t, dt = self.t_s, self.config.sim.physics_dt_s
         estimate = self.autopilot.state
+        self._pose_error(estimate)
         for recorder in self.recorders:
             recorder.on_tick(self.tick, t, self.state, estimate, self.grid)
         if self.tick % self.sonar_every == 0:
@@ -174,6 +177,15 @@ class Simulator:
         if self.outcome is not None:
             self._finish()
         return self.outcome
+
+    def _pose_error(self, estimate: VehicleState) -> None:
+        """Count the distance (m) from the true to the estimated position of this tick."""
+        if self.known_pose:
+            return
+        error = detmath.hypot(estimate.x - self.state.x, estimate.y - self.state.y)
+        self.error_sum2 += error * error
+        self.error_max = max(self.error_max, error)
+        self.error_count += 1
 
     def _odometry(self, before: VehicleState, after: VehicleState, t: float,
                   dt: float) -> OdometrySample:
@@ -223,7 +235,16 @@ class Simulator:
             decision_time_mean_s=float(times.mean()),
             decision_time_p95_s=float(np.percentile(times, 95)),
             searches=self.searches, trapped_count=self.trapped_count)
-        return Episode(stats, self.grid)
+        return Episode(stats, self.grid, pose_error=self._pose_error_summary())
+
+    def _pose_error_summary(self) -> PoseError:
+        """The pose error over every tick's start and the end of the flight."""
+        if self.error_count == 0:
+            return PoseError()
+        estimate = self.autopilot.state
+        final = detmath.hypot(estimate.x - self.state.x, estimate.y - self.state.y)
+        return PoseError(math.sqrt((self.error_sum2 + final * final) / (self.error_count + 1)),
+                         final, max(self.error_max, final))
 
 
 def run_episode(world, planner: Planner, config: Config, rng: np.random.Generator, *,
@@ -261,4 +282,4 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
     episode = simulator.episode()
     if recorder is None:
         return episode
-    return Episode(episode.stats, episode.grid, recorder.trace)
+    return Episode(episode.stats, episode.grid, recorder.trace, episode.pose_error)
