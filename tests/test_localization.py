@@ -207,3 +207,105 @@ def test_closing_on_a_mapped_wall_learns_the_flow_scale():
     assert est.matches > 10
     assert est.state.x == pytest.approx(start.x + 4.0, abs=0.05)   # dead reckoning: 4.2
     assert est.mean[4] == pytest.approx(1.0 / scale, abs=0.01)
+
+
+# --------------------------------------------------------------------------- particle filter
+
+def test_systematic_resampling_draws_at_the_cumulative_weights():
+    from sonarnav.localization.pf_kernels import resample
+
+    rng = np.random.default_rng(4)
+    particles = rng.standard_normal((50, 5))
+    w = rng.random(50) ** 4
+    w /= w.sum()
+    u0 = 0.37 / 50
+    picks = np.searchsorted(np.cumsum(w), u0 + np.arange(50) / 50)   # the textbook rule
+    assert np.array_equal(resample(particles, w, u0), particles[np.minimum(picks, 49)])
+
+
+def test_moments_are_the_weighted_mean_and_covariance_the_yaw_circular():
+    from sonarnav.localization.pf_kernels import moments
+
+    rng = np.random.default_rng(5)
+    particles = rng.standard_normal((40, 5))
+    particles[:, 2] = math.pi - 0.2 * rng.random(40) * np.where(np.arange(40) % 2, -1, 1)
+    particles[:, 2] = (particles[:, 2] + math.pi) % (2 * math.pi) - math.pi   # across ±π
+    w = rng.random(40)
+    w /= w.sum()
+    mean, cov = moments(particles, w)
+    assert mean[[0, 1, 3, 4]] == pytest.approx(w @ particles[:, [0, 1, 3, 4]], abs=1e-12)
+    yaw = math.atan2(w @ np.sin(particles[:, 2]), w @ np.cos(particles[:, 2]))
+    assert mean[2] == pytest.approx(yaw, abs=1e-12) and abs(mean[2]) > 3.0
+    d = particles[:, :3] - mean[:3]
+    d[:, 2] = (d[:, 2] + math.pi) % (2 * math.pi) - math.pi
+    assert cov == pytest.approx((w[:, None] * d).T @ d, abs=1e-12)
+    assert cov[2, 2] < 0.2 ** 2                  # not the spread of ±π taken literally
+
+
+def test_an_unexplained_return_costs_every_particle_the_gate():
+    from sonarnav.localization.pf_kernels import weigh
+
+    grid, beam = sharp_map([]), Beam.from_config(Config().sonar)
+    log_w = np.zeros(3)
+    xs = np.full((1, 3), 5.0)
+    weigh(grid.counts, grid._grid_params, xs, xs, np.zeros((1, 3)), np.array([2.0]),
+          beam._shape.tan_a, beam.max_half_width_m, 0.3, 0.05, 0.01, 14, log_w)
+    assert log_w == pytest.approx(np.full(3, -0.5 * (0.3 / 0.05) ** 2))
+
+
+def test_the_particle_on_the_true_pose_weighs_most():
+    from sonarnav.localization.pf_kernels import weigh
+
+    grid = sharp_map([("row", 140), ("col", 150)])
+    beam = Beam.from_config(Config().sonar)
+    returns = window_readings(grid, TRACK[-1:], pan_deg=range(-80, 81, 10))
+    offsets = [(0.0, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, -0.1, 0.0), (0.0, 0.0, 0.05)]
+    xs = np.array([[x + dx for dx, _, _ in offsets] for x, _, _, _ in returns])
+    ys = np.array([[y + dy for _, dy, _ in offsets] for _, y, _, _ in returns])
+    hs = np.array([[h + dh for _, _, dh in offsets] for _, _, h, _ in returns])
+    log_w = np.zeros(len(offsets))
+    weigh(grid.counts, grid._grid_params, xs, ys, hs, np.array([r[3] for r in returns]),
+          beam._shape.tan_a, beam.max_half_width_m, 0.3, 0.05, 0.01, 14, log_w)
+    assert log_w[0] == pytest.approx(0.0, abs=1e-9)         # every range explained exactly
+    assert np.all(log_w[1:] < -1.0)
+
+
+def test_the_particle_filter_without_noise_dead_reckons_the_arc():
+    pf = estimator("particle-filter", "odometry.preset=perfect", "localization.particles=20")
+    dr = estimator("dead-reckoning", "odometry.preset=perfect")
+    for k in range(300):
+        for est in (pf, dr):
+            est.predict(OdometrySample((k + 1) * 0.01, 0.01, 1.2, 0.1, 0.4))
+    # the particles start spread by the take-off pose's σ (1 mm, 0.01°): over the 3.6 m
+    # arc that is at most 2 mm between their mean and the one dead-reckoned pose
+    assert (pf.state.x, pf.state.y) == pytest.approx((dr.state.x, dr.state.y), abs=2e-3)
+    assert pf.state.yaw == pytest.approx(dr.state.yaw, abs=math.radians(0.01))
+    assert pf.state.yaw != dr.state.yaw
+
+
+def test_the_particle_filter_closing_on_a_mapped_wall_keeps_the_true_range():
+    """As the nearest-neighbour correction above: a flow reading 5 % high, a wall
+    already mapped; the particles whose scale is right survive."""
+    grid = sharp_map([("col", 150)])
+    beam = Beam.from_config(Config().sonar)
+    overrides = ("odometry.preset=custom", "odometry.scale_error_frac=0.1",
+                 "odometry.velocity_noise_frac=0.01", "odometry.velocity_noise_floor_mps=0.01",
+                 "odometry.gyro_bias_deg_s=0", "odometry.gyro_noise_deg_s=0",
+                 "odometry.gyro_walk_deg_s_sqrt_s=0", "localization.pf_every=2")
+    results = []
+    for method in ("particle-filter", "dead-reckoning"):
+        est = estimator(method, *overrides)
+        start = VehicleState(2.0, 5.0, 0.0, 1.0, 1.0)
+        est.reset(np.random.default_rng(0), start)
+        for k in range(1, 401):
+            est.predict(OdometrySample(k * 0.01, 0.01, 1.05, 0.0, 0.0))
+            if k % 5 == 0:
+                seen, x_true = est.state, start.x + 0.01 * k
+                rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x_true, 5.0,
+                                            1.0, 0.0, beam._shape.tan_a,
+                                            beam.max_half_width_m, 0.0, 5.5, 14)
+                est.correct([Reading(k * 0.01, "forward", seen.x, seen.y, seen.yaw, rho)],
+                            grid)
+        results.append(est.state.x)
+    assert results[0] == pytest.approx(6.0, abs=0.05)
+    assert results[1] == pytest.approx(6.2, abs=0.02)          # dead reckoning: 5 % long

@@ -2,6 +2,7 @@
 
 import json
 import math
+import statistics
 
 import pytest
 
@@ -107,3 +108,20 @@ def test_replay_commands_name_the_nearest_preset():
     assert _overrides(_json.dumps(tuned.to_dict())) == \
         " --preset thesis-literal --set planner.mu1=6.0"
     assert _overrides(_json.dumps(preset("default").to_dict())) == ""
+
+
+def test_the_pose_error_is_summarised_and_shown_only_when_estimated():
+    rows = _rows()
+    known = summarize(rows)
+    assert known["planners"]["vfh"]["ate_rmse_m_mean"] is None     # rows before v2
+    assert "Pose error" not in markdown_report(known, rows)
+    for i, row in enumerate(rows):
+        row["ate_rmse_m"] = 0.1 * (i % 4)                          # 0, 0.1, 0.2, 0.3, …
+        row["pose_error_final_m"] = 0.5
+    estimated = summarize(rows)
+    vfh = [0.1 * (i % 4) for i, r in enumerate(rows) if r["planner"] == "vfh"]
+    stats = estimated["planners"]["vfh"]
+    assert stats["ate_rmse_m_mean"] == pytest.approx(sum(vfh) / len(vfh), abs=1e-4)
+    assert stats["ate_rmse_m_median"] == pytest.approx(statistics.median(vfh), abs=1e-4)
+    assert stats["pose_error_final_m_median"] == 0.5
+    assert "## Pose error of the on-board estimate (m)" in markdown_report(estimated, rows)

@@ -97,3 +97,29 @@ def test_missing_db_is_not_created_when_reading(tmp_path):
     with pytest.raises(StoreError, match="does not exist"):
         ResultStore(path, create=False)
     assert not path.exists()
+
+
+def test_a_version_1_file_is_read_as_it_is_and_upgraded_when_written(tmp_path):
+    from sonarnav.evaluation.store import ADDED
+
+    path = tmp_path / "v1.db"
+    with ResultStore(path) as store:
+        store.add(_row())
+    conn = sqlite3.connect(path)          # the file as version 1 wrote it: no pose error
+    with conn:
+        for name in ADDED[2]:
+            conn.execute(f"ALTER TABLE episodes DROP COLUMN {name}")
+        conn.execute("UPDATE schema_version SET version = 1")
+    conn.close()
+    before = _hash(path)
+    with ResultStore(path, create=False) as store:
+        (old,) = store.episodes()
+    assert old["time_s"] == 12.5 and "ate_rmse_m" not in old
+    assert _hash(path) == before                         # reading changes nothing
+    with ResultStore(path) as store:
+        store.add(_row(run=1, ate_rmse_m=0.25))
+        rows = {r["run"]: r for r in store.episodes()}
+    assert rows[0]["ate_rmse_m"] is None and rows[1]["ate_rmse_m"] == 0.25
+    conn = sqlite3.connect(path)
+    assert conn.execute("SELECT version FROM schema_version").fetchone() == (SCHEMA_VERSION,)
+    conn.close()

@@ -22,6 +22,7 @@ from sonarnav.geometry import Pose
 from sonarnav.planning import Planner, make_planner
 from sonarnav.sim import Episode, Recorder, run_episode
 from sonarnav.sim.mcap_recorder import McapRecorder
+from sonarnav.sim.tum import save_trajectories
 from sonarnav.world import World, load_world
 
 
@@ -43,6 +44,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     fly.add_argument("--save-map", action="store_true",
                      help="also write the certainty map: a PNG (black occupied, white "
                           "free, grey unexplored) and a raw-mode ROS map with exact counts")
+    fly.add_argument("--tum", action="store_true",
+                     help="also write the true and the estimated trajectory in the TUM "
+                          "format (trajectory_WORLD_PLANNER_truth.tum, …_estimate.tum: "
+                          "`evo_ape tum` reads them)")
     fly.add_argument("--record", metavar="FILE.mcap",
                      help="also write the flight as an MCAP recording (simulated time) to "
                           "open in Foxglove (needs sonarnav[record])")
@@ -103,6 +108,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
         stem = out / f"map_{world.name}_{planner.name}"
         written += [episode.grid.save_png(stem.with_suffix(".png")),
                     episode.grid.save_ros_map(stem.with_suffix(".yaml"))]
+    if args.tum:
+        written += save_trajectories(episode.trace, out / f"trajectory_{world.name}_"
+                                                          f"{planner.name}")
     if args.inspect is not None:
         written += _inspect(episode, args.inspect, out, world.name, planner.name)
     if args.json:
@@ -120,6 +128,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
               f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m, "
               f"{episode.steps} decisions, closest {episode.min_clearance_m:.2f} m from the "
               "body's edge to an obstacle")
+        if config.localization.method != "truth":
+            e = episode.pose_error
+            print(f"pose error ({config.localization.method}): {e.ate_rmse_m:.2f} m RMS, "
+                  f"{e.final_m:.2f} m at the end, {e.max_m:.2f} m at most")
         for path in written:
             print(f"wrote {path}")
     return 0

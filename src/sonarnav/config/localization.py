@@ -41,6 +41,11 @@ class LocalizationConfig:
     min_returns: int = param(8, "returns", "a match needs at least this many returns to "
                              "match", 3, 1000)
     particles: int = param(300, "particles", "particle-filter: particles", 10, 100000)
+    pf_sigma_m: float = param(0.2, "m", "particle-filter: σ of a return's range residual "
+                              "(wider than a range's own noise: the returns of a window "
+                              "share the map's errors; AMCL's sigma_hit)", 1e-3, 5)
+    pf_gate_m: float = param(0.5, "m", "particle-filter: a residual beyond this counts as "
+                             "this (an echo the map cannot explain)", 0.01, 5)
     pf_every: int = param(4, "returns", "particle-filter: weigh the particles once every "
                           "this many returns", 1, 1000)
 

@@ -3,9 +3,12 @@
 (Over 400 lines: the schema, its checks and every fault the store survives belong to
 one file format.)
 
-Tables (``SCHEMA_VERSION`` 1):
+Tables (``SCHEMA_VERSION`` 2):
 
-* ``schema_version(version)``: one row; a file of another version is refused, unchanged.
+* ``schema_version(version)``: one row. A file of version 1 (before the pose error was
+  stored) is read as it is and upgraded in place when an experiment is written to it:
+  the columns ``ADDED`` in version 2 are added, empty for its earlier rows. A file of
+  another version is refused, unchanged.
 * ``experiments``: one row per experiment definition (id, seed, runs, planners, number
   of tasks, parameter set as JSON, description, creation time, sonarnav version).
 * ``episodes``: ``EPISODE_COLUMNS``, primary key (experiment_id, planner, task_id, run).
@@ -36,7 +39,10 @@ from pathlib import Path
 from sonarnav import __version__
 from sonarnav.sim.episode import OUTCOMES, TIMING_FIELDS, EpisodeStats
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
+# the episode columns each version added, for upgrading an older file in place
+ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m")}
+READABLE_VERSIONS = (1, 2)
 _SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
 
 EPISODE_COLUMNS = (
@@ -130,8 +136,8 @@ def check_compatible(path: str | Path) -> bool:
     """Check an existing results DB without writing to it.
 
     Returns False if ``path`` does not exist or is an empty file (a new store will be
-    created), True if it is a results DB of ``SCHEMA_VERSION``; raises ``StoreError``
-    otherwise (a directory, a looping link, another SQLite file, a partial schema, a
+    created), True if it is a results DB of one of the ``READABLE_VERSIONS``; raises
+    ``StoreError`` otherwise (a directory, a looping link, another SQLite file, a partial schema, a
     locked or unreadable file). The file is opened read-only, so it is never modified.
     """
     path = Path(path)
@@ -162,10 +168,10 @@ def check_compatible(path: str | Path) -> bool:
     finally:
         conn.close()
     version = rows[0][0] if len(rows) == 1 else None
-    if version != SCHEMA_VERSION:
+    if version not in READABLE_VERSIONS:
         raise StoreError(f"results DB {path} has schema version {version!r}; this sonarnav "
-                         f"reads version {SCHEMA_VERSION}; use the sonarnav that wrote it "
-                         "or another --db")
+                         f"reads versions {READABLE_VERSIONS[0]} to {SCHEMA_VERSION}; use the "
+                         "sonarnav that wrote it or another --db")
     return True
 
 
@@ -215,7 +221,18 @@ class ResultStore:
                     if statement.strip():
                         self.conn.execute(statement)
                 self.conn.execute("INSERT INTO schema_version VALUES (?)", (SCHEMA_VERSION,))
+            self._upgrade()
             self.conn.execute(_LOCKS)
+
+    def _upgrade(self) -> None:
+        """Bring a file of an older readable version to ``SCHEMA_VERSION`` (``ADDED``)."""
+        (version,) = self.conn.execute("SELECT version FROM schema_version").fetchone()
+        declared = dict(EPISODE_COLUMNS)
+        for newer in range(version + 1, SCHEMA_VERSION + 1):
+            for name in ADDED[newer]:
+                self.conn.execute(f"ALTER TABLE episodes ADD COLUMN {name} {declared[name]}")
+        if version != SCHEMA_VERSION:
+            self.conn.execute("UPDATE schema_version SET version = ?", (SCHEMA_VERSION,))
 
     def _tables(self) -> set[str]:
         return {r[0] for r in self.conn.execute(

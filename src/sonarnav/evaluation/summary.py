@@ -5,12 +5,15 @@ reasons, path length relative to the shortest path, paired comparisons; JSON and
 
     {"planners": {NAME: {"episodes", "successes", "success_rate", "ci95": [lo, hi],
                          "collisions", "timeouts", "trapped", "errors",
-                         "path_ratio_median", "per_world": {WORLD: {same keys}}}},
+                         "path_ratio_median", "ate_rmse_m_mean", "ate_rmse_m_median",
+                         "pose_error_final_m_median", "per_world": {WORLD: {same keys}}}},
      "paired": [{"a", "b", "both", "only_a", "only_b", "neither", "p_value"}]}
 
 Success = reaching the goal with no collision (thesis §5.3). ``path_ratio`` is the flown
 path length over the shortest collision-free path on the truth map (``tasks.FreeSpace``),
-over successful episodes only.
+over successful episodes only. The pose error (``ate_rmse_m``: RMS over a flight of the
+on-board estimate's distance from the true position; ``pose_error_final_m`` at the end)
+is over every episode; 0 on the known pose (``localization.method = truth``).
 """
 
 from __future__ import annotations
@@ -87,6 +90,9 @@ def _stats(rows: list[dict]) -> dict:
     ratios = [r["path_length_m"] / r["shortest_path_m"] for r in rows
               if r["outcome"] == "reached" and r.get("shortest_path_m")]
     outcomes = [r["outcome"] for r in rows]
+    ates = [r["ate_rmse_m"] for r in rows if r.get("ate_rmse_m") is not None]
+    finals = [r["pose_error_final_m"] for r in rows
+              if r.get("pose_error_final_m") is not None]
     return {
         "episodes": n, "successes": k, "success_rate": k / n if n else 0.0,
         "ci95": [round(lo, 4), round(hi, 4)],
@@ -94,6 +100,11 @@ def _stats(rows: list[dict]) -> dict:
         "trapped": outcomes.count("trapped"), "failsafes": outcomes.count("failsafe"),
         "errors": outcomes.count("error"),
         "path_ratio_median": round(float(np.median(ratios)), 3) if ratios else None,
+        # the on-board estimate against the truth (m; 0 on the known pose, None if the
+        # rows predate it)
+        "ate_rmse_m_mean": round(float(np.mean(ates)), 4) if ates else None,
+        "ate_rmse_m_median": round(float(np.median(ates)), 4) if ates else None,
+        "pose_error_final_m_median": round(float(np.median(finals)), 4) if finals else None,
     }
 
 
@@ -218,6 +229,14 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
             for world in shown]
     lines += _table(header, body)
 
+    if any(p.get("ate_rmse_m_mean") for p in summary["planners"].values()):
+        lines += ["", "## Pose error of the on-board estimate (m)", "",
+                  "ATE (RMS of true minus estimated position over a flight): mean · median; "
+                  "the error at the end: median.", ""]
+        body = [[world or "**All**"] + [_pose_error(summary, p, world) for p in planners]
+                for world in shown]
+        lines += _table(header, body)
+
     if summary["paired"]:
         lines += ["", "## Paired comparison (same task, same sensor-noise seed)", ""]
         body = [[f"{display_name(c['a'])} vs {display_name(c['b'])}", str(c["both"]),
@@ -241,6 +260,14 @@ def _ratio(summary: dict, planner: str, world: str | None) -> str:
     stats = _stats_of(summary, planner, world)
     value = stats and stats["path_ratio_median"]
     return f"{value:.2f}" if value else "–"
+
+
+def _pose_error(summary: dict, planner: str, world: str | None) -> str:
+    stats = _stats_of(summary, planner, world)
+    if stats is None or stats.get("ate_rmse_m_mean") is None:
+        return "—"
+    return (f"{stats['ate_rmse_m_mean']:.3f} · {stats['ate_rmse_m_median']:.3f}; "
+            f"{stats['pose_error_final_m_median']:.3f}")
 
 
 def _reasons(summary: dict, planner: str, world: str | None) -> str:

@@ -4,8 +4,8 @@ correction of the thesis's chapter 6, and a particle filter on the vehicle's own
 
 Importing this package registers every estimator (``base.estimator``)."""
 
-from sonarnav.localization import dead_reckoning, nn_correction
+from sonarnav.localization import dead_reckoning, nn_correction, particle_filter
 from sonarnav.localization.base import KnownPose, PoseEstimator, estimator, make_estimator
 
 __all__ = ["KnownPose", "PoseEstimator", "dead_reckoning", "estimator", "make_estimator",
-           "nn_correction"]
+           "nn_correction", "particle_filter"]

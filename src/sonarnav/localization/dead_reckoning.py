@@ -2,7 +2,8 @@
 from dead reckoning (IMU + optic flow)").
 
 The estimate is the state (x, y, ψ, b, k) — position (m), yaw (rad), the gyro's bias b
-(rad/s) and the optic flow's scale factor k — with its 5 × 5 covariance P, an extended
+(rad/s) and k, the correction of the optic flow's scale (velocity = k × flow) — with its
+5 × 5 covariance P, an extended
 Kalman filter's prediction:
 
 * ψ ← ψ + (ω − b)·dt;  (x, y) ← (x, y) + k·R(ψ + ½(ω − b)dt)·(v_f, v_l)·dt

@@ -19,6 +19,7 @@ from sonarnav.sensing.sonar import Beam
 BEAM_COLOURS = {"forward": "tab:blue", "pan": "tab:orange"}
 OUTCOME_COLOURS = {"reached": "tab:green", "collision": "tab:red", "timeout": "tab:purple",
                    "trapped": "tab:brown", "failsafe": "tab:orange", "error": "black"}
+BELIEVED = "tab:cyan"   # the path the vehicle believed it flew (an estimated pose)
 
 
 def _frame(ax, geometry_extent, title: str) -> None:
@@ -158,7 +159,11 @@ def _latest_readings(trace):
 
 
 def flight_figure(episode, config, *, planner_name: str = "", title: str | None = None):
-    """Truth with path, latest beams and goal (left) beside the certainty map (right)."""
+    """Truth with path, latest beams and goal (left) beside the certainty map (right).
+
+    On an estimated pose (``localization.method`` other than ``truth``) the left panel
+    also draws the path the vehicle believed it flew, and the right one — the map it
+    built on that belief — draws the believed path."""
     trace = episode.trace
     if trace is None:
         raise ValueError("flight_figure needs an episode run with record=True")
@@ -169,7 +174,13 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     left, right = fig.subplots(1, 2)
     draw_world(left, world)
     final = Pose(trace.x[-1], trace.y[-1], trace.yaw[-1])
-    draw_path(left, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"))
+    draw_path(left, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"),
+              label="true path")
+    believed = not (np.array_equal(trace.est_x, trace.x)
+                    and np.array_equal(trace.est_y, trace.y))
+    if believed:
+        left.plot(trace.est_x, trace.est_y, color=BELIEVED, lw=1.2, ls="--",
+                  label="believed path")
     draw_beams(left, _latest_readings(trace), Beam.from_config(config.sonar))
     draw_goal(left, trace.goal, config.sim.goal_tolerance_m)
     draw_vehicle(left, final, config.vehicle.radius_m)
@@ -177,7 +188,11 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     grid = episode.grid
     (image,) = draw_certainty(right, grid.counts, grid.geometry, grid.config,
                               title=f"certainty map at {episode.time_s:.1f} s")
-    right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6, label="path")
+    if believed:   # the map was built on the believed pose: its path is the map's frame
+        right.plot(trace.est_x, trace.est_y, color=BELIEVED, lw=0.9, ls="--",
+                   label="believed path")
+    else:
+        right.plot(trace.x, trace.y, color="tab:red", lw=0.8, alpha=0.6, label="path")
     draw_goal(right, trace.goal, config.sim.goal_tolerance_m)
     x0, x1, y0, y1 = world.geometry.extent
     right.set_xlim(x0, x1)
@@ -186,6 +201,10 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     certainty_colorbar(fig, image, right, grid.config, shrink=0.8)
     head = title or (f"{world.name} — {planner_name}: {episode.outcome} in "
                      f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m")
+    if believed and title is None:
+        e = episode.pose_error
+        head += (f"; {config.localization.method}: pose error {e.ate_rmse_m:.2f} m RMS, "
+                 f"{e.final_m:.2f} m at the end")
     fig.suptitle(head)
     return fig
 

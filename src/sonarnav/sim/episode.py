@@ -36,6 +36,10 @@ class EpisodeStats:
     decision_time_p95_s: float
     searches: int
     trapped_count: int
+    # the on-board estimate against the truth (``PoseError``; 0 with the known pose)
+    ate_rmse_m: float = 0.0
+    pose_error_final_m: float = 0.0
+    pose_error_max_m: float = 0.0
 
     @property
     def reached(self) -> bool:
@@ -80,7 +84,12 @@ class Episode:
     stats: EpisodeStats
     grid: CertaintyGrid
     trace: Trace | None = None
-    pose_error: PoseError = PoseError()
+
+    @property
+    def pose_error(self) -> PoseError:
+        """The on-board estimate's error over the flight (from ``stats``)."""
+        s = self.stats
+        return PoseError(s.ate_rmse_m, s.pose_error_final_m, s.pose_error_max_m)
 
     def __getattr__(self, name: str) -> Any:
         if name in STAT_FIELDS or name in ("reached", "collided"):

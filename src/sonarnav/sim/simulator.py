@@ -229,13 +229,16 @@ class Simulator:
         if self.outcome is None:
             raise RuntimeError("the episode has not ended yet")
         times = np.array(self.decision_times) if self.decision_times else np.zeros(1)
+        error = self._pose_error_summary()
         stats = EpisodeStats(
             outcome=self.outcome, time_s=self.t_s, path_length_m=self.path_length_m,
             steps=len(self.decision_times), min_clearance_m=max(self.min_clearance_m, 0.0),
             decision_time_mean_s=float(times.mean()),
             decision_time_p95_s=float(np.percentile(times, 95)),
-            searches=self.searches, trapped_count=self.trapped_count)
-        return Episode(stats, self.grid, pose_error=self._pose_error_summary())
+            searches=self.searches, trapped_count=self.trapped_count,
+            ate_rmse_m=error.ate_rmse_m, pose_error_final_m=error.final_m,
+            pose_error_max_m=error.max_m)
+        return Episode(stats, self.grid)
 
     def _pose_error_summary(self) -> PoseError:
         """The pose error over every tick's start and the end of the flight."""
@@ -282,4 +285,4 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
     episode = simulator.episode()
     if recorder is None:
         return episode
-    return Episode(episode.stats, episode.grid, recorder.trace, episode.pose_error)
+    return Episode(episode.stats, episode.grid, recorder.trace)
