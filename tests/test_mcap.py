@@ -31,6 +31,7 @@ EXPECTED_SCHEMAS = {
     "/sonar/forward/beam": "foxglove.SceneUpdate", "/sonar/pan/beam": "foxglove.SceneUpdate",
     "/planner/command": "sonarnav.Command", "/planner/histogram": "sonarnav.PolarHistogram",
     "/planner/scene": "foxglove.SceneUpdate", "/episode": "foxglove.Log",
+    "/truth/pose": "foxglove.PoseInFrame", "/truth/path": "foxglove.PosesInFrame",
 }
 GRID_PERIOD_S, POSE_PERIOD_S = 0.5, 0.05
 
@@ -78,9 +79,10 @@ def test_message_counts_follow_the_flight(flight):
     assert counts["/sonar/pan/range"] == counts["/sonar/pan/beam"] == readings["pan"]
     assert counts["/planner/command"] == counts["/planner/scene"] == episode.steps
     assert counts["/planner/histogram"] == episode.steps
-    assert counts["/vehicle/pose"] == poses
-    assert counts["/map/certainty"] == counts["/vehicle/path"] == grids
-    assert counts["/tf"] == poses + len(trace.readings) + 1          # + the static sonar_down
+    assert counts["/vehicle/pose"] == counts["/truth/pose"] == poses
+    assert counts["/map/certainty"] == counts["/vehicle/path"] == counts["/truth/path"] == grids
+    # map→odom and odom→base_link per pose, base_link→sonar per reading, sonar_down once
+    assert counts["/tf"] == 2 * poses + len(trace.readings) + 1
     assert counts["/map/truth"] == counts["/goal"] == counts["/episode"] == 1
 
 
@@ -237,3 +239,42 @@ def test_the_route_of_vfh_star_global_is_recorded(tmp_path):
         assert xy == [tuple(map(float, row)) for row in record.route.path]
         position = sub.message["pose"]["position"]
         assert (position["x"], position["y"]) == record.subgoal
+
+
+def test_rep_105_frames_carry_the_correction_and_the_truth_its_own_channel(tmp_path):
+    """On an estimated pose, map → odom → base_link composes to the believed pose, and
+    /truth/pose is the true one; odom → base_link is continuous (the odometry alone)."""
+    config = Config().with_overrides(["sim.time_limit_s=4", "localization.method=nn-correction",
+                                      "odometry.preset=poor"])
+    world = load_world("fig3-1")
+    path = tmp_path / "estimated.mcap"
+    recorder = McapRecorder(path, world, world.goal, config, pose_period_s=POSE_PERIOD_S)
+    episode = run_episode(world, make_planner("vfh-star", config), config,
+                          np.random.default_rng(4), recorders=[recorder])
+    frames: dict[tuple[float, str], dict] = {}
+    poses: dict[str, list[dict]] = collections.defaultdict(list)
+    for m in read_recording(path, topics=["/tf", "/vehicle/pose", "/truth/pose"]):
+        if m.topic == "/tf" and m.message["parent_frame_id"] in ("map", "odom"):
+            frames[(m.t_s, m.message["child_frame_id"])] = m.message
+        elif m.topic != "/tf":
+            poses[m.topic].append(m)
+
+    def planar(message):
+        x, y = message["translation"]["x"], message["translation"]["y"]
+        q = message["rotation"]
+        return x, y, 2 * math.atan2(q["z"], q["w"])
+
+    steps = []
+    for believed in poses["/vehicle/pose"]:
+        mx, my, myaw = planar(frames[(believed.t_s, "odom")])
+        ox, oy, _ = planar(frames[(believed.t_s, "base_link")])
+        composed = (mx + math.cos(myaw) * ox - math.sin(myaw) * oy,
+                    my + math.sin(myaw) * ox + math.cos(myaw) * oy)
+        at = believed.message["pose"]["position"]
+        assert composed == pytest.approx((at["x"], at["y"]), abs=1e-9)
+        steps.append((ox, oy))
+    truth = poses["/truth/pose"][-1].message["pose"]["position"]
+    assert (truth["x"], truth["y"]) == pytest.approx((episode.trace.x[-1], episode.trace.y[-1]))
+    assert (at["x"], at["y"]) != pytest.approx((truth["x"], truth["y"]), abs=1e-3)
+    jumps = [math.dist(a, b) for a, b in itertools.pairwise(steps)]
+    assert max(jumps) < 2.0 * POSE_PERIOD_S                 # at most 2 m/s: no jumps in odom

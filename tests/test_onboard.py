@@ -5,6 +5,7 @@ positioning fix handed over with the odometry, and only with
 ``localization.method = truth``."""
 
 import gc
+import types
 
 import numpy as np
 import pytest
@@ -25,13 +26,16 @@ def flight(*overrides: str, seconds: float = 6.0, planner: str = "vfh-star") -> 
 
 
 def reachable(root, limit: int = 200_000) -> list:
-    """Every object reachable from ``root`` through references (breadth first)."""
+    """Every object reachable from ``root`` through references (breadth first): what it
+    holds, not the modules it may call (a function's globals, a module, a class)."""
     seen, queue, out = {id(root)}, [root], []
     while queue and len(out) < limit:
         obj = queue.pop()
         out.append(obj)
-        for ref in gc.get_referents(obj):
-            if id(ref) not in seen and not isinstance(ref, type):
+        refs = ([c.cell_contents for c in obj.__closure__ or ()] + list(obj.__defaults__ or ())
+                if isinstance(obj, types.FunctionType) else gc.get_referents(obj))
+        for ref in refs:
+            if id(ref) not in seen and not isinstance(ref, (type, types.ModuleType)):
                 seen.add(id(ref))
                 queue.append(ref)
     return out
@@ -107,3 +111,16 @@ def test_the_pose_error_is_that_of_the_trace():
                         Config().with_overrides(["sim.time_limit_s=4"]),
                         np.random.default_rng(2))
     assert known.pose_error.summary() == {"ate_rmse_m": 0.0, "final_m": 0.0, "max_m": 0.0}
+
+
+def test_map_to_odom_composes_with_the_odometry_to_the_estimate():
+    from sonarnav.geometry import Pose
+    from sonarnav.types import Belief
+
+    # odometry says (1, 0) facing +x; the estimate is (3, 4) facing +y: the correction
+    # turns by 90° and moves the odom origin to (3, 3)
+    belief = Belief(VehicleState(3.0, 4.0, np.pi / 2), Pose(1.0, 0.0, 0.0))
+    t = belief.map_to_odom()
+    assert (t.x, t.y, t.yaw) == pytest.approx((3.0, 3.0, np.pi / 2), abs=1e-12)
+    same = Belief(VehicleState(1.0, 2.0, 0.3), Pose(1.0, 2.0, 0.3)).map_to_odom()
+    assert (same.x, same.y, same.yaw) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)

@@ -16,7 +16,7 @@ class Counting:
     def __init__(self):
         self.ticks, self.readings, self.decisions, self.closed = [], 0, [], []
 
-    def on_tick(self, tick, t_s, state, estimate, grid):
+    def on_tick(self, tick, t_s, state, belief, grid):
         self.ticks.append(tick)
 
     def on_reading(self, reading):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from sonarnav import detmath
 from sonarnav.geometry import Pose, wrap_angle
 
 
@@ -72,6 +73,26 @@ class VehicleState:
     @property
     def pose(self) -> Pose:
         return Pose(self.x, self.y, self.yaw)
+
+
+@dataclass(frozen=True)
+class Belief:
+    """What the on-board stack believes at an instant: its estimated ``state`` (the
+    ``map`` → ``base_link`` pose of REP 105) and ``odom``, the pose in the ``odom`` frame
+    (the motion sensors integrated alone: continuous, drifting; ``odom`` → ``base_link``).
+    The correction a localisation makes is the ``map`` → ``odom`` transform between them
+    (``map_to_odom``)."""
+
+    state: VehicleState
+    odom: Pose
+
+    def map_to_odom(self) -> Pose:
+        """The ``map`` → ``odom`` transform (x, y in m, yaw in rad): T_map_odom =
+        T_map_base · T_odom_base⁻¹."""
+        yaw = wrap_angle(self.state.yaw - self.odom.yaw)
+        c, s = detmath.cos(yaw), detmath.sin(yaw)
+        return Pose(self.state.x - (c * self.odom.x - s * self.odom.y),
+                    self.state.y - (s * self.odom.x + c * self.odom.y), yaw)
 
 
 @dataclass(frozen=True)

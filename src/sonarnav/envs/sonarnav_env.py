@@ -30,7 +30,7 @@ from sonarnav.planning.base import Decision, Observation, Planner
 from sonarnav.sensing.sonar import Beam
 from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.sim.simulator import Simulator
-from sonarnav.types import Command, Reading, VehicleState
+from sonarnav.types import Belief, Command, Reading, VehicleState
 from sonarnav.world import World, load_world
 
 TERMINAL = ("reached", "collision")       # outcomes that end the MDP: terminated
@@ -119,7 +119,7 @@ class _Latest:
         self.readings: dict[str, Reading] = {}
         self.path: list[tuple[float, float]] = []
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
         self.path.append((state.x, state.y))
 

@@ -23,7 +23,7 @@ from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import Observation, make_planner
 from sonarnav.sim import DecisionRecord, Simulator
-from sonarnav.types import Reading, VehicleState
+from sonarnav.types import Belief, Reading, VehicleState
 from sonarnav.world import World, load_world
 from sonarnav.world.shapes import Shape, ShapeWorld
 
@@ -97,9 +97,9 @@ class _CorpusRecorder:
     _state: VehicleState | None = None
     _grid: CertaintyGrid | None = None
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
-        self._state, self._grid = estimate, grid       # what the planner sees
+        self._state, self._grid = belief.state, grid   # what the planner sees
 
     def on_reading(self, reading: Reading) -> None:
         self.readings.append(reading)

@@ -19,12 +19,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.config import Config
+from sonarnav.geometry import Pose
 from sonarnav.localization import make_estimator
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.onboard.monitor import SensorMonitor
 from sonarnav.planning.base import Decision, Observation, Planner
-from sonarnav.types import Command, Measurement, OdometrySample, Reading, VehicleState
+from sonarnav.types import (
+    Belief,
+    Command,
+    Measurement,
+    OdometrySample,
+    Reading,
+    VehicleState,
+)
 
 
 @dataclass(frozen=True)
@@ -46,7 +55,7 @@ class Autopilot:
     ``reset(rng, start, goal, grid)`` before a flight; then ``on_odometry``,
     ``on_measurements``, ``on_altitude`` and ``decide`` as the sensors and the decision
     clock say. ``state`` is the estimated state, ``covariance`` its 3 × 3 covariance in
-    (x, y, yaw).
+    (x, y, yaw), ``odom`` the pose in the odometry frame and ``belief`` both.
     """
 
     def __init__(self, planner: Planner, config: Config) -> None:
@@ -65,6 +74,7 @@ class Autopilot:
         self.goal = (float(goal[0]), float(goal[1]))
         self.planner.reset(rng)
         self.estimator.reset(estimator_rng, start)
+        self.odom = Pose(start.x, start.y, start.yaw)
         if self.monitor is not None:
             self.monitor.reset()
         self.altitude_m = start.altitude
@@ -73,6 +83,11 @@ class Autopilot:
     def state(self) -> VehicleState:
         """The vehicle's state as the stack believes it (the estimator's)."""
         return self.estimator.state
+
+    @property
+    def belief(self) -> Belief:
+        """The estimated state with the pose in the ``odom`` frame (``Belief``)."""
+        return Belief(self.estimator.state, self.odom)
 
     @property
     def covariance(self) -> np.ndarray:
@@ -86,8 +101,16 @@ class Autopilot:
         return self.monitor is not None and self.monitor.alternate
 
     def on_odometry(self, sample: OdometrySample) -> None:
-        """The motion sensors' sample of the last tick."""
+        """The motion sensors' sample of the last tick: the estimator predicts, and the
+        ``odom`` pose integrates it as measured (midpoint rule, nothing corrected)."""
         self.estimator.predict(sample)
+        o, dt = self.odom, sample.dt_s
+        dyaw = sample.yaw_rate * dt
+        mid = o.yaw + 0.5 * dyaw
+        c, s = detmath.cos(mid), detmath.sin(mid)
+        self.odom = Pose(o.x + (sample.forward_mps * c - sample.left_mps * s) * dt,
+                         o.y + (sample.forward_mps * s + sample.left_mps * c) * dt,
+                         math.pi - (math.pi - (o.yaw + dyaw)) % (2.0 * math.pi))
 
     def on_measurements(self, measurements: Sequence[Measurement],
                         t_s: float) -> tuple[list[Reading], list[Reading]]:

@@ -43,7 +43,7 @@ from sonarnav.plotting.flight import (
 from sonarnav.plotting.inspect import BLOCKED, CHOSEN, FREE, MASKED, TARGET
 from sonarnav.sensing.sonar import Beam
 from sonarnav.sim.recorders import DecisionRecord
-from sonarnav.types import Reading, VehicleState
+from sonarnav.types import Belief, Reading, VehicleState
 
 FORMATS = (".gif", ".mp4")
 
@@ -132,7 +132,7 @@ class FlightAnimator:
         self.frames.append(Frame(t_s, state, len(self.path_xy), grid.counts.copy(),
                                  tuple(self._readings.values()), self._decision))
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
         self.path_xy.append((state.x, state.y))
         self._last = (tick, t_s, state, grid)

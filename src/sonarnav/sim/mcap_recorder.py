@@ -5,8 +5,13 @@
 ``Simulator`` and it writes the episode as it flies. Log times are simulated time (t = 0
 at the start of the episode, shown by Foxglove as 1970-01-01 00:00:00). Messages are
 JSON with the schemas of ``sim.foxglove_schemas``. Frames follow REP 103/105: ``map``
-(x east, y north, z up) is the fixed frame; ``base_link`` is the vehicle (x forward,
-y left) at its altitude; each sonar has its frame, child of ``base_link``:
+(x east, y north, z up) is the fixed frame, ``odom`` the frame of the motion sensors
+(the odometry integrated alone: continuous, drifting) and ``base_link`` the vehicle
+(x forward, y left) where it believes it is, at its altitude: ``map`` → ``odom`` is the
+localisation's correction, ``odom`` → ``base_link`` the odometry (``types.Belief``). The
+vehicle's map, its readings and its decisions live in that frame, as on board; the true
+pose is on ``/truth/pose`` (with ``localization.method = truth`` the two coincide). Each
+sonar has its frame, child of ``base_link``:
 ``sonar_forward`` (along x), ``sonar_pan`` (turned by the pan angle, x along the beam
 axis) and ``sonar_down`` (x pointing down).
 
@@ -15,7 +20,8 @@ Topics (counts for an episode of N physics ticks, R_s readings of sonar s, D dec
 ==========================  =========================  ======================================
 topic                       schema                     when
 ==========================  =========================  ======================================
-``/tf``                     foxglove.FrameTransform    map→base_link every pose sample;
+``/tf``                     foxglove.FrameTransform    map→odom and odom→base_link every
+                                                       pose sample;
                                                        base_link→sonar_* at every reading
                                                        of that sonar; sonar_down once
 ``/map/truth``              foxglove.Grid              once at t = 0 (field ``occupancy``:
@@ -25,9 +31,12 @@ topic                       schema                     when
                                                        ``occupancy``: 100 occupied, 0
                                                        declared free (below the initial
                                                        value), −1 unexplored, int8)
-``/vehicle/pose``           foxglove.PoseInFrame       every ``pose_period_s`` and at the end
-``/vehicle/path``           foxglove.PosesInFrame      with each certainty grid: the poses so
-                                                       far
+``/vehicle/pose``           foxglove.PoseInFrame       every ``pose_period_s`` and at the
+                                                       end: the believed pose
+``/vehicle/path``           foxglove.PosesInFrame      with each certainty grid: the believed
+                                                       poses so far
+``/truth/pose``             foxglove.PoseInFrame       with ``/vehicle/pose``: the true pose
+``/truth/path``             foxglove.PosesInFrame      with ``/vehicle/path``: the true poses
 ``/goal``                   foxglove.PoseInFrame       once at t = 0
 ``/sonar/<s>/range``        foxglove.LaserScan         every reading: rays across the beam at
                                                        the range (none for no return)
@@ -71,7 +80,7 @@ from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.sensing.sonar import Beam
 from sonarnav.sim import foxglove_schemas as fx
 from sonarnav.sim.recorders import DecisionRecord
-from sonarnav.types import Reading, VehicleState
+from sonarnav.types import Belief, Reading, VehicleState
 
 BEAM_RGBA = {"forward": fx.color(0.12, 0.47, 0.71, 0.9), "pan": fx.color(1.0, 0.5, 0.05, 0.9)}
 SCAN_RAYS = 9                 # rays of a LaserScan across the beam at the range
@@ -138,8 +147,9 @@ class McapRecorder:
         self._writer.start(profile="", library="sonarnav")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
-        self._path_poses: list[dict[str, Any]] = []
-        self._last: tuple[int, float, VehicleState, CertaintyGrid] | None = None
+        self._path_poses: list[dict[str, Any]] = []     # believed
+        self._truth_poses: list[dict[str, Any]] = []
+        self._last: tuple[int, float, VehicleState, Belief, CertaintyGrid] | None = None
         self._written: set[tuple[str, int]] = set()
         self.counts: dict[str, int] = {}      # messages written per topic
 
@@ -185,13 +195,20 @@ class McapRecorder:
         down["rotation"] = {"x": 0.0, "y": math.sqrt(0.5), "z": 0.0, "w": math.sqrt(0.5)}
         self._write("/tf", "foxglove.FrameTransform", t_s, down)
 
-    def _pose(self, t_s: float, state: VehicleState) -> None:
+    def _pose(self, t_s: float, state: VehicleState, belief: Belief) -> None:
+        """REP 105: map → odom (the localisation's correction), odom → base_link (the
+        odometry) at the believed altitude; the believed and the true pose in map."""
+        correction, odom, altitude = belief.map_to_odom(), belief.odom, belief.state.altitude
         self._write("/tf", "foxglove.FrameTransform", t_s, fx.frame_transform(
-            t_s, "map", "base_link", state.x, state.y, state.altitude, state.yaw))
-        pose = fx.pose(state.x, state.y, state.yaw, state.altitude)
-        self._write("/vehicle/pose", "foxglove.PoseInFrame", t_s,
-                    {"timestamp": fx.stamp(t_s), "frame_id": "map", "pose": pose})
-        self._path_poses.append(pose)
+            t_s, "map", "odom", correction.x, correction.y, 0.0, correction.yaw))
+        self._write("/tf", "foxglove.FrameTransform", t_s, fx.frame_transform(
+            t_s, "odom", "base_link", odom.x, odom.y, altitude, odom.yaw))
+        for topic, s, path in (("/vehicle", belief.state, self._path_poses),
+                               ("/truth", state, self._truth_poses)):
+            pose = fx.pose(s.x, s.y, s.yaw, s.altitude)
+            self._write(f"{topic}/pose", "foxglove.PoseInFrame", t_s,
+                        {"timestamp": fx.stamp(t_s), "frame_id": "map", "pose": pose})
+            path.append(pose)
 
     def _certainty(self, t_s: float, grid: CertaintyGrid) -> None:
         # the three shades of the flight figure (fig. 3.2): occupied, below the initial
@@ -201,16 +218,18 @@ class McapRecorder:
         self._write("/map/certainty", "foxglove.Grid", t_s, self._grid(
             t_s, grid.geometry,
             [("certainty", fx.UINT8, c), ("occupancy", fx.INT8, occupancy)]))
-        self._write("/vehicle/path", "foxglove.PosesInFrame", t_s, {
-            "timestamp": fx.stamp(t_s), "frame_id": "map", "poses": self._path_poses})
+        for topic, poses in (("/vehicle/path", self._path_poses),
+                             ("/truth/path", self._truth_poses)):
+            self._write(topic, "foxglove.PosesInFrame", t_s, {
+                "timestamp": fx.stamp(t_s), "frame_id": "map", "poses": poses})
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
         if self._last is None:
             self._start(t_s)
-        self._last = (tick, t_s, state, grid)
+        self._last = (tick, t_s, state, belief, grid)
         if tick % self.pose_every == 0:
-            self._pose(t_s, state)
+            self._pose(t_s, state, belief)
             self._written.add(("pose", tick))
         if tick % self.grid_every == 0:
             self._certainty(t_s, grid)
@@ -219,10 +238,10 @@ class McapRecorder:
     def on_reading(self, reading: Reading) -> None:
         if self._last is None:
             raise RuntimeError("McapRecorder.on_reading before the first on_tick")
-        state = self._last[2]          # the readings of a tick follow its on_tick
-        t, frame = reading.t_s, f"sonar_{reading.sonar}"
+        believed = self._last[3].state   # the readings of a tick follow its on_tick, placed
+        t, frame = reading.t_s, f"sonar_{reading.sonar}"     # on the believed pose
         self._write("/tf", "foxglove.FrameTransform", t, fx.frame_transform(
-            t, "base_link", frame, 0.0, 0.0, 0.0, angle_diff(reading.heading, state.yaw)))
+            t, "base_link", frame, 0.0, 0.0, 0.0, angle_diff(reading.heading, believed.yaw)))
         returned = math.isfinite(reading.range_m)
         reach = reading.range_m if returned else self.beam.max_range_m
         half = detmath.atan2(self.beam.half_width(reach), reach)
@@ -313,9 +332,9 @@ class McapRecorder:
         """Write the final pose, grid and path (unless just written), the outcome as a
         ``foxglove.Log`` and the metadata, and finish the file."""
         if self._last is not None:
-            tick, t_s, state, grid = self._last
+            tick, t_s, state, belief, grid = self._last
             if ("pose", tick) not in self._written:
-                self._pose(t_s, state)
+                self._pose(t_s, state, belief)
             if ("grid", tick) not in self._written:
                 self._certainty(t_s, grid)
             level = fx.LOG_INFO if outcome == "reached" else fx.LOG_WARNING

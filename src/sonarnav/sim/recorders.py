@@ -1,7 +1,7 @@
 """Recorders: what the ``Simulator`` tells about an episode while it flies.
 
 A recorder has four methods, called in this order: ``on_tick`` before each physics tick
-and once more with the final state (the true state and the on-board estimate),
+and once more with the final state (the true state and the on-board belief),
 ``on_reading`` for every sonar reading as placed on board,
 ``on_decision`` for every planner decision, and ``close`` when the episode has ended.
 ``TraceRecorder`` keeps everything in memory as a ``Trace``; ``sim.mcap_recorder.McapRecorder``
@@ -19,7 +19,7 @@ import numpy as np
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Decision
-from sonarnav.types import Reading, VehicleState
+from sonarnav.types import Belief, Reading, VehicleState
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,11 @@ class Snapshot:
 class Recorder(Protocol):
     """What the simulator calls while an episode flies."""
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
-        """The true ``state`` and the on-board stack's ``estimate`` at the start of tick
-        number ``tick`` (time ``t_s``, s), and the vehicle's map."""
+        """The true ``state`` and the on-board stack's ``belief`` (its estimated state and
+        odometry-frame pose) at the start of tick number ``tick`` (time ``t_s``, s), and
+        the vehicle's map."""
 
     def on_reading(self, reading: Reading) -> None:
         """A sonar reading (it carries its own time)."""
@@ -129,13 +130,13 @@ class TraceRecorder:
         self.trace: Trace | None = None
         self._last: tuple[int, float, CertaintyGrid] | None = None
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, estimate: VehicleState,
+    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
                 grid: CertaintyGrid) -> None:
         if tick % self.snapshot_every == 0:
             self.snapshots.append(Snapshot(t_s, grid.counts.copy()))
         self.samples.append((t_s, state.x, state.y, state.yaw, state.speed, state.yaw_rate,
                              state.altitude, state.altitude - self.held_altitude_m,
-                             estimate.x, estimate.y, estimate.yaw))
+                             belief.state.x, belief.state.y, belief.state.yaw))
         self._last = (tick, t_s, grid)
 
     def on_reading(self, reading: Reading) -> None:

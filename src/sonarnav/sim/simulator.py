@@ -148,10 +148,10 @@ class Simulator:
         if self.outcome is not None:
             raise RuntimeError("the episode has ended; call reset() first")
         t, dt = self.t_s, self.config.sim.physics_dt_s
-        estimate = self.autopilot.state
-        self._pose_error(estimate)
+        belief = self.autopilot.belief
+        self._pose_error(belief.state)
         for recorder in self.recorders:
-            recorder.on_tick(self.tick, t, self.state, estimate, self.grid)
+            recorder.on_tick(self.tick, t, self.state, belief, self.grid)
         if self.tick % self.sonar_every == 0:
             self._sense(t)
         if self.tick % self.plan_every == 0:
@@ -220,7 +220,7 @@ class Simulator:
 
     def _finish(self) -> None:
         for recorder in self.recorders:
-            recorder.on_tick(self.tick, self.t_s, self.state, self.autopilot.state, self.grid)
+            recorder.on_tick(self.tick, self.t_s, self.state, self.autopilot.belief, self.grid)
         for recorder in self.recorders:
             recorder.close(self.outcome or "error")
 
