@@ -124,3 +124,21 @@ def test_map_to_odom_composes_with_the_odometry_to_the_estimate():
     assert (t.x, t.y, t.yaw) == pytest.approx((3.0, 3.0, np.pi / 2), abs=1e-12)
     same = Belief(VehicleState(1.0, 2.0, 0.3), Pose(1.0, 2.0, 0.3)).map_to_odom()
     assert (same.x, same.y, same.yaw) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)
+
+
+def test_with_perfect_odometry_the_odom_frame_follows_the_truth():
+    """The odom pose is the odometry integrated as measured: with perfect sensors, the
+    true path up to the midpoint rule's error (ω²dt²/24 a step: micrometres here)."""
+    from sonarnav.geometry import Pose
+
+    sim = flight("localization.method=dead-reckoning", "odometry.preset=perfect",
+                 seconds=4.0)
+    sim.reset(np.random.default_rng(1))
+    while sim.step() is None:
+        odom = sim.autopilot.odom
+        assert (odom.x, odom.y) == pytest.approx((sim.state.x, sim.state.y), abs=1e-5)
+    known = flight(seconds=1.0)                  # the known pose: odom is the fix itself
+    known.reset(np.random.default_rng(1))
+    while known.step() is None:
+        assert known.autopilot.odom == known.state.pose
+        assert known.autopilot.belief.map_to_odom() == Pose(0.0, 0.0, 0.0)

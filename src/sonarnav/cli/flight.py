@@ -113,9 +113,16 @@ def cmd_fly(args: argparse.Namespace) -> int:
                                                           f"{planner.name}")
     if args.inspect is not None:
         written += _inspect(episode, args.inspect, out, world.name, planner.name)
+    _report(args, episode, world.name, planner.name, config, written)
+    return 0
+
+
+def _report(args: argparse.Namespace, episode: Episode, world: str, planner: str,
+            config: Config, written: Sequence[Path]) -> None:
+    """Print the flight's outcome: one JSON object with ``--json``, else a few lines."""
     if args.json:
         print(json.dumps({
-            "world": world.name, "planner": planner.name, "seed": args.seed,
+            "world": world, "planner": planner, "seed": args.seed,
             "outcome": episode.outcome, "reached": episode.reached,
             "collided": episode.collided, "time_s": round(episode.time_s, 3),
             "path_length_m": round(episode.path_length_m, 3), "steps": episode.steps,
@@ -124,7 +131,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             "figures": [str(p) for p in written],
         }))
     else:
-        print(f"{world.name} · {planner.name} · seed {args.seed}: {episode.outcome} after "
+        print(f"{world} · {planner} · seed {args.seed}: {episode.outcome} after "
               f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m, "
               f"{episode.steps} decisions, closest {episode.min_clearance_m:.2f} m from the "
               "body's edge to an obstacle")
@@ -134,7 +141,6 @@ def cmd_fly(args: argparse.Namespace) -> int:
                   f"{e.final_m:.2f} m at the end, {e.max_m:.2f} m at most")
         for path in written:
             print(f"wrote {path}")
-    return 0
 
 
 def _fly_with_progress(world: World, planner: Planner, config: Config, start: Pose,

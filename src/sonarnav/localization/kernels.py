@@ -130,6 +130,8 @@ def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: 
 
     Returns ``(A, b, used, cost)`` for the update of ``NearestNeighbourCorrection``:
     A = Σ w JᵀJ (3 × 3), b = Σ w Jᵀ f (3,), the number of returns used and Σ w f².
+    (Over 60 lines: one compiled loop over the returns; split, each return would cross a
+    call between kernels for a few operations.)
     """
     A = np.zeros((3, 3))
     b = np.zeros(3)

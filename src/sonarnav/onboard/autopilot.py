@@ -102,8 +102,12 @@ class Autopilot:
 
     def on_odometry(self, sample: OdometrySample) -> None:
         """The motion sensors' sample of the last tick: the estimator predicts, and the
-        ``odom`` pose integrates it as measured (midpoint rule, nothing corrected)."""
+        ``odom`` pose integrates it as measured (midpoint rule, nothing corrected; with
+        the known pose's fix, the fix: the map and odom frames coincide)."""
         self.estimator.predict(sample)
+        if sample.fix is not None:
+            self.odom = sample.fix.pose
+            return
         o, dt = self.odom, sample.dt_s
         dyaw = sample.yaw_rate * dt
         mid = o.yaw + 0.5 * dyaw
