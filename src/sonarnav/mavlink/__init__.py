@@ -1,0 +1,6 @@
+"""MAVLink: a companion runtime for a real vehicle (``companion``) and the simulator
+presented as a MAVLink vehicle (``vehicle``); ``docs/tools/mavlink.md``.
+
+``frames`` converts between MAVLink's NED/FRD and the project's REP 103 ENU/FLU and needs
+nothing but sonarnav; the other modules need the ``mavlink`` extra (pymavlink).
+"""
