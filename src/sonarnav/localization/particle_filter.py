@@ -22,7 +22,10 @@ uniform in 1 ± ``scale_error_frac``):
    weighing them as independent makes the cloud collapse onto a wrong bias. The
    log-weights of ``localization.pf_every`` returns are added at once.
 3. **Resampling** (``pf_kernels.resample``), systematic, once the effective sample size
-   falls below half the particles, then roughening (``_roughen``).
+   falls below half the particles. No roughening: jittering the copies (in the pose, or
+   in b and k) let the yaw wander on the weak constraint a 1 s window gives and doubled
+   the error of a 160 s patrol (``docs/concepts/localization.md``); the odometry noise
+   of each particle's own draws keeps the cloud spread.
 
 The estimate is the weighted mean (the yaw its circular mean) and its covariance the
 particles' weighted covariance (``pf_kernels.moments``). The vehicle's map is built on
@@ -45,9 +48,6 @@ from sonarnav.localization.nn_correction import RANGE_SIGMA_FRAC
 from sonarnav.localization.pf_kernels import moments, normalised, propagate, resample, weigh
 from sonarnav.sensing.sonar import Beam
 from sonarnav.types import OdometrySample, Reading, VehicleState
-
-ROUGHEN = 0.1                                  # of the take-off spread of b and k
-ROUGHEN_POSE = (0.005, math.radians(0.05))     # m, rad: of x and y, of the yaw
 
 
 @estimator("particle-filter")
@@ -112,21 +112,9 @@ class ParticleFilter:
         if effective < 0.5 * w.size:
             u0 = self.rng.random() / w.size
             self.particles = resample(self.particles, w, u0)
-            self._roughen()
             self.log_w = np.zeros(w.size)
             self.resamples += 1
         self._update_moments()
-
-    def _roughen(self) -> None:
-        """Jitter the resampled particles (roughening, Gordon et al. 1993), so copies of
-        one particle part again and the cloud keeps exploring the bias and the scale:
-        ``ROUGHEN`` of their take-off spread in b and k, and ``ROUGHEN_POSE`` in the
-        pose."""
-        n, s = self.particles.shape[0], self.sensors
-        spread = (ROUGHEN_POSE[0], ROUGHEN_POSE[0], ROUGHEN_POSE[1],
-                  ROUGHEN * math.radians(s.gyro_bias_deg_s),
-                  ROUGHEN * s.scale_error_frac / math.sqrt(3.0))
-        self.particles += self.rng.standard_normal((n, 5)) * np.array(spread)
 
     def _update_moments(self) -> None:
         w, _ = normalised(self.log_w)
