@@ -77,15 +77,19 @@ class Simulator:
     ``reset(rng, start, goal)`` starts an episode (hovering at ``start``); each ``step()``
     advances one physics tick and returns the outcome once the episode has ended (None
     before). ``episode()`` gives the result. ``conditions`` replace the standard end
-    conditions; ``recorders`` are told of everything that happens.
+    conditions; ``recorders`` are told of everything that happens. ``autopilot`` replaces
+    the on-board stack built from ``planner`` (anything with ``Autopilot``'s methods;
+    ``mavlink.vehicle`` hands it one that sends what it is given over MAVLink).
     """
 
     def __init__(self, world, planner: Planner, config: Config, *,
                  recorders: Sequence[Recorder] = (),
-                 conditions: Sequence[EndCondition] | None = None) -> None:
+                 conditions: Sequence[EndCondition] | None = None,
+                 autopilot: Autopilot | None = None) -> None:
         self.world, self.planner, self.config = world, planner, config
         self.recorders = list(recorders)
-        self.autopilot = Autopilot(planner, config)
+        # another on-board stack may stand in (one behind a MAVLink link: sonarnav.mavlink)
+        self.autopilot = autopilot if autopilot is not None else Autopilot(planner, config)
         self.conditions = (list(conditions) if conditions is not None
                            else standard_conditions(world, config))
         if self.autopilot.monitor is not None and conditions is None:
@@ -154,8 +158,7 @@ class Simulator:
             recorder.on_tick(self.tick, t, self.state, belief, self.grid)
         if self.tick % self.sonar_every == 0:
             self._sense(t)
-        if self.tick % self.plan_every == 0:
-            self._decide(t)
+        self._control(t)
         before = self.state
         altitude = step_altitude(before.altitude, self.measured_altitude, dt,
                                  self.config.vehicle, self.rng)
@@ -206,6 +209,11 @@ class Simulator:
         if self.autopilot.on_altitude(measured, t):
             # a silent downward sonar leaves the altitude loop its last value
             self.measured_altitude = measured
+
+    def _control(self, t: float) -> None:
+        """The command of this tick: the stack decides every ``sim.planner_period_s``."""
+        if self.tick % self.plan_every == 0:
+            self._decide(t)
 
     def _decide(self, t: float) -> None:
         decided = self.autopilot.decide(t)

@@ -1,0 +1,111 @@
+"""MAVLink 2 endpoints: ``connect(url)`` over pymavlink's ``mavutil`` (``udpin:``,
+``udpout:``, ``tcp:``, ``tcpin:``, a serial device with a baud rate) and ``memory_pair``,
+two endpoints in one process that hand each other the same packed bytes, parsed by the
+same pymavlink parser: the in-process reference of a MAVLink flight.
+
+A ``Link`` sends messages built with its ``mav`` (``link.mav.heartbeat_encode(...)``)
+and receives parsed messages, one at a time; bytes that are not MAVLink come out as
+pymavlink's ``BAD_DATA`` and are counted (``bad_data``), never raised.
+"""
+
+from __future__ import annotations
+
+import collections
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")     # before pymavlink picks its protocol version
+
+from pymavlink import mavutil
+
+mavutil.set_dialect("common")
+mavlink = mavutil.mavlink
+
+VEHICLE_ID = (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
+COMPANION_ID = (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
+
+
+class Link:
+    """One end of a MAVLink connection (module docstring)."""
+
+    def __init__(self, mav, describe: str) -> None:
+        self.mav = mav
+        self.describe = describe
+        self.sent = self.received = self.bad_data = 0
+
+    def send(self, msg) -> None:
+        self.mav.send(msg)
+        self.sent += 1
+
+    def recv(self, timeout: float) -> Any:
+        """The next message, waiting at most ``timeout`` (s); None if there was none.
+        Malformed bytes are counted in ``bad_data`` and skipped."""
+        deadline = time.monotonic() + timeout
+        while True:
+            msg = self._next(max(deadline - time.monotonic(), 0.0))
+            if msg is None:
+                return None
+            if msg.get_type() == "BAD_DATA":
+                self.bad_data += 1
+                continue
+            self.received += 1
+            return msg
+
+    def _next(self, timeout: float):
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+
+class MavutilLink(Link):
+    """A ``mavutil`` connection."""
+
+    def __init__(self, url: str, system: tuple[int, int], baud: int = 57600) -> None:
+        self.connection = mavutil.mavlink_connection(
+            url, baud=baud, source_system=system[0], source_component=system[1],
+            dialect="common", robust_parsing=True, autoreconnect=True)
+        super().__init__(self.connection.mav, url)
+
+    def _next(self, timeout: float):
+        return self.connection.recv_match(blocking=timeout > 0, timeout=timeout or None)
+
+    def close(self) -> None:
+        self.connection.close()
+
+
+class MemoryLink(Link):
+    """One of the two ends of ``memory_pair``. When its inbox is empty, ``recv`` calls
+    ``pump`` (the other side's turn) before giving up."""
+
+    def __init__(self, system: tuple[int, int]) -> None:
+        self.inbox: collections.deque = collections.deque()
+        self.peer: MemoryLink | None = None
+        self.pump: Callable[[], None] | None = None
+        mav = mavlink.MAVLink(self, srcSystem=system[0], srcComponent=system[1])
+        mav.robust_parsing = True
+        super().__init__(mav, "memory")
+
+    def write(self, data: bytes) -> None:          # pymavlink's MAVLink.send writes here
+        assert self.peer is not None
+        for msg in self.peer.mav.parse_buffer(bytes(data)) or ():
+            self.peer.inbox.append(msg)
+
+    def _next(self, timeout: float):
+        if not self.inbox and self.pump is not None:
+            self.pump()
+        return self.inbox.popleft() if self.inbox else None
+
+
+def memory_pair(a: tuple[int, int], b: tuple[int, int]) -> tuple[MemoryLink, MemoryLink]:
+    """Two connected in-process endpoints with system/component ids ``a`` and ``b``."""
+    first, second = MemoryLink(a), MemoryLink(b)
+    first.peer, second.peer = second, first
+    return first, second
+
+
+def connect(url: str, system: tuple[int, int], baud: int = 57600) -> MavutilLink:
+    """A ``mavutil`` connection to ``url`` as MAVLink system/component ``system``."""
+    return MavutilLink(url, system, baud)
