@@ -12,10 +12,13 @@ import pytest
 import sonarnav.cli
 
 CLI = Path(sonarnav.cli.__file__).parent
-COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench", "config")
-# imported inside functions on purpose: matplotlib, tqdm and scipy.stats cost start-up time
+COMMAND_MODULES = ("flight", "worlds", "planners", "montecarlo", "bench", "config",
+                   "mavlink")
+# imported inside functions on purpose: matplotlib, tqdm and scipy.stats cost start-up time;
+# sonarnav.mavlink's link, vehicle and companion need an optional extra (pymavlink)
 LAZY = {"tqdm", "sonarnav.plotting", "sonarnav.plotting.report", "sonarnav.plotting.animation",
-        "sonarnav.evaluation.summary"}
+        "sonarnav.evaluation.summary", "sonarnav.mavlink.link", "sonarnav.mavlink.vehicle",
+        "sonarnav.mavlink.companion"}
 
 
 def _imports(path: Path) -> tuple[set[str], set[str]]:
@@ -73,7 +76,7 @@ def test_help_loads_neither_matplotlib_nor_tqdm_nor_scipy_stats_nor_an_extra():
     code = ("import sys, sonarnav.cli\n"
             "try:\n    sonarnav.cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
             "print(sorted(m for m in ('matplotlib', 'tqdm', 'scipy.stats', 'dask', 'mcap', "
-            "'imageio_ffmpeg', 'gymnasium') if m in sys.modules))")
+            "'imageio_ffmpeg', 'gymnasium', 'pymavlink') if m in sys.modules))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -2,7 +2,7 @@
 
 Each command group lives in its own module (``flight``: fly, compare; ``worlds``: worlds,
 survey; ``planners``; ``bench``; ``montecarlo``: montecarlo, report, reproduce; ``config``:
-config show), which registers its
+config show; ``mavlink``: sim --mavlink, companion), which registers its
 sub-parsers through ``add_commands``; what they share is in ``common`` and ``paths``
 (output paths checked before any work). Imports run one way: this package imports the
 command modules, and they import only ``common`` and ``paths``.
@@ -17,7 +17,7 @@ import os
 import sys
 
 from sonarnav import __version__
-from sonarnav.cli import bench, config, flight, montecarlo, planners, worlds
+from sonarnav.cli import bench, config, flight, mavlink, montecarlo, planners, worlds
 from sonarnav.cli.common import EXIT_USAGE, OneLineParser
 
 
@@ -28,7 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "quadrotor: fly, inspect and evaluate.")
     parser.add_argument("--version", action="version", version=f"sonarnav {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for commands in (flight, worlds, planners, bench, montecarlo, config):
+    for commands in (flight, worlds, planners, bench, montecarlo, config, mavlink):
         commands.add_commands(sub)
     return parser
 

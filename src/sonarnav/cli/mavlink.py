@@ -1,0 +1,176 @@
+"""Sub-commands that speak MAVLink (``docs/tools/mavlink.md``): ``sim --mavlink``, the
+simulator as a MAVLink vehicle, and ``companion``, the on-board stack on a companion
+computer beside a flight controller. Both need the ``mavlink`` extra (pymavlink),
+imported only when one of them runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from sonarnav.cli.common import (
+    CliError,
+    add_config_options,
+    add_task_options,
+    config_from_args,
+    seed_value,
+    start_goal,
+)
+from sonarnav.planning import make_planner
+from sonarnav.world import load_world
+
+URLS = ("URL as pymavlink and MAVProxy spell it: udpin:HOST:PORT, udpout:HOST:PORT, "
+        "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device (with --baud)")
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Register ``sim`` and ``companion`` on the ``sonarnav`` sub-parsers ``sub``."""
+    sim = sub.add_parser("sim", help="the simulator as a MAVLink vehicle",
+                         description="Run the simulator's physics and sensors as a MAVLink "
+                                     "vehicle that a companion (`sonarnav companion`) or a "
+                                     "ground station flies with setpoints; only sensor data "
+                                     "crosses the link.")
+    sim.add_argument("--mavlink", required=True, metavar="URL", help=f"the link: {URLS}")
+    sim.add_argument("--world", default="fig3-1", help="world name or map file")
+    add_task_options(sim)
+    sim.add_argument("--lockstep", action="store_true",
+                     help="advance simulated time only when the companion has answered each "
+                          "tick's TIMESYNC (deterministic); default: real time")
+    sim.add_argument("--planner-free", action="store_true",
+                     help="end only on a collision or the time limit (no goal or progress "
+                          "conditions): for a vehicle flown by hand or by another mission")
+    sim.add_argument("--baud", type=int, default=57600, help="serial baud rate (57600)")
+    sim.add_argument("--wait", type=float, default=60.0, metavar="S",
+                     help="how long to wait for the companion's HEARTBEAT (s, default 60)")
+    sim.add_argument("--link-timeout", type=float, default=10.0, metavar="S",
+                     help="lockstep: give up after S s without an answer (default 10)")
+    sim.add_argument("--json", action="store_true",
+                     help="print what `sonarnav fly --json` prints, as one JSON object")
+    add_config_options(sim)
+    sim.set_defaults(func=cmd_sim)
+
+    companion = sub.add_parser(
+        "companion", help="fly a MAVLink vehicle with the on-board stack",
+        description="The on-board stack (sensor monitor, localisation, certainty grid, "
+                    "planner) on a companion computer: reads the vehicle's pose and "
+                    "DISTANCE_SENSOR sonars, streams SET_POSITION_TARGET_LOCAL_NED velocity "
+                    "and yaw setpoints. Never arms unless --arm is given.")
+    companion.add_argument("--connect", required=True, metavar="URL", help=f"the link: {URLS}")
+    companion.add_argument("--planner", default="vfh-star", help="a planner of `sonarnav "
+                           "planners` (default vfh-star)")
+    companion.add_argument("--goal", nargs=2, type=float, required=True, metavar=("X", "Y"),
+                           help="goal in the local frame (m, ENU: x east, y north)")
+    companion.add_argument("--bounds", nargs=4, type=float, required=True,
+                           metavar=("XMIN", "YMIN", "XMAX", "YMAX"),
+                           help="the area flown in (m, ENU): what the map covers")
+    companion.add_argument("--seed", type=seed_value, default=0,
+                           help="seed of the planner's and estimator's random streams")
+    companion.add_argument("--lockstep", action="store_true",
+                           help="decide on the vehicle's per-tick TIMESYNC (with `sonarnav "
+                                "sim --lockstep`)")
+    companion.add_argument("--arm", action="store_true",
+                           help="send an arm command once connected (never otherwise)")
+    companion.add_argument("--max-age", type=float, default=0.5, metavar="S",
+                           help="hover when pose or sonar data is older than S s (0.5)")
+    companion.add_argument("--link-timeout", type=float, default=3.0, metavar="S",
+                           help="stop streaming when the vehicle is silent for S s (3)")
+    companion.add_argument("--baud", type=int, default=57600, help="serial baud rate")
+    companion.add_argument("--json", action="store_true",
+                           help="print a JSON summary at the end")
+    add_config_options(companion)
+    companion.set_defaults(func=cmd_companion)
+
+
+def _positive(value: float, option: str) -> float:
+    if not value > 0:
+        raise CliError(f"{option} must be > 0, got {value}")
+    return value
+
+
+def _note(line: str) -> None:
+    print(f"sonarnav: {line}", file=sys.stderr, flush=True)
+
+
+def cmd_sim(args: argparse.Namespace) -> int:
+    for option in ("wait", "link_timeout"):
+        _positive(getattr(args, option), f"--{option.replace('_', '-')}")
+    config = config_from_args(args)
+    world = load_world(args.world)
+    start, goal = start_goal(args, world)
+    try:   # lazy: pymavlink is an optional extra
+        from sonarnav.mavlink.link import VEHICLE_ID, connect
+        from sonarnav.mavlink.vehicle import LinkLost, MavlinkVehicle
+    except ImportError:
+        raise CliError("sim --mavlink needs the optional MAVLink extra: pip install "
+                       "'sonarnav[mavlink]'") from None
+    link = connect(args.mavlink, VEHICLE_ID, args.baud)
+    try:
+        vehicle = MavlinkVehicle(world, config, link, lockstep=args.lockstep,
+                                 planner_free=args.planner_free,
+                                 link_timeout_s=args.link_timeout)
+        x0, y0, x1, y1 = world.bounds
+        _note(f"vehicle on {args.mavlink}, world {world.name}: fly it with `sonarnav "
+              f"companion --connect URL --goal {goal[0]:g} {goal[1]:g} --bounds {x0:g} "
+              f"{y0:g} {x1:g} {y1:g} --seed {args.seed}"
+              f"{' --lockstep' if args.lockstep else ''}`")
+        try:
+            vehicle.wait_for_companion(args.wait)
+            episode = vehicle.fly(np.random.default_rng(args.seed), start, goal)
+        except LinkLost as exc:
+            raise CliError(str(exc)) from None
+    finally:
+        link.close()
+    result = {
+        "world": world.name, "planner": None, "seed": args.seed,
+        "outcome": episode.outcome, "reached": episode.reached,
+        "collided": episode.collided, "time_s": round(episode.time_s, 3),
+        "path_length_m": round(episode.path_length_m, 3),
+        "steps": vehicle.counts["setpoints"],
+        "min_clearance_m": round(episode.min_clearance_m, 3),
+        "pose_error": None, "figures": [],
+        "mavlink": {"lockstep": args.lockstep, "sent": link.sent, "received": link.received,
+                    "bad_data": link.bad_data, **dict(sorted(vehicle.counts.items()))},
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{world.name} · over MAVLink · seed {args.seed}: {episode.outcome} after "
+              f"{episode.time_s:.1f} s, path {episode.path_length_m:.1f} m, "
+              f"{result['steps']} setpoints")
+    return 0
+
+
+def cmd_companion(args: argparse.Namespace) -> int:
+    for option in ("max_age", "link_timeout"):
+        _positive(getattr(args, option), f"--{option.replace('_', '-')}")
+    x0, y0, x1, y1 = args.bounds
+    if not (x0 < x1 and y0 < y1):
+        raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: need XMIN < XMAX and "
+                       "YMIN < YMAX")
+    config = config_from_args(args)
+    planner = make_planner(args.planner, config)
+    try:   # lazy: pymavlink is an optional extra
+        from sonarnav.mavlink.companion import Companion
+        from sonarnav.mavlink.link import COMPANION_ID, connect
+    except ImportError:
+        raise CliError("companion needs the optional MAVLink extra: pip install "
+                       "'sonarnav[mavlink]'") from None
+    link = connect(args.connect, COMPANION_ID, args.baud)
+    try:
+        companion = Companion(link, planner, config, tuple(args.goal), tuple(args.bounds),
+                              seed=args.seed, lockstep=args.lockstep, arm=args.arm,
+                              max_age_s=args.max_age, link_timeout_s=args.link_timeout,
+                              say=_note)
+        _note("the link is not authenticated (no MAVLink 2 signing): anyone on it can "
+              "send the vehicle setpoints")
+        status = companion.run()
+    finally:
+        link.close()
+    if args.json:
+        print(json.dumps({"planner": planner.name, "seed": args.seed,
+                          "exit": "ended" if status == 0 else "link-lost",
+                          **companion.summary()}))
+    return status

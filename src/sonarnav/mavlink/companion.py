@@ -1,0 +1,307 @@
+"""The companion runtime (``sonarnav companion``): the on-board stack the simulator
+drives (``onboard.Autopilot``), fed from a MAVLink link instead.
+
+It waits for the vehicle's ``HEARTBEAT``, resets the stack on the take-off pose
+(``ATTITUDE`` + ``LOCAL_POSITION_NED``), then per message: odometry (the positioning
+system's pose with ``localization.method = truth``, else ``ODOMETRY``'s body velocity and
+yaw rate) → ``on_odometry``; ``DISTANCE_SENSOR`` of the forward and panning sonars →
+``on_measurements`` (all of one time together), of the downward one → ``on_altitude``.
+Every ``sim.planner_period_s`` of the vehicle's time it decides and sends the command as
+a ``SET_POSITION_TARGET_LOCAL_NED`` (``wire.setpoint``): 5 Hz with the defaults. With
+``lockstep`` a decision falls due at the vehicle's ``TIMESYNC`` request that ends a tick
+(answered after it); otherwise when the link has nothing more to read.
+
+It sends its own ``HEARTBEAT`` (``MAV_TYPE_ONBOARD_CONTROLLER``) once a second and
+``STATUSTEXT`` when it believes it has reached the goal, when the planner is trapped and
+when the watchdog acts. It never arms and never changes mode unless ``arm`` is set.
+
+Safety: the watchdog hovers (a zero-velocity setpoint at the believed yaw) while the
+pose or the sonar data is older than ``max_age_s`` of the vehicle's time; a link silent
+for ``link_timeout_s`` (wall clock) stops the streaming — the autopilot's offboard-loss
+fail-safe takes over — and ends the run. Messages from another system, unexpected
+ones, malformed bytes and messages older than what was already handled are ignored and
+counted (``counts``).
+
+It never holds the world: it knows the map's area (``bounds``), the goal and its
+configuration, and hears only what crosses the wire.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from sonarnav import detmath
+from sonarnav.config import Config
+from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.mavlink import wire
+from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
+from sonarnav.onboard.autopilot import Autopilot
+from sonarnav.planning.base import Planner, map_config
+from sonarnav.sensing.faults import FaultySonarArray, sonar_array
+from sonarnav.types import Command, Measurement, OdometrySample, VehicleState
+
+HEARTBEAT_S = 1.0
+
+
+@dataclass(frozen=True)
+class MapArea:
+    """The area (m) the mission is flown in: what the certainty grid covers (with its
+    margin), as ``CertaintyGrid.for_world`` reads a world's ``bounds``."""
+
+    bounds: tuple[float, float, float, float]
+
+
+def onboard_streams(seed: int, config: Config) -> tuple[np.random.Generator,
+                                                       np.random.Generator]:
+    """The planner's and the estimator's generators of the flight of ``seed``, spawned
+    in the order the simulator spawns them (planner, faults, estimator, odometry)."""
+    rng = np.random.default_rng(seed)
+    planner_rng = rng.spawn(1)[0]
+    if isinstance(sonar_array(config), FaultySonarArray):
+        rng.spawn(1)
+    estimator_rng, _ = rng.spawn(2)
+    return planner_rng, estimator_rng
+
+
+class Companion:
+    """The companion on ``link`` (module docstring); ``say`` gets its one-line notices."""
+
+    def __init__(self, link: Link, planner: Planner, config: Config, goal, bounds, *,
+                 seed: int = 0, lockstep: bool = False, arm: bool = False,
+                 max_age_s: float = 0.5, link_timeout_s: float = 3.0,
+                 say: Callable[[str], None] = lambda line: None) -> None:
+        self.link, self.config, self.say = link, config, say
+        self.autopilot = Autopilot(planner, config)
+        self.goal = (float(goal[0]), float(goal[1]))
+        self.area = MapArea(tuple(float(b) for b in bounds))  # type: ignore[arg-type]
+        self.grid_config = map_config(planner, config)
+        self.seed, self.lockstep, self.arm = seed, lockstep, arm
+        self.max_age_s, self.link_timeout_s = max_age_s, link_timeout_s
+        self.truth = config.localization.method == "truth"
+        self.period_ns = wire.ns(config.sim.planner_period_s)
+        self.counts: Counter[str] = Counter()
+        self.connected = self.started = self.ended = False
+        self.target = VEHICLE_ID
+        self.attitude = None
+        self.pending: list[Measurement] = []
+        self.pending_ms = -1
+        self.last_pose_ms = self.last_sonar_ms = self.now_ms = -1
+        self.last_odometry_us = 0
+        self.next_ns = 0
+        self.decisions = self.setpoints = 0
+        self.told: set[str] = set()
+        self.stale = False
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, connect_timeout_s: float = 30.0) -> int:
+        """Serve the link until the vehicle ends the flight (0) or goes silent (1)."""
+        started = last_heard = time.monotonic()
+        last_beat = -HEARTBEAT_S
+        while not self.ended:
+            now = time.monotonic()
+            if now - last_beat >= HEARTBEAT_S:
+                self.heartbeat()
+                last_beat = now
+            msg = self.link.recv(0.0 if not self.lockstep and self.started else 0.05)
+            if msg is not None:
+                if self.handle(msg):
+                    last_heard = time.monotonic()
+                continue
+            if not self.lockstep and self.started:
+                self.decide_if_due()
+                msg = self.link.recv(0.01)
+                if msg is not None and self.handle(msg):
+                    last_heard = time.monotonic()
+            silent = time.monotonic() - (last_heard if self.connected else started)
+            limit = self.link_timeout_s if self.connected else connect_timeout_s
+            if silent > limit:
+                what = "lost the link" if self.connected else "heard no vehicle"
+                self.say(f"{what}: nothing from the vehicle for {silent:.1f} s; stopped "
+                         "streaming setpoints (the autopilot's offboard-loss fail-safe "
+                         "takes over)")
+                return 1
+        return 0
+
+    def heartbeat(self) -> None:
+        self.link.send(self.link.mav.heartbeat_encode(
+            mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0,
+            mavlink.MAV_STATE_ACTIVE))
+
+    def poll(self) -> None:
+        """Handle everything the link holds now (the in-process reference's turn)."""
+        while not self.ended and (msg := self.link.recv(0.0)) is not None:
+            self.handle(msg)
+
+    # ------------------------------------------------------------------ messages
+    def handle(self, msg) -> bool:
+        """Handle one message; True if it came from the vehicle."""
+        if msg.get_srcSystem() != self.target[0] or \
+                msg.get_srcComponent() != self.target[1]:
+            self.counts["foreign"] += 1
+            return False
+        kind = msg.get_type()
+        handler = getattr(self, f"_on_{kind.lower()}", None)
+        if handler is None or (not self.started and kind not in ("HEARTBEAT", "ATTITUDE",
+                                                                 "LOCAL_POSITION_NED")):
+            self.counts["ignored"] += 1
+        else:
+            handler(msg)
+        return True
+
+    def _on_heartbeat(self, msg) -> None:
+        if not self.connected:
+            self.connected = True
+            self.say(f"vehicle {msg.get_srcSystem()}/{msg.get_srcComponent()} on "
+                     f"{self.link.describe}")
+            if self.arm:
+                self._send_arm()
+        if msg.system_status == mavlink.MAV_STATE_POWEROFF:
+            self.ended = True
+
+    def _send_arm(self) -> None:
+        self.link.send(self.link.mav.command_long_encode(
+            self.target[0], self.target[1], mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+            1, 0, 0, 0, 0, 0, 0))
+
+    def _on_attitude(self, msg) -> None:
+        self.attitude = msg
+
+    def _on_local_position_ned(self, msg) -> None:
+        att = self.attitude
+        if att is None or att.time_boot_ms != msg.time_boot_ms:
+            self.counts["unpaired"] += 1
+            return
+        if not self.started:
+            self._take_off(wire.state_of(att, msg))
+            return
+        if msg.time_boot_ms <= self.last_pose_ms:
+            self.counts["out_of_order"] += 1
+            return
+        if not self.truth:
+            self.counts["ignored"] += 1     # the estimator's own pose rules
+            return
+        fix = wire.state_of(att, msg)
+        dt = (msg.time_boot_ms - self.last_pose_ms) / 1000.0
+        self._odometry(msg.time_boot_ms, OdometrySample(
+            msg.time_boot_ms / 1000.0, dt, fix.speed, 0.0, fix.yaw_rate, fix=fix))
+
+    def _on_odometry(self, msg) -> None:
+        if self.truth:
+            self.counts["ignored"] += 1
+            return
+        if msg.time_usec <= self.last_odometry_us:
+            self.counts["out_of_order"] += 1
+            return
+        sample = wire.odometry_sample(msg, self.last_odometry_us)
+        self.last_odometry_us = int(msg.time_usec)
+        self._odometry(msg.time_usec // 1000, sample)
+
+    def _odometry(self, t_ms: int, sample: OdometrySample) -> None:
+        self._flush()
+        self.autopilot.on_odometry(sample)
+        self.last_pose_ms = max(self.last_pose_ms, t_ms)
+        self.now_ms = max(self.now_ms, t_ms)
+
+    def _take_off(self, start: VehicleState) -> None:
+        planner_rng, estimator_rng = onboard_streams(self.seed, self.config)
+        grid = CertaintyGrid.for_world(self.area, self.config, self.grid_config)
+        self.autopilot.reset(planner_rng, start, self.goal, grid, estimator_rng)
+        self.started = True
+        self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
+        self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
+                 f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
+
+    def _on_distance_sensor(self, msg) -> None:
+        t_ms = int(msg.time_boot_ms)
+        if t_ms < self.last_sonar_ms:
+            self.counts["out_of_order"] += 1
+            return
+        if msg.id == wire.SONAR_IDS["down"]:
+            self._flush()
+            self.autopilot.on_altitude(wire.reading_range(msg, self.config.sonar),
+                                       t_ms / 1000.0)
+        else:
+            m = wire.measurement(msg, self.config.sonar)
+            if m is None:
+                self.counts["ignored"] += 1
+                return
+            if t_ms != self.pending_ms:
+                self._flush()
+            self.pending_ms = t_ms
+            self.pending.append(m)
+        self.last_sonar_ms = t_ms
+        self.now_ms = max(self.now_ms, t_ms)
+
+    def _flush(self) -> None:
+        """The measurements of one time, to the stack together (as the simulator does)."""
+        if self.pending:
+            self.autopilot.on_measurements(self.pending, self.pending[0].t_s)
+            self.pending = []
+
+    def _on_timesync(self, msg) -> None:
+        if msg.tc1 != 0:
+            return                                   # an answer to nobody: ours are none
+        self.now_ms = max(self.now_ms, msg.ts1 // 1_000_000)
+        if self.lockstep:
+            self.decide_if_due(int(msg.ts1))
+        self.link.send(self.link.mav.timesync_encode(time.monotonic_ns() or 1, msg.ts1))
+
+    def _on_statustext(self, msg) -> None:
+        self.say(f"vehicle says: {msg.text}")
+
+    def _on_command_ack(self, msg) -> None:
+        self.counts["command_acks"] += 1
+
+    # ------------------------------------------------------------------ decisions
+    def decide_if_due(self, now_ns: int | None = None) -> None:
+        """Decide if the vehicle's time (ns) has reached the next decision."""
+        now = now_ns if now_ns is not None else self.now_ms * 1_000_000
+        if not self.started or now < self.next_ns:
+            return
+        self._decide(now / 1e9)
+        while self.next_ns <= now:
+            self.next_ns += self.period_ns
+
+    def _decide(self, t_s: float) -> None:
+        self._flush()
+        state = self.autopilot.state
+        stale = [what for what, last in (("pose", self.last_pose_ms),
+                                         ("sonar", self.last_sonar_ms))
+                 if t_s - last / 1000.0 > self.max_age_s]
+        if stale:
+            command = Command(state.yaw, 0.0)
+            if not self.stale:
+                self._tell(f"watchdog: stale {' and '.join(stale)} data, hovering",
+                           mavlink.MAV_SEVERITY_WARNING, once=False)
+            self.stale = True
+        else:
+            self.stale = False
+            decided = self.autopilot.decide(t_s)
+            command = decided.command
+            self.decisions += 1
+            if decided.decision.trapped:
+                self._tell("trapped", mavlink.MAV_SEVERITY_WARNING)
+            tolerance = self.config.sim.goal_tolerance_m
+            if detmath.hypot(state.x - self.goal[0], state.y - self.goal[1]) <= tolerance:
+                self._tell("goal reached", mavlink.MAV_SEVERITY_INFO)
+        self.link.send(wire.setpoint(self.link.mav, t_s, self.target, command, state.yaw))
+        self.setpoints += 1
+
+    def _tell(self, text: str, severity: int, once: bool = True) -> None:
+        if once and text in self.told:
+            return
+        self.told.add(text)
+        self.say(text)
+        self.link.send(self.link.mav.statustext_encode(
+            severity, f"sonarnav: {text}".encode()[:50]))
+
+    def summary(self) -> dict:
+        """What the run did and what it ignored."""
+        return {"decisions": self.decisions, "setpoints": self.setpoints,
+                "statustext": sorted(self.told), "received": self.link.received,
+                "ignored": {"bad_data": self.link.bad_data, **dict(sorted(self.counts.items()))}}
