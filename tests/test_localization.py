@@ -11,7 +11,7 @@ import pytest
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry
 from sonarnav.localization import make_estimator
-from sonarnav.localization.kernels import nearest_in_beam
+from sonarnav.localization.kernels import predicted_range
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.sensing.sonar import Beam
 from sonarnav.types import OdometrySample, Reading, VehicleState
@@ -90,9 +90,9 @@ def window_readings(grid, track, pan_deg=range(-80, 81, 20)):
     for x, y, yaw in track:
         for deg in pan_deg:
             h = yaw + math.radians(deg)
-            rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x, y, math.cos(h),
+            rho, *_ = predicted_range(grid.counts, grid._grid_params, x, y, math.cos(h),
                                         math.sin(h), beam._shape.tan_a,
-                                        beam.max_half_width_m, 0.0, 5.5, 14)
+                                        beam.max_half_width_m, 5.5, 14)
             if rho > 0:
                 out.append((x, y, h, rho))
     return out
@@ -198,9 +198,9 @@ def test_closing_on_a_mapped_wall_learns_the_flow_scale():
         bearing = math.radians(30.0 * math.sin(k * dt * math.pi))      # the pan's sweep
         readings = []
         for sonar, b in (("forward", 0.0), ("pan", bearing)):
-            rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x_true, 5.0,
+            rho, *_ = predicted_range(grid.counts, grid._grid_params, x_true, 5.0,
                                         math.cos(b), math.sin(b), beam._shape.tan_a,
-                                        beam.max_half_width_m, 0.0, 5.5, 14)
+                                        beam.max_half_width_m, 5.5, 14)
             if rho > 0:
                 readings.append(Reading(k * dt, sonar, seen.x, seen.y, seen.yaw + b, rho))
         est.correct(readings, grid)
@@ -301,11 +301,54 @@ def test_the_particle_filter_closing_on_a_mapped_wall_keeps_the_true_range():
             est.predict(OdometrySample(k * 0.01, 0.01, 1.05, 0.0, 0.0))
             if k % 5 == 0:
                 seen, x_true = est.state, start.x + 0.01 * k
-                rho, _, _ = nearest_in_beam(grid.counts, grid._grid_params, x_true, 5.0,
+                rho, *_ = predicted_range(grid.counts, grid._grid_params, x_true, 5.0,
                                             1.0, 0.0, beam._shape.tan_a,
-                                            beam.max_half_width_m, 0.0, 5.5, 14)
+                                            beam.max_half_width_m, 5.5, 14)
                 est.correct([Reading(k * 0.01, "forward", seen.x, seen.y, seen.yaw, rho)],
                             grid)
         results.append(est.state.x)
     assert results[0] == pytest.approx(6.0, abs=0.05)
     assert results[1] == pytest.approx(6.2, abs=0.02)          # dead reckoning: 5 % long
+
+
+def test_on_the_true_pose_the_matches_ask_for_no_correction():
+    """Flying on the truth, a shadow nn-correction sees the same readings and the map
+    built on them, its estimate set to the true pose before each match: the corrections it
+    would apply average zero along and across the track. (Predicting a return's range by
+    its surface's nearest sharp cell — the near edge of the one-cell band the grid votes
+    — asked for 15 mm backwards a match, seven standard errors; here the standard error
+    is about 2 mm.)"""
+    from sonarnav import load_world, make_planner
+    from sonarnav.localization.nn_correction import NearestNeighbourCorrection
+    from sonarnav.sim.simulator import Simulator
+
+    config = Config().with_overrides(["sim.time_limit_s=30"])
+    deltas = []
+
+    class Shadow(NearestNeighbourCorrection):
+        def _apply(self, delta, cx, cy):
+            deltas.append((self.mean[2], *delta[:2]))
+
+    sim = Simulator(load_world("course-b"), make_planner("vfh-star", config), config)
+    fly = sim.autopilot.on_measurements
+    shadow = Shadow(config.with_overrides(["localization.method=nn-correction"]))
+
+    def on_measurements(measurements, t):
+        readings, used = fly(measurements, t)
+        shadow.mean[:3] = [sim.state.x, sim.state.y, sim.state.yaw]
+        shadow.P = np.diag([0.05 ** 2, 0.05 ** 2, math.radians(1) ** 2, 1e-8, 1e-6])
+        shadow.correct(used, sim.autopilot.grid)
+        return readings, used
+
+    sim.autopilot.on_measurements = on_measurements
+    for seed in range(3):
+        sim.reset(np.random.default_rng(seed))
+        shadow.reset(np.random.default_rng(0), sim.state)
+        while sim.step() is None:
+            pass
+    yaw, dx, dy = np.array(deltas).T
+    along, across = np.cos(yaw) * dx + np.sin(yaw) * dy, -np.sin(yaw) * dx + np.cos(yaw) * dy
+    n = len(deltas)
+    assert n > 100
+    assert abs(along.mean()) < 3.0 * along.std() / math.sqrt(n)     # 0.8 mm, SE 1.7 mm
+    assert abs(across.mean()) < 0.01                               # 5 mm, SE 1.6 mm

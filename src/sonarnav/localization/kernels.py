@@ -45,12 +45,7 @@ def nearest_in_beam(counts, grid, x: float, y: float, c: float, s: float, tan_a:
     """``(rho, ix, iy)``: the distance (m) from the sensor at ``(x, y)`` (m), looking along
     ``(c, s)``, to the centre of the nearest cell ``(ix, iy)`` of the beam between the
     distances ``near`` and ``far`` (m) whose count is at least ``sharp``; ``rho`` = −1
-    when there is none.
-
-    The cell test is the grid's own (``mapping.kernels.beam_rho``), so the range a cell
-    predicts is the range whose arc votes it: a return at r votes the cells whose centres
-    lie r − h/2 … r + h/2 from the sensor.
-    """
+    when there is none. The cell test is the grid's own (``mapping.kernels.beam_rho``)."""
     ix0, ix1, iy0, iy1 = segment_block(grid, x, y, c, s, half_w, near, far)
     best, bix, biy = -1.0, -1, -1
     for iy in range(iy0, iy1 + 1):
@@ -65,11 +60,13 @@ def nearest_in_beam(counts, grid, x: float, y: float, c: float, s: float, tan_a:
 
 @kernel
 def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
-                   uy: float) -> tuple[float, float]:
-    """The unit normal of the mapped surface at cell ``(ix, iy)``, on the side of the unit
-    vector ``(ux, uy)`` (towards the sensor; n·u > 0): the minor axis of the sharp cells
-    within ``reach`` cells (their structure tensor), where they lie along a line (major
-    axis ≥ 4 × the minor); else ``(ux, uy)`` itself (a post, a corner, a lone cell)."""
+                   uy: float) -> tuple[float, float, float, float, bool]:
+    """``(nx, ny, mx, my, line)``: the unit normal of the mapped surface at cell
+    ``(ix, iy)``, on the side of the unit vector ``(ux, uy)`` (towards the sensor;
+    n·u > 0), the centroid of its sharp cells (cells from ``(ix, iy)``) and whether they
+    lie along a line: the minor axis of the sharp cells within ``reach`` cells (their
+    structure tensor), where major axis ≥ 4 × the minor; else ``(ux, uy)`` itself (a post,
+    a corner, a lone cell) and ``line`` False."""
     height, width = counts.shape
     n, sx, sy, sxx, sxy, syy = 0, 0.0, 0.0, 0.0, 0.0, 0.0
     for jy in range(max(iy - reach, 0), min(iy + reach + 1, height)):
@@ -83,14 +80,14 @@ def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
                 sxy += dx * dy
                 syy += dy * dy
     if n < 4:
-        return ux, uy
+        return ux, uy, 0.0, 0.0, False
     mx, my = sx / n, sy / n
     a, b, d = sxx / n - mx * mx, sxy / n - mx * my, syy / n - my * my
     half_trace, det = 0.5 * (a + d), a * d - b * b
     gap = math.sqrt(max(half_trace * half_trace - det, 0.0))
     major, minor = half_trace + gap, half_trace - gap
     if major <= 0.0 or major < 4.0 * max(minor, 0.0):
-        return ux, uy
+        return ux, uy, mx, my, False
     if abs(b) > 1e-12:                       # the eigenvector of the minor eigenvalue
         nx, ny = b, minor - a
     elif a <= d:
@@ -101,7 +98,38 @@ def surface_normal(counts, ix: int, iy: int, sharp: int, reach: int, ux: float,
     nx, ny = nx / norm, ny / norm
     if nx * ux + ny * uy < 0.0:
         nx, ny = -nx, -ny
-    return nx, ny
+    return nx, ny, mx, my, True
+
+
+@kernel
+def predicted_range(counts, grid, x: float, y: float, c: float, s: float, tan_a: float,
+                    half_w: float, far: float, sharp: int) -> tuple[float, float, float, float]:
+    """``(rho, nx, ny, facing)``: the range (m) the vehicle's map predicts for a return of
+    the beam from ``(x, y)`` (m) along ``(c, s)`` out to ``far`` (m), the mapped
+    surface's normal there (facing the sensor) and n·(−u), u the direction from the
+    sensor to the surface's nearest sharp cell m (``nearest_in_beam``); ``rho`` = −1 when
+    the beam sees no sharp cell.
+
+    The grid votes a return at r on the band of cells whose centres lie r − h/2 … r + h/2
+    from the sensor (``mapping.kernels.vote_reading``), so a surface at R is a band one
+    cell thick whose middle is at R and whose nearest cell lies up to h/2 short of it:
+    taking m's own distance would pull every match towards the vehicle. Where the sharp
+    cells round m lie along a line (``surface_normal``) and face the beam (facing ≥
+    ``MIN_FACING``), the prediction is the distance along u to that line through their
+    centroid, n·(c̄ − p) / (n·u); else (a post, a corner, a grazing wall) m's distance.
+    """
+    rho, ix, iy = nearest_in_beam(counts, grid, x, y, c, s, tan_a, half_w, 0.0, far, sharp)
+    if rho <= 0:
+        return -1.0, 0.0, 0.0, 0.0
+    res = grid[2]
+    mx = grid[0] + (ix + 0.5) * res
+    my = grid[1] + (iy + 0.5) * res
+    ux, uy = (mx - x) / rho, (my - y) / rho                # the sensor towards the cell
+    nx, ny, ox, oy, line = surface_normal(counts, ix, iy, sharp, NORMAL_REACH, -ux, -uy)
+    facing = -(nx * ux + ny * uy)                          # n faces the sensor: n·u < 0
+    if line and facing >= MIN_FACING:
+        rho = (nx * (mx + ox * res - x) + ny * (my + oy * res - y)) / -facing
+    return rho, nx, ny, facing
 
 
 @kernel
@@ -115,9 +143,9 @@ def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: 
 
     Return i was placed at ``(xs[i], ys[i])`` along ``headings[i]`` and measured
     ``ranges[i]`` = r (m). Corrected, its sensor sits at p' = pivot + R(dθ)(p − pivot) + d
-    and looks along h' = heading + dθ. Its beam on the map sees first the sharp cell m
-    at ρ̂ (``nearest_in_beam``: the nearest cell with at least ``sharp`` votes whose centre
-    lies in the beam, the range whose arc votes it). The residual is f = r − ρ̂. Moving
+    and looks along h' = heading + dθ. Its beam on the map sees first the surface whose
+    nearest sharp cell is m, at the range ρ̂ the map predicts (``predicted_range``). The
+    residual is f = r − ρ̂. Moving
     the sensor by t moves the range by −n·t / (n·u), with u the direction from the
     sensor to m and n the mapped surface's normal at m facing the sensor
     (``surface_normal``): whether m is the foot of the perpendicular (u = −n) or lies on
@@ -137,7 +165,6 @@ def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: 
     b = np.zeros(3)
     used = 0
     cost = 0.0
-    res = grid[2]
     ct, st = detmath.cos(dtheta), detmath.sin(dtheta)
     for i in range(xs.size):
         r = ranges[i]
@@ -146,15 +173,10 @@ def match_sums(counts, grid, xs, ys, headings, ranges, pivot_x: float, pivot_y: 
         py = pivot_y + st * ox + ct * oy + dy
         h = headings[i] + dtheta
         ch, sh = detmath.cos(h), detmath.sin(h)
-        rho, ix, iy = nearest_in_beam(counts, grid, px, py, ch, sh, tan_a, half_w, 0.0,
-                                      r + gate, sharp)
-        if rho <= 0 or rho < r - gate:
+        rho, nx, ny, facing = predicted_range(counts, grid, px, py, ch, sh, tan_a, half_w,
+                                              r + gate, sharp)
+        if rho <= 0 or abs(r - rho) > gate:
             continue                  # nothing the return can be, or an obstacle nearer
-        mx = grid[0] + (ix + 0.5) * res
-        my = grid[1] + (iy + 0.5) * res
-        ux, uy = (mx - px) / rho, (my - py) / rho          # the sensor towards the cell
-        nx, ny = surface_normal(counts, ix, iy, sharp, NORMAL_REACH, -ux, -uy)
-        facing = -(nx * ux + ny * uy)                      # n faces the sensor: n·u < 0
         if facing < MIN_FACING:
             continue                                       # grazing: the range says little
         f = r - rho

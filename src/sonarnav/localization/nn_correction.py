@@ -9,9 +9,13 @@ vehicle's own map (``kernels.match_sums``):
 
 1. **Association.** A return of range r says that an obstacle lies somewhere across its
    beam at r, and nothing nearer. Its beam, laid on the vehicle's own map from the
-   corrected sensor pose, sees first a *sharp* cell m — at least
+   corrected sensor pose, sees first a surface of *sharp* cells — at least
    ``localization.sharp_votes`` votes, i.e. confirmed from several views, not the smear
-   of one arc — at the range ρ̂. The return is matched to m if ρ̂ lies within the gate
+   of one arc — whose nearest cell is m, at the range ρ̂ the map predicts: the distance
+   to the line through the sharp cells round m, the middle of the one-cell band the grid
+   votes a surface's returns on (``kernels.predicted_range``; m's own distance, the
+   band's near edge, pulled every match towards the vehicle, by 15 mm on average with
+   the true pose). The return is matched to m if ρ̂ lies within the gate
    ``localization.gate_m`` of r; not if the map sees nothing there, or something nearer
    than r − gate (a new obstacle, a spurious or a missed echo), or the surface at m at
    grazing incidence (more than 60° off its normal).

@@ -14,7 +14,7 @@ import numpy as np
 
 from sonarnav import detmath
 from sonarnav.jit import kernel
-from sonarnav.localization.kernels import nearest_in_beam
+from sonarnav.localization.kernels import predicted_range
 
 
 @kernel
@@ -45,8 +45,8 @@ def weigh(counts, grid, xs, ys, headings, ranges, tan_a: float, half_w: float,
           gate: float, sigma_floor: float, sigma_frac: float, sharp: int, log_w) -> None:
     """Add to ``log_w`` (N,) the log-likelihood of M returns for each particle: return j
     seen from particle i's sensor pose ``(xs[j, i], ys[j, i])`` along ``headings[j, i]``
-    measured ``ranges[j]`` = r (m). Its beam on the map sees first the sharp cell at ρ̂
-    (``kernels.nearest_in_beam``, as ``nn-correction`` matches); the residual f = r − ρ̂
+    measured ``ranges[j]`` = r (m). The map predicts the range ρ̂
+    (``kernels.predicted_range``, as ``nn-correction`` matches); the residual f = r − ρ̂
     counts −½ f²/σ², σ = max(``sigma_floor``, ``sigma_frac``·r), truncated at the gate:
     a return the map cannot explain (nothing within r + gate, an obstacle nearer than
     r − gate: a new obstacle or a spurious echo) counts as a residual of ``gate`` — a
@@ -57,9 +57,9 @@ def weigh(counts, grid, xs, ys, headings, ranges, tan_a: float, half_w: float,
         for j in range(ranges.size):
             r = ranges[j]
             h = headings[j, i]
-            rho, _, _ = nearest_in_beam(counts, grid, xs[j, i], ys[j, i], detmath.cos(h),
-                                        detmath.sin(h), tan_a, half_w, 0.0, r + gate, sharp)
-            f = gate if rho <= 0 or rho < r - gate else min(abs(r - rho), gate)
+            rho, _, _, _ = predicted_range(counts, grid, xs[j, i], ys[j, i], detmath.cos(h),
+                                           detmath.sin(h), tan_a, half_w, r + gate, sharp)
+            f = gate if rho <= 0 else min(abs(r - rho), gate)
             sigma = max(sigma_floor, sigma_frac * r)
             acc -= 0.5 * f * f / (sigma * sigma)
         log_w[i] += acc
