@@ -80,6 +80,7 @@ def test_cli_quick_json_prints_and_writes_the_report(capsys, tmp_path, monkeypat
 
 def test_percentiles_and_worlds():
     assert percentiles([1.0, 2.0, 3.0], 1e3)["median"] == 2000.0
+    assert percentiles([1.0, 2.0, 6.0])["mean"] == 3.0
     assert all(math.isnan(v) for v in percentiles([]).values())
     posts = posts_world()
     assert posts.occupied.any() and posts.start is not None and posts.goal is not None

@@ -1,4 +1,5 @@
-"""The benchmarks behind ``sonarnav bench``: medians, p95 and p99 over a fixed corpus.
+"""The benchmarks behind ``sonarnav bench``: means, medians, p95 and p99 over a fixed
+corpus.
 
 Planner decisions and the sensing kernels are timed on the decision states and readings
 recorded from short VFH* flights (``bench_corpus``); whole episodes, a small Monte Carlo
@@ -10,6 +11,7 @@ cell size are timed end to end. Targets, from the thesis (§5.3): one VFH* decis
 from __future__ import annotations
 
 import copy
+import math
 import os
 import platform
 import subprocess
@@ -327,7 +329,8 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
 
 
 def _row(label: str, stats: dict, unit: str) -> str:
-    return (f"{label:<32} {stats['median']:>10.3f} {stats['p95']:>10.3f} "
+    mean = stats.get("mean", math.nan)        # results written before the mean was kept
+    return (f"{label:<32} {mean:>10.3f} {stats['median']:>10.3f} {stats['p95']:>10.3f} "
             f"{stats['p99']:>10.3f}  {unit}")
 
 
@@ -338,7 +341,7 @@ def format_report(report: dict) -> str:
              f"NumPy {m['numpy']}",
              f"corpus: {c['states']} decision states and {c['readings']} readings from "
              f"{c['flight_s']:g} s VFH* flights on {', '.join(c['flights'])}", "",
-             f"{'quantity':<32} {'median':>10} {'p95':>10} {'p99':>10}  unit"]
+             f"{'quantity':<32} {'mean':>10} {'median':>10} {'p95':>10} {'p99':>10}  unit"]
     for name, stats in report["decision_ms"].items():
         lines.append(_row(f"decision {name}", stats, "ms"))
     lines.append(_row("decision vfh-star, A* forced",

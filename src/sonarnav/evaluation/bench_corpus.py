@@ -32,11 +32,12 @@ POST_RADIUS_M = 0.075     # 0.15 m posts
 
 
 def percentiles(samples: Iterable[float], scale: float = 1.0) -> dict[str, float]:
-    """``{"median", "p95", "p99"}`` of ``samples`` times ``scale`` (e.g. 1e3 for ms)."""
+    """``{"mean", "median", "p95", "p99"}`` of ``samples`` times ``scale`` (e.g. 1e3 for
+    ms)."""
     values = np.asarray(list(samples), dtype=float) * scale
     if values.size == 0:
-        return {"median": math.nan, "p95": math.nan, "p99": math.nan}
-    return {"median": float(statistics.median(values)),
+        return {"mean": math.nan, "median": math.nan, "p95": math.nan, "p99": math.nan}
+    return {"mean": statistics.fmean(values), "median": float(statistics.median(values)),
             "p95": float(np.percentile(values, 95)), "p99": float(np.percentile(values, 99))}
 
 
