@@ -11,7 +11,7 @@ from sonarnav.evaluation.bench import BenchPlan, format_report, run_benchmarks
 from sonarnav.evaluation.bench_corpus import percentiles, posts_world, square_world
 from sonarnav.planning import planner_names
 
-STATS = {"median", "p95", "p99"}
+STATS = {"mean", "median", "p95", "p99"}
 
 
 @pytest.fixture(scope="module")
