@@ -71,6 +71,7 @@ nav:
       - Planning: concepts/planning.md
       - Vehicle: concepts/vehicle.md
       - Simulator: concepts/simulator.md
+      - Localization: concepts/localization.md
   - Planners:
       - VFH family: planners/vfh.md
       - BendyRuler: planners/bendy-ruler.md
@@ -87,6 +88,7 @@ nav:
       - Gymnasium environment: tools/gymnasium.md
       - Maps and world files: tools/maps.md
       - Examples: tools/examples.md
+      - Flying a real vehicle: tools/mavlink.md
   - Configuration: configuration.md
   - Reliability: reliability.md
   - Reproducibility: reproducibility.md
