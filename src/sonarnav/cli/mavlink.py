@@ -39,6 +39,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     sim.add_argument("--lockstep", action="store_true",
                      help="advance simulated time only when the companion has answered each "
                           "tick's TIMESYNC (deterministic); default: real time")
+    sim.add_argument("--pose-rate", type=float, default=50.0, metavar="HZ",
+                     help="real time: the rate of the pose or odometry messages (Hz, "
+                          "default 50; lockstep sends every physics tick's)")
     sim.add_argument("--planner-free", action="store_true",
                      help="end only on a collision or the time limit (no goal or progress "
                           "conditions): for a vehicle flown by hand or by another mission")
@@ -95,7 +98,7 @@ def _note(line: str) -> None:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    for option in ("wait", "link_timeout"):
+    for option in ("wait", "link_timeout", "pose_rate"):
         _positive(getattr(args, option), f"--{option.replace('_', '-')}")
     config = config_from_args(args)
     world = load_world(args.world)
@@ -110,7 +113,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
     try:
         vehicle = MavlinkVehicle(world, config, link, lockstep=args.lockstep,
                                  planner_free=args.planner_free,
-                                 link_timeout_s=args.link_timeout)
+                                 link_timeout_s=args.link_timeout,
+                                 pose_rate_hz=args.pose_rate)
+        vehicle.warm_up()
         x0, y0, x1, y1 = world.bounds
         _note(f"vehicle on {args.mavlink}, world {world.name}: fly it with `sonarnav "
               f"companion --connect URL --goal {goal[0]:g} {goal[1]:g} --bounds {x0:g} "
@@ -134,6 +139,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "mavlink": {"lockstep": args.lockstep, "sent": link.sent, "received": link.received,
                     "bad_data": link.bad_data, **dict(sorted(vehicle.counts.items()))},
     }
+    if not args.lockstep:
+        result["mavlink"]["realtime"] = vehicle.realtime_summary()
     if args.json:
         print(json.dumps(result))
     else:
@@ -164,6 +171,7 @@ def cmd_companion(args: argparse.Namespace) -> int:
                               seed=args.seed, lockstep=args.lockstep, arm=args.arm,
                               max_age_s=args.max_age, link_timeout_s=args.link_timeout,
                               say=_note)
+        companion.warm_up()
         _note("the link is not authenticated (no MAVLink 2 signing): anyone on it can "
               "send the vehicle setpoints")
         status = companion.run()

@@ -9,7 +9,11 @@ yaw rate) → ``on_odometry``; ``DISTANCE_SENSOR`` of the forward and panning so
 Every ``sim.planner_period_s`` of the vehicle's time it decides and sends the command as
 a ``SET_POSITION_TARGET_LOCAL_NED`` (``wire.setpoint``): 5 Hz with the defaults. With
 ``lockstep`` a decision falls due at the vehicle's ``TIMESYNC`` request that ends a tick
-(answered after it); otherwise when the link has nothing more to read.
+(answered after it). In real time it reads what has arrived, one message after another
+without waiting, and decides as soon as a decision is due and either the link has
+nothing more or a message of a later time has come (so a backlog never starves the
+decisions); then it waits for the next message. ``warm_up`` loads the compiled kernels
+before the link goes live.
 
 It sends its own ``HEARTBEAT`` (``MAV_TYPE_ONBOARD_CONTROLLER``) once a second and
 ``STATUSTEXT`` when it believes it has reached the goal, when the planner is trapped and
@@ -28,6 +32,7 @@ configuration, and hears only what crosses the wire.
 
 from __future__ import annotations
 
+import copy
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -96,6 +101,7 @@ class Companion:
         self.decisions = self.setpoints = 0
         self.told: set[str] = set()
         self.stale = False
+        self.wall_takeoff = self.wall_end = 0.0
 
     # ------------------------------------------------------------------ the loop
     def run(self, connect_timeout_s: float = 30.0) -> int:
@@ -107,16 +113,26 @@ class Companion:
             if now - last_beat >= HEARTBEAT_S:
                 self.heartbeat()
                 last_beat = now
-            msg = self.link.recv(0.0 if not self.lockstep and self.started else 0.05)
-            if msg is not None:
-                if self.handle(msg):
-                    last_heard = time.monotonic()
-                continue
-            if not self.lockstep and self.started:
+            if self.lockstep or not self.started:
+                msg = self.link.recv(0.05)
+                if msg is not None:
+                    if self.handle(msg):
+                        last_heard = time.monotonic()
+                    continue
+            else:   # real time: what has come, then the decision if due, then wait
+                while (msg := self.link.recv(0.0)) is not None:
+                    if self.handle(msg):
+                        last_heard = time.monotonic()
+                    if self.now_ms * 1_000_000 > self.next_ns:
+                        break       # a later tick has begun: decide on what came first
                 self.decide_if_due()
+                if msg is not None:
+                    continue
                 msg = self.link.recv(0.01)
-                if msg is not None and self.handle(msg):
-                    last_heard = time.monotonic()
+                if msg is not None:
+                    if self.handle(msg):
+                        last_heard = time.monotonic()
+                    continue
             silent = time.monotonic() - (last_heard if self.connected else started)
             limit = self.link_timeout_s if self.connected else connect_timeout_s
             if silent > limit:
@@ -126,6 +142,43 @@ class Companion:
                          "takes over)")
                 return 1
         return 0
+
+    def warm_up(self) -> float:
+        """Load the compiled kernels now (or compile them: the first run after an
+        install), before the link goes live, so that no flight waits for them: half a
+        second of a throwaway copy of the stack, on made-up data through the wire's own
+        encoding. The seconds it took."""
+        begin = time.monotonic()
+        mav, parser = mavlink.MAVLink(None), mavlink.MAVLink(None)
+
+        def through(msg):
+            return parser.parse_buffer(msg.pack(mav))[0]
+
+        x0, y0, x1, y1 = self.area.bounds
+        start = wire.state_of(*(through(m) for m in wire.pose_messages(
+            mav, 0.0, VehicleState((x0 + x1) / 2, (y0 + y1) / 2, 0.0, 0.0, 1.0))))
+        autopilot = Autopilot(copy.deepcopy(self.autopilot.planner), self.config)
+        planner_rng, estimator_rng = onboard_streams(0, self.config)
+        autopilot.reset(planner_rng, start, self.goal,
+                        CertaintyGrid.for_world(self.area, self.config, self.grid_config),
+                        estimator_rng)
+        sonar = self.config.sonar
+        for tick in range(1, 6):
+            t = tick / 10.0
+            readings = [wire.measurement(through(wire.distance_sensor(
+                mav, t, name, bearing, 2.0, sonar)), sonar)
+                for name, bearing in (("forward", 0.0), ("pan", 0.3 * tick))]
+            autopilot.on_measurements([m for m in readings if m is not None], t)
+            down = through(wire.distance_sensor(mav, t, "down", 0.0, 1.0, sonar))
+            autopilot.on_altitude(wire.reading_range(down, sonar), t)
+            sample = wire.odometry_sample(through(wire.odometry_message(
+                mav, OdometrySample(t, 0.1, 0.5, 0.0, 0.1))), round((t - 0.1) * 1e6))
+            pose = wire.state_of(*(through(m) for m in wire.pose_messages(mav, t, start)))
+            autopilot.on_odometry(sample if not self.truth else OdometrySample(
+                t, 0.1, pose.speed, 0.0, pose.yaw_rate, fix=pose))
+            autopilot.decide(t)
+        through(wire.setpoint(mav, 0.5, self.target, Command(0.0, 0.5), 0.0))
+        return time.monotonic() - begin
 
     def heartbeat(self) -> None:
         self.link.send(self.link.mav.heartbeat_encode(
@@ -162,6 +215,7 @@ class Companion:
                 self._send_arm()
         if msg.system_status == mavlink.MAV_STATE_POWEROFF:
             self.ended = True
+            self.wall_end = time.monotonic()
 
     def _send_arm(self) -> None:
         self.link.send(self.link.mav.command_long_encode(
@@ -212,6 +266,7 @@ class Companion:
         grid = CertaintyGrid.for_world(self.area, self.config, self.grid_config)
         self.autopilot.reset(planner_rng, start, self.goal, grid, estimator_rng)
         self.started = True
+        self.wall_takeoff = time.monotonic()
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
         self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
                  f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
@@ -302,6 +357,9 @@ class Companion:
 
     def summary(self) -> dict:
         """What the run did and what it ignored."""
+        wall = max((self.wall_end or time.monotonic()) - self.wall_takeoff, 1e-9)
         return {"decisions": self.decisions, "setpoints": self.setpoints,
+                "wall_s": round(wall, 3) if self.started else None,
+                "received_hz": round(self.link.received / wall, 1) if self.started else None,
                 "statustext": sorted(self.told), "received": self.link.received,
                 "ignored": {"bad_data": self.link.bad_data, **dict(sorted(self.counts.items()))}}

@@ -17,8 +17,17 @@ ends with a ``TIMESYNC`` request (``tc1 = 0``, ``ts1`` = the tick's simulated ti
 ns) after the tick's sensor messages; the vehicle then reads messages — applying the
 setpoints among them — until the companion's ``TIMESYNC`` answer with that ``ts1``, and
 only then moves. The companion answers after it has handled everything before the
-request (and decided, if a decision was due, sending its setpoint first). Without
-lockstep the vehicle keeps real time and never waits.
+request (and decided, if a decision was due, sending its setpoint first).
+
+Real time (no lockstep): a tick starts when the wall clock reaches it, the vehicle
+handling setpoints as they arrive while it waits; its odometry goes out at
+``pose_rate_hz`` (50 Hz by default: PX4's onboard mode streams ATTITUDE at 100 Hz,
+LOCAL_POSITION_NED and ODOMETRY at 30 Hz), the newest fix or the mean of the motion
+sensors over its ticks, and never before the clock reaches its stamp; ``TIMESYNC`` at
+10 Hz (PX4's rate), answered but never waited for. ``realtime_summary`` gives the
+message rates, the setpoint latency and the ``TIMESYNC`` round trip. ``warm_up`` loads
+the compiled kernels before the link goes live (a first run compiles them for tens of
+seconds, and a vehicle that stalls that long mid-flight loses its companion).
 """
 
 from __future__ import annotations
@@ -33,11 +42,14 @@ from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.mavlink import wire
 from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
+from sonarnav.planning import make_planner
 from sonarnav.sim.conditions import Collision, TimeLimit, standard_conditions
-from sonarnav.sim.simulator import Simulator
+from sonarnav.sim.simulator import Simulator, run_episode
 from sonarnav.types import Belief, Command, OdometrySample, VehicleState
 
 SETPOINT_TIMEOUT_S = 0.5
+POSE_RATE_HZ = 50.0     # real time: ATTITUDE + LOCAL_POSITION_NED or ODOMETRY
+TIMESYNC_HZ = 10.0      # real time: PX4's rate in its onboard mode
 ENDED = mavlink.MAV_STATE_POWEROFF
 
 
@@ -52,13 +64,17 @@ class WireAutopilot:
     monitor = None
     alternate = False
 
-    def __init__(self, link: Link, config: Config) -> None:
+    def __init__(self, link: Link, config: Config, pose_every: int = 1,
+                 hold: bool = False) -> None:
         self.link, self.config = link, config
         self.start = VehicleState(0.0, 0.0, 0.0)
+        self.pose_every, self.hold = pose_every, hold
+        self.held: list[OdometrySample] = []
+        self.outbox: list = []
 
     def reset(self, rng, start: VehicleState, goal, grid, estimator_rng) -> None:
         """Take-off: the known start pose, once, at time 0."""
-        self.start = start
+        self.start, self.held, self.outbox = start, [], []
         for msg in wire.pose_messages(self.link.mav, 0.0, start):
             self.link.send(msg)
 
@@ -72,12 +88,35 @@ class WireAutopilot:
         return self.start
 
     def on_odometry(self, sample: OdometrySample) -> None:
+        """Every ``pose_every`` ticks, the odometry since the last message: the newest
+        fix, or the motion sensors' mean over the ticks. Sent now, or with ``hold`` (real
+        time) kept in ``outbox`` until the vehicle's clock reaches its stamp."""
+        self.held.append(sample)
+        if len(self.held) < self.pose_every:
+            return
+        held, self.held = self.held, []
         mav = self.link.mav
         if sample.fix is not None:
-            for msg in wire.pose_messages(mav, sample.t_s, sample.fix):
+            messages = wire.pose_messages(mav, sample.t_s, sample.fix)
+        else:
+            if len(held) > 1:
+                n = len(held)
+                sample = OdometrySample(sample.t_s, sum(h.dt_s for h in held),
+                                        sum(h.forward_mps for h in held) / n,
+                                        sum(h.left_mps for h in held) / n,
+                                        sum(h.yaw_rate for h in held) / n)
+            messages = [wire.odometry_message(mav, sample)]
+        if not self.hold:
+            for msg in messages:
                 self.link.send(msg)
         else:
-            self.link.send(wire.odometry_message(mav, sample))
+            self.outbox.extend(messages)
+
+    def send_held(self) -> None:
+        """Send what ``on_odometry`` held back."""
+        for msg in self.outbox:
+            self.link.send(msg)
+        self.outbox = []
 
     def on_measurements(self, measurements, t_s: float):
         for m in measurements:
@@ -98,18 +137,37 @@ class MavlinkVehicle(Simulator):
     ground station or a companion with a mission of its own."""
 
     def __init__(self, world, config: Config, link: Link, *, lockstep: bool,
-                 planner_free: bool = False, link_timeout_s: float = 10.0) -> None:
+                 planner_free: bool = False, link_timeout_s: float = 10.0,
+                 pose_rate_hz: float = POSE_RATE_HZ) -> None:
+        dt = config.sim.physics_dt_s
         conditions = ([Collision(world, config.vehicle.radius_m),
-                       TimeLimit(math.ceil(config.sim.time_limit_s / config.sim.physics_dt_s))]
+                       TimeLimit(math.ceil(config.sim.time_limit_s / dt))]
                       if planner_free else standard_conditions(world, config))
+        # lockstep: every tick's odometry, as the simulator's own step; real time: the
+        # rates of an autopilot's stream
+        pose_every = 1 if lockstep else max(1, round(1.0 / (pose_rate_hz * dt)))
+        self.wire = WireAutopilot(link, config, pose_every, hold=not lockstep)
         super().__init__(world, None, config, conditions=conditions,  # type: ignore[arg-type]
-                         autopilot=WireAutopilot(link, config))  # type: ignore[arg-type]
+                         autopilot=self.wire)  # type: ignore[arg-type]
         self.link, self.lockstep, self.link_timeout_s = link, lockstep, link_timeout_s
         self.counts: Counter[str] = Counter()
         self.setpoint: wire.Setpoint | None = None
         self.setpoint_t = -math.inf
-        self.heartbeat_every = max(1, round(1.0 / config.sim.physics_dt_s))
-        self.wall_start = 0.0
+        self.heartbeat_every = max(1, round(1.0 / dt))
+        self.timesync_every = 1 if lockstep else max(1, round(1.0 / (TIMESYNC_HZ * dt)))
+        self.round_trips: list[float] = []
+        self.wall_start = self.wall_end = 0.0
+        self.latencies: list[float] = []
+
+    def warm_up(self) -> float:
+        """Load the compiled kernels now (or compile them, the first run after an
+        install), before the link goes live, so that no tick of a flight waits for them:
+        half a second of a plain flight in this world. The seconds it took."""
+        begin = time.monotonic()
+        config = self.config.with_overrides(["sim.time_limit_s=0.5"])
+        run_episode(self.world, make_planner("vfh", config), config,
+                    np.random.default_rng(0), record=False)
+        return time.monotonic() - begin
 
     def wait_for_companion(self, timeout_s: float) -> None:
         """Wait (wall clock) for a companion's ``HEARTBEAT``; raise ``LinkLost``."""
@@ -125,6 +183,7 @@ class MavlinkVehicle(Simulator):
         self._heartbeat(mavlink.MAV_STATE_ACTIVE)
         super().reset(rng, start, goal)
         self.setpoint, self.setpoint_t = None, -math.inf
+        self.latencies, self.round_trips = [], []
         self.wall_start = time.monotonic()
 
     def _heartbeat(self, status: int) -> None:
@@ -138,14 +197,12 @@ class MavlinkVehicle(Simulator):
         if self.tick % self.heartbeat_every == 0:
             self._heartbeat(mavlink.MAV_STATE_ACTIVE)
         stamp = wire.ns(t)
-        self.link.send(self.link.mav.timesync_encode(0, stamp))
+        if self.tick % self.timesync_every == 0:
+            self.link.send(self.link.mav.timesync_encode(0, stamp))
         if self.lockstep:
             self._wait_answer(stamp)
         else:
             self._drain()
-            lag = self.wall_start + t - time.monotonic()
-            if lag > 0:
-                time.sleep(lag)
         if self.setpoint is None or t - self.setpoint_t > SETPOINT_TIMEOUT_S:
             if self.setpoint is not None:
                 self.counts["setpoint_timeouts"] += 1
@@ -168,6 +225,20 @@ class MavlinkVehicle(Simulator):
         while (msg := self.link.recv(0.0)) is not None:
             self._handle(msg)
 
+    def step(self) -> str | None:
+        """One physics tick; in real time, not before the wall clock reaches it."""
+        if not self.lockstep and self._started and self.outcome is None:
+            self._pace(self.wall_start + self.t_s)
+            self.wire.send_held()
+        return super().step()
+
+    def _pace(self, until: float) -> None:
+        """Handle messages as they come until the wall clock reads ``until``."""
+        while (left := until - time.monotonic()) > 0:
+            msg = self.link.recv(left)
+            if msg is not None:
+                self._handle(msg)
+
     def _handle(self, msg) -> int | None:
         """Handle one received message; the ``ts1`` of a TIMESYNC answer, else None."""
         kind = msg.get_type()
@@ -181,8 +252,14 @@ class MavlinkVehicle(Simulator):
                 return None
             self.counts["setpoints"] += 1
             self.setpoint, self.setpoint_t = setpoint, self.t_s
+            if not self.lockstep:   # wall clock since the vehicle time it was decided at
+                self.latencies.append(time.monotonic() - self.wall_start
+                                      - msg.time_boot_ms / 1000.0)
         elif kind == "TIMESYNC":
             if msg.tc1 != 0:
+                if not self.lockstep:   # ts1: the vehicle time of the request
+                    self.round_trips.append(time.monotonic() - self.wall_start
+                                            - msg.ts1 / 1e9)
                 return int(msg.ts1)
             self.link.send(self.link.mav.timesync_encode(time.monotonic_ns(), msg.ts1))
         elif kind == "COMMAND_LONG":
@@ -204,11 +281,30 @@ class MavlinkVehicle(Simulator):
         """The estimate is the companion's: not known here."""
 
     def _finish(self) -> None:
+        self.wall_end = time.monotonic()
         super()._finish()
         self.link.send(self.link.mav.statustext_encode(
             mavlink.MAV_SEVERITY_NOTICE, f"sonarnav sim: flight ended: {self.outcome}"
             .encode()))
         self._heartbeat(ENDED)
+
+    def realtime_summary(self) -> dict:
+        """Of a real-time flight: wall time, message rates both ways, and the setpoint
+        latency (ms) — the wall time from the vehicle time a setpoint was decided at
+        (``time_boot_ms``: the newest sensor data the companion had) to its arrival."""
+        wall = max(self.wall_end - self.wall_start, 1e-9)
+
+        def spread(values: list[float]) -> dict:
+            ms = np.array(values) * 1000.0 if values else np.full(1, np.nan)
+            return {"median": round(float(np.median(ms)), 2),
+                    "p99": round(float(np.percentile(ms, 99)), 2),
+                    "max": round(float(np.max(ms)), 2)}
+
+        return {"wall_s": round(wall, 3), "sent_hz": round(self.link.sent / wall, 1),
+                "received_hz": round(self.link.received / wall, 1),
+                "setpoints_hz": round(self.counts["setpoints"] / wall, 2),
+                "setpoint_latency_ms": spread(self.latencies),
+                "timesync_rtt_ms": spread(self.round_trips)}
 
     def fly(self, rng: np.random.Generator, start: Pose | None = None, goal=None):
         """Reset, then step to the end; the ``Episode``."""
