@@ -220,32 +220,40 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def loopback(world: str, planner: str, seed: int, overrides: list[str], tmp_path):
-    """The two commands of the docs over UDP loopback in lockstep: the vehicle's JSON."""
+def loopback(world: str, planner: str, seed: int, overrides: list[str], tmp_path,
+             key=None, forger=None):
+    """The two commands of the docs over UDP loopback in lockstep (both with ``--key
+    key`` if given; ``forger(port)`` started once the vehicle is bound and stopped
+    after the flight): the vehicle's JSON, the companion's, the companion's stderr."""
     world_obj = load_world(world)
     port = free_port()
     sets = ["--set", *overrides] if overrides else []
+    keys = ["--key", str(key)] if key is not None else []
     sim = subprocess.Popen(
         [sys.executable, "-m", "sonarnav", "sim", "--mavlink", f"udpin:127.0.0.1:{port}",
          "--world", world, "--seed", str(seed), "--lockstep", "--json", "--wait", "60",
-         *sets], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        start_new_session=True)
-    companion = None
+         *keys, *sets], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, start_new_session=True)
+    companion = stop = None
     try:
         assert "vehicle on" in sim.stderr.readline()          # bound: the companion may go
+        if forger is not None:
+            stop = forger(port)
         companion = subprocess.Popen(
             [sys.executable, "-m", "sonarnav", "companion", "--connect",
              f"udpout:127.0.0.1:{port}", "--planner", planner, "--goal",
              *map(str, world_obj.goal), "--bounds", *map(str, world_obj.bounds),
-             "--seed", str(seed), "--lockstep", "--json", *sets], cwd=tmp_path,
+             "--seed", str(seed), "--lockstep", "--json", *keys, *sets], cwd=tmp_path,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             start_new_session=True)
         out, err = sim.communicate(timeout=240)
         c_out, c_err = companion.communicate(timeout=60)
         assert sim.returncode == 0, err
         assert companion.returncode == 0, c_err
-        return json.loads(out), json.loads(c_out)
+        return json.loads(out), json.loads(c_out), c_err
     finally:
+        if stop is not None:
+            stop()
         for process in (sim, companion):
             if process is not None and process.poll() is None:
                 os.killpg(process.pid, signal.SIGKILL)
@@ -264,7 +272,7 @@ FLIGHTS = [
 @pytest.mark.parametrize(("world", "planner", "seed", "overrides"), FLIGHTS)
 def test_a_lockstep_flight_over_udp_is_the_in_process_reference(world, planner, seed,
                                                                  overrides, tmp_path):
-    vehicle, companion = loopback(world, planner, seed, overrides, tmp_path)
+    vehicle, companion, said = loopback(world, planner, seed, overrides, tmp_path)
     config = Config().with_overrides(overrides) if overrides else Config()
     episode, ref_vehicle, ref_companion = fly_over_memory(load_world(world), planner,
                                                           config, seed)
@@ -274,3 +282,102 @@ def test_a_lockstep_flight_over_udp_is_the_in_process_reference(world, planner, 
     assert vehicle["steps"] == ref_vehicle.counts["setpoints"] == companion["setpoints"]
     assert companion["decisions"] == ref_companion.decisions
     assert companion["ignored"]["bad_data"] == 0 and vehicle["mavlink"]["bad_data"] == 0
+    assert said.count("not authenticated") == 1          # no --key: said once
+
+
+# ------------------------------------------------------------------------ signing
+
+KEY = bytes(range(7, 39))
+
+
+def test_signed_links_refuse_unsigned_wrongly_signed_and_replayed_messages():
+    vehicle_end, companion_end = memory_pair(VEHICLE_ID, COMPANION_ID)
+    vehicle_end.sign(KEY, 0)
+    companion_end.sign(KEY, 1)
+    setpoint = wire.setpoint(companion_end.mav, 0.0, VEHICLE_ID, Command(1.0, 2.0), 0.0)
+    companion_end.send(setpoint)
+    assert vehicle_end.recv(0.0).get_type() == "SET_POSITION_TARGET_LOCAL_NED"
+    # another program on the link, with the companion's ids: it writes into the vehicle
+    forger = mavlink.MAVLink(companion_end, *COMPANION_ID)
+    forger.send(wire.setpoint(forger, 0.0, VEHICLE_ID, Command(0.0, 3.0), 0.0))
+    forger.send(forger.command_long_encode(*VEHICLE_ID, mavlink.MAV_CMD_COMPONENT_ARM_DISARM,
+                                           0, 1, 0, 0, 0, 0, 0, 0))
+    forger.signing.secret_key, forger.signing.sign_outgoing = bytes(32), True   # a wrong key
+    forger.signing.timestamp = companion_end.mav.signing.timestamp + 1000
+    forger.send(wire.setpoint(forger, 0.0, VEHICLE_ID, Command(0.0, 3.0), 0.0))
+    companion_end.write(setpoint.get_msgbuf())                # the good one, replayed
+    assert vehicle_end.recv(0.0) is None
+    assert (vehicle_end.refused, vehicle_end.bad_data, vehicle_end.received) == (4, 0, 1)
+    companion_end.send(setpoint)                              # the companion, still heard
+    assert vehicle_end.recv(0.0).get_type() == "SET_POSITION_TARGET_LOCAL_NED"
+
+
+@pytest.mark.parametrize("content", [None, b"", b"sixteen bytes...", bytes(33), "directory"])
+@pytest.mark.parametrize("command", ["sim", "companion"])
+def test_a_key_file_of_the_wrong_size_or_unreadable_is_one_line_naming_the_option(
+        command, content, tmp_path, capsys):
+    from sonarnav.cli import main
+    path = tmp_path / "key"
+    if content == "directory":
+        path.mkdir()
+    elif content is not None:
+        path.write_bytes(content)
+    port = free_port()
+    argv = (["sim", "--mavlink", f"udpin:127.0.0.1:{port}", "--world", "fig3-1"]
+            if command == "sim" else
+            ["companion", "--connect", f"udpout:127.0.0.1:{port}", "--goal", "12", "9",
+             "--bounds", "0", "0", "14", "11"])
+    assert main([*argv, "--key", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("sonarnav: error: --key: "), err
+    assert str(path) in err
+
+
+def forge(port: int):
+    """From another socket, as the companion (1/191) would: unsigned velocity setpoints
+    and arm commands, and a setpoint signed with another key, every 10 ms, to the
+    vehicle's port, until the returned ``stop`` is called (it joins the thread)."""
+    import threading
+    mav = mavlink.MAVLink(None, *COMPANION_ID)
+    wrong = mavlink.MAVLink(None, *COMPANION_ID)
+    wrong.signing.secret_key, wrong.signing.sign_outgoing = bytes(32), True
+    wrong.signing.timestamp = 10 ** 12
+    messages = [wire.setpoint(mav, 0.0, VEHICLE_ID, Command(0.0, 3.0), 0.0).pack(mav),
+                mav.command_long_encode(*VEHICLE_ID, mavlink.MAV_CMD_COMPONENT_ARM_DISARM,
+                                        0, 1, 0, 0, 0, 0, 0, 0).pack(mav),
+                wire.setpoint(wrong, 0.0, VEHICLE_ID, Command(3.0, 3.0), 0.0).pack(wrong)]
+    done = threading.Event()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def send():
+        while not done.wait(0.01):
+            for data in messages:
+                sock.sendto(data, ("127.0.0.1", port))
+
+    thread = threading.Thread(target=send, daemon=True)
+    thread.start()
+
+    def stop():
+        done.set()
+        thread.join()
+        sock.close()
+
+    return stop
+
+
+def test_forged_setpoints_and_arm_commands_change_nothing_on_a_signed_link(tmp_path):
+    key = tmp_path / "key"
+    key.write_bytes(KEY)
+    overrides = ["sim.time_limit_s=6"]
+    vehicle, companion, said = loopback("fig3-1", "vfh", 0, overrides, tmp_path, key=key,
+                                        forger=forge)
+    episode, _, ref_companion = fly_over_memory(load_world("fig3-1"), "vfh",
+                                                Config().with_overrides(overrides), 0)
+    assert (vehicle["outcome"], vehicle["time_s"], vehicle["path_length_m"]) == (
+        episode.outcome, round(episode.time_s, 3), round(episode.path_length_m, 3))
+    link = vehicle["mavlink"]
+    assert link["signed"] and companion["signed"]
+    assert link["refused"] > 100 and link["bad_data"] == 0     # 3 forgeries every 10 ms
+    assert link.get("commands", 0) == 0                        # no arm command reached it
+    assert link["setpoints"] == companion["setpoints"] == ref_companion.setpoints
+    assert "not authenticated" not in said

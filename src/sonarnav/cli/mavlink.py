@@ -24,6 +24,9 @@ from sonarnav.world import load_world
 
 URLS = ("URL as pymavlink and MAVProxy spell it: udpin:HOST:PORT, udpout:HOST:PORT, "
         "tcp:HOST:PORT, tcpin:HOST:PORT or a serial device (with --baud)")
+KEY_HELP = ("MAVLink 2 signing: a file of exactly 32 bytes, the secret key both ends "
+            "share (head -c 32 /dev/urandom > FILE); messages are signed, and unsigned or "
+            "wrongly signed ones refused and counted")
 
 
 def add_commands(sub: argparse._SubParsersAction) -> None:
@@ -50,6 +53,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                      help="how long to wait for the companion's HEARTBEAT (s, default 60)")
     sim.add_argument("--link-timeout", type=float, default=10.0, metavar="S",
                      help="lockstep: give up after S s without an answer (default 10)")
+    sim.add_argument("--key", metavar="FILE", help=KEY_HELP)
     sim.add_argument("--json", action="store_true",
                      help="print what `sonarnav fly --json` prints, as one JSON object")
     add_config_options(sim)
@@ -81,6 +85,7 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     companion.add_argument("--link-timeout", type=float, default=3.0, metavar="S",
                            help="stop streaming when the vehicle is silent for S s (3)")
     companion.add_argument("--baud", type=int, default=57600, help="serial baud rate")
+    companion.add_argument("--key", metavar="FILE", help=KEY_HELP)
     companion.add_argument("--json", action="store_true",
                            help="print a JSON summary at the end")
     add_config_options(companion)
@@ -97,6 +102,17 @@ def _note(line: str) -> None:
     print(f"sonarnav: {line}", file=sys.stderr, flush=True)
 
 
+def _key(args: argparse.Namespace) -> bytes | None:
+    """The signing key of ``--key``, if given; a one-line error if it is unusable."""
+    if args.key is None:
+        return None
+    from sonarnav.mavlink.link import KeyFileError, load_key
+    try:
+        return load_key(args.key)
+    except KeyFileError as exc:
+        raise CliError(f"--key: {exc}") from None
+
+
 def cmd_sim(args: argparse.Namespace) -> int:
     for option in ("wait", "link_timeout", "pose_rate"):
         _positive(getattr(args, option), f"--{option.replace('_', '-')}")
@@ -109,8 +125,11 @@ def cmd_sim(args: argparse.Namespace) -> int:
     except ImportError:
         raise CliError("sim --mavlink needs the optional MAVLink extra: pip install "
                        "'sonarnav[mavlink]'") from None
+    key = _key(args)
     link = connect(args.mavlink, VEHICLE_ID, args.baud)
     try:
+        if key is not None:
+            link.sign(key)
         vehicle = MavlinkVehicle(world, config, link, lockstep=args.lockstep,
                                  planner_free=args.planner_free,
                                  link_timeout_s=args.link_timeout,
@@ -136,8 +155,9 @@ def cmd_sim(args: argparse.Namespace) -> int:
         "steps": vehicle.counts["setpoints"],
         "min_clearance_m": round(episode.min_clearance_m, 3),
         "pose_error": None, "figures": [],
-        "mavlink": {"lockstep": args.lockstep, "sent": link.sent, "received": link.received,
-                    "bad_data": link.bad_data, **dict(sorted(vehicle.counts.items()))},
+        "mavlink": {"lockstep": args.lockstep, "signed": link.signed, "sent": link.sent,
+                    "received": link.received, "bad_data": link.bad_data,
+                    "refused": link.refused, **dict(sorted(vehicle.counts.items()))},
     }
     if not args.lockstep:
         result["mavlink"]["realtime"] = vehicle.realtime_summary()
@@ -165,15 +185,19 @@ def cmd_companion(args: argparse.Namespace) -> int:
     except ImportError:
         raise CliError("companion needs the optional MAVLink extra: pip install "
                        "'sonarnav[mavlink]'") from None
+    key = _key(args)
     link = connect(args.connect, COMPANION_ID, args.baud)
     try:
+        if key is not None:
+            link.sign(key)
         companion = Companion(link, planner, config, tuple(args.goal), tuple(args.bounds),
                               seed=args.seed, lockstep=args.lockstep, arm=args.arm,
                               max_age_s=args.max_age, link_timeout_s=args.link_timeout,
                               say=_note)
         companion.warm_up()
-        _note("the link is not authenticated (no MAVLink 2 signing): anyone on it can "
-              "send the vehicle setpoints")
+        if key is None:
+            _note("warning: the link is not authenticated (no --key, no MAVLink 2 "
+                  "signing): anyone on it can send the vehicle setpoints")
         status = companion.run()
     finally:
         link.close()

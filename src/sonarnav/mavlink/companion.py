@@ -362,4 +362,6 @@ class Companion:
                 "wall_s": round(wall, 3) if self.started else None,
                 "received_hz": round(self.link.received / wall, 1) if self.started else None,
                 "statustext": sorted(self.told), "received": self.link.received,
-                "ignored": {"bad_data": self.link.bad_data, **dict(sorted(self.counts.items()))}}
+                "signed": self.link.signed,
+                "ignored": {"bad_data": self.link.bad_data, "refused": self.link.refused,
+                            **dict(sorted(self.counts.items()))}}

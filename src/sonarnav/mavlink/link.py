@@ -6,6 +6,12 @@ same pymavlink parser: the in-process reference of a MAVLink flight.
 A ``Link`` sends messages built with its ``mav`` (``link.mav.heartbeat_encode(...)``)
 and receives parsed messages, one at a time; bytes that are not MAVLink come out as
 pymavlink's ``BAD_DATA`` and are counted (``bad_data``), never raised.
+
+MAVLink 2 message signing (``Link.sign``, pymavlink's own): with a 32-byte secret key
+(``load_key``: a file of exactly 32 bytes) every message sent is signed, and every
+message received that is unsigned, signed with another key or replayed (a signature
+timestamp not newer than the last of its stream) is refused by the parser and counted
+(``refused``), never delivered.
 """
 
 from __future__ import annotations
@@ -27,13 +33,50 @@ VEHICLE_ID = (1, mavlink.MAV_COMP_ID_AUTOPILOT1)
 COMPANION_ID = (1, mavlink.MAV_COMP_ID_ONBOARD_COMPUTER)
 
 
+KEY_BYTES = 32
+SIGNATURE_REFUSED = "Invalid signature"      # pymavlink's BAD_DATA reason
+
+
+class KeyFileError(ValueError):
+    """A signing key file that cannot be read or is not 32 bytes."""
+
+
+def load_key(path: str) -> bytes:
+    """The secret key of the file ``path``: exactly 32 bytes, taken as they are (make
+    one with ``head -c 32 /dev/urandom > FILE``); ``KeyFileError`` otherwise."""
+    try:
+        with open(path, "rb") as f:
+            key = f.read(KEY_BYTES + 1)
+    except OSError as exc:
+        raise KeyFileError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(key) != KEY_BYTES:
+        size = f"{len(key)} bytes" if len(key) <= KEY_BYTES else "more than 32 bytes"
+        raise KeyFileError(f"{path} holds {size}; a MAVLink 2 signing key is exactly "
+                           f"{KEY_BYTES} bytes (head -c 32 /dev/urandom > {path})")
+    return key
+
+
 class Link:
     """One end of a MAVLink connection (module docstring)."""
 
     def __init__(self, mav, describe: str) -> None:
         self.mav = mav
         self.describe = describe
-        self.sent = self.received = self.bad_data = 0
+        self.sent = self.received = self.bad_data = self.refused = 0
+        self.signed = False
+
+    def sign(self, key: bytes, link_id: int = 0) -> None:
+        """Sign what is sent with ``key`` and refuse every message received that is not
+        signed with it (module docstring)."""
+        if len(key) != KEY_BYTES:
+            raise KeyFileError(f"a MAVLink 2 signing key is {KEY_BYTES} bytes, not {len(key)}")
+        signing = self.mav.signing
+        signing.secret_key, signing.sign_outgoing, signing.link_id = key, True, link_id
+        signing.allow_unsigned_callback = _refuse_unsigned
+        epoch_2015 = 1420070400            # MAVLink's signing time: 10 µs since 2015
+        signing.timestamp = max(signing.timestamp,
+                                int((max(time.time(), epoch_2015) - epoch_2015) * 100_000))
+        self.signed = True
 
     def send(self, msg) -> None:
         self.mav.send(msg)
@@ -48,7 +91,10 @@ class Link:
             if msg is None:
                 return None
             if msg.get_type() == "BAD_DATA":
-                self.bad_data += 1
+                if getattr(msg, "reason", "") == SIGNATURE_REFUSED:
+                    self.refused += 1
+                else:
+                    self.bad_data += 1
                 continue
             self.received += 1
             return msg
@@ -60,6 +106,12 @@ class Link:
         pass
 
 
+def _refuse_unsigned(mav, msg_id: int) -> bool:
+    """pymavlink's ``allow_unsigned_callback``: refuse every one (pymavlink counts them
+    in ``signing.reject_count``)."""
+    return False
+
+
 class MavutilLink(Link):
     """A ``mavutil`` connection."""
 
@@ -68,6 +120,12 @@ class MavutilLink(Link):
             url, baud=baud, source_system=system[0], source_component=system[1],
             dialect="common", robust_parsing=True, autoreconnect=True)
         super().__init__(self.connection.mav, url)
+
+    def sign(self, key: bytes, link_id: int = 0) -> None:
+        super().sign(key, link_id)      # checks the key; then pymavlink's own set-up
+        self.connection.setup_signing(key, sign_outgoing=True,
+                                      allow_unsigned_callback=_refuse_unsigned,
+                                      link_id=link_id)
 
     def _next(self, timeout: float):
         return self.connection.recv_match(blocking=timeout > 0, timeout=timeout or None)
