@@ -266,6 +266,10 @@ FLIGHTS = [
     pytest.param("fig3-1", "bendy-ruler", 3,
                  ["sim.time_limit_s=10", "localization.method=dead-reckoning"],
                  id="fig3-1-bendy-ruler-dead-reckoning"),
+    pytest.param("fig3-1", "vfh-star", 1, [], id="fig3-1-vfh-star-seed-1"),
+    pytest.param("long-wall", "bendy-ruler", 0,
+                 ["sim.time_limit_s=8", "localization.method=particle-filter"],
+                 id="long-wall-bendy-ruler-particle-filter"),
 ]
 
 
