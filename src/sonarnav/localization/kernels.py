@@ -10,7 +10,7 @@ import numpy as np
 
 from sonarnav import detmath
 from sonarnav.jit import kernel
-from sonarnav.mapping.kernels import beam_rho
+from sonarnav.mapping.kernels import beam_block, beam_rho
 
 NORMAL_REACH = 3        # cells either side whose sharp cells give a surface's normal
 HUBER_K = 1.5           # residuals beyond this many σ are down-weighted (Huber)
@@ -18,42 +18,20 @@ MIN_FACING = 0.5        # a surface seen more than 60° off its normal is not ma
 
 
 @kernel
-def segment_block(grid, x: float, y: float, c: float, s: float, half_w: float,
-                  near: float, far: float) -> tuple[int, int, int, int]:
-    """The cells ``ix0 … ix1``, ``iy0 … iy1`` (inclusive, clipped to the grid) of the
-    bounding box of the part of a beam from ``(x, y)`` (m) along ``(c, s)`` between the
-    distances ``near`` and ``far`` (m), ``half_w`` (m) wide at most on either side."""
-    ox, oy, res = grid[0], grid[1], grid[2]
-    width, height = int(grid[3]), int(grid[4])
-    ax, ay = x + near * c, y + near * s
-    bx, by = x + far * c, y + far * s
-    x_lo = min(ax, bx) - half_w * abs(s) - res
-    x_hi = max(ax, bx) + half_w * abs(s) + res
-    y_lo = min(ay, by) - half_w * abs(c) - res
-    y_hi = max(ay, by) + half_w * abs(c) + res
-    ix0 = max(math.ceil((x_lo - ox) / res - 0.5), 0)
-    ix1 = min(math.floor((x_hi - ox) / res - 0.5), width - 1)
-    iy0 = max(math.ceil((y_lo - oy) / res - 0.5), 0)
-    iy1 = min(math.floor((y_hi - oy) / res - 0.5), height - 1)
-    return ix0, ix1, iy0, iy1
-
-
-@kernel
 def nearest_in_beam(counts, grid, x: float, y: float, c: float, s: float, tan_a: float,
-                    half_w: float, near: float, far: float,
-                    sharp: int) -> tuple[float, int, int]:
+                    half_w: float, far: float, sharp: int) -> tuple[float, int, int]:
     """``(rho, ix, iy)``: the distance (m) from the sensor at ``(x, y)`` (m), looking along
-    ``(c, s)``, to the centre of the nearest cell ``(ix, iy)`` of the beam between the
-    distances ``near`` and ``far`` (m) whose count is at least ``sharp``; ``rho`` = −1
-    when there is none. The cell test is the grid's own (``mapping.kernels.beam_rho``)."""
-    ix0, ix1, iy0, iy1 = segment_block(grid, x, y, c, s, half_w, near, far)
+    ``(c, s)``, to the centre of the nearest cell ``(ix, iy)`` of the beam out to ``far``
+    (m) whose count is at least ``sharp``; ``rho`` = −1 when there is none. The cells and
+    the cell test are the grid's own (``mapping.kernels.beam_block``, ``beam_rho``)."""
+    ix0, ix1, iy0, iy1 = beam_block(grid, x, y, c, s, half_w, far)
     best, bix, biy = -1.0, -1, -1
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
             if counts[iy, ix] < sharp:
                 continue
             rho = beam_rho(grid, ix, iy, x, y, c, s, tan_a, half_w, far)
-            if rho >= near and (best < 0 or rho < best):
+            if rho >= 0 and (best < 0 or rho < best):
                 best, bix, biy = rho, ix, iy
     return best, bix, biy
 
@@ -118,7 +96,7 @@ def predicted_range(counts, grid, x: float, y: float, c: float, s: float, tan_a:
     ``MIN_FACING``), the prediction is the distance along u to that line through their
     centroid, n·(c̄ − p) / (n·u); else (a post, a corner, a grazing wall) m's distance.
     """
-    rho, ix, iy = nearest_in_beam(counts, grid, x, y, c, s, tan_a, half_w, 0.0, far, sharp)
+    rho, ix, iy = nearest_in_beam(counts, grid, x, y, c, s, tan_a, half_w, far, sharp)
     if rho <= 0:
         return -1.0, 0.0, 0.0, 0.0
     res = grid[2]
