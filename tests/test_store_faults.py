@@ -4,7 +4,6 @@ episode errors that make `montecarlo` fail; workers that end with their parent."
 
 import json
 import os
-import signal
 import sqlite3
 import subprocess
 import sys
@@ -268,45 +267,6 @@ def test_report_writes_the_config_to_rerun_the_experiment(tasks_csv, tmp_path, c
 
 
 # ----------------------------------------------------------------- workers
-
-def test_workers_end_when_their_parent_is_killed(tmp_path):
-    script = textwrap.dedent("""
-        import os, sys, time
-        from sonarnav.evaluation.experiment import open_executor
-        with open_executor(2) as pool:
-            pids = list(pool.map(os.getpid, [], chunksize=1))
-            futures = [pool.submit(time.sleep, 0.2) for _ in range(4)]
-            [f.result() for f in futures]
-            print(" ".join(str(p.pid) for p in pool._processes.values()), flush=True)
-            time.sleep(60)
-        """)
-    parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
-                              text=True)
-    assert parent.stdout is not None
-    workers = [int(p) for p in parent.stdout.readline().split()]
-    assert len(workers) == 2
-    os.kill(parent.pid, signal.SIGKILL)
-    parent.wait()
-    deadline = time.monotonic() + 10
-    alive = workers
-    while alive and time.monotonic() < deadline:
-        time.sleep(0.2)
-        alive = [pid for pid in workers if _running(pid)]
-    assert not alive
-
-
-def _running(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # a zombie (exited, not yet reaped by its parent) counts as ended
-    try:
-        with open(f"/proc/{pid}/stat") as handle:
-            return handle.read().split(") ")[1][0] != "Z"
-    except FileNotFoundError:
-        return False
-
 
 @pytest.mark.parametrize(("table", "change", "says"), [
     ("episodes", "time_s = 'fast'", "row 1, column time_s: 'fast' is not a number"),

@@ -799,6 +799,9 @@ def dask_setup(worker) -> None:
         with suppress(ValueError):   # signals are set from the main thread only
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         _exit_with_parent(int(parent), int(parent))
+        # the scheduler lives in the parent: a heartbeat it does not answer means the
+        # parent is closing the cluster (or gone, and the worker with it)
+        logging.getLogger("distributed.worker").addFilter(_HeartbeatAtShutdown())
     planners = os.environ.get(DASK_PLANNERS_ENV)
     warm_up(planners.split(",") if planners else WARM_PLANNERS)
 
@@ -814,7 +817,6 @@ class _HeartbeatAtShutdown(logging.Filter):
 
 def _stop_heartbeat(dask_worker) -> None:
     dask_worker.periodic_callbacks["heartbeat"].stop()
-    logging.getLogger("distributed.worker").addFilter(_HeartbeatAtShutdown())
 
 
 def _quiet_shutdown(client) -> None:
@@ -826,8 +828,9 @@ def _quiet_shutdown(client) -> None:
     its connections under it: distributed logs "Failed to communicate with scheduler
     during heartbeat" with a traceback. The scheduler lives in this process, so on a
     loaded machine (this process slow to answer) that happens often. Stopped first, while
-    the scheduler still answers, no heartbeat is in flight when the workers close; the
-    filter drops the message should one still be."""
+    the scheduler still answers, no heartbeat is in flight when the workers close; should
+    one still be (``client.run`` may not reach a busy worker in time), the filter each of
+    our workers installs at start (``dask_setup``) drops the message."""
     with suppress(Exception):
         client.run(_stop_heartbeat)
 
