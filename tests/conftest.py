@@ -40,7 +40,8 @@ def barn_dir() -> Path:
 REPO = Path(__file__).resolve().parents[1]
 # what importing and compiling leaves in the tree or the home folder, not a test's output
 CACHES = ("__pycache__", ".nbi", ".nbc", ".pyc", ".hypothesis", ".pytest_cache",
-          ".ruff_cache", ".mypy_cache", ".import_linter_cache", "site-packages", ".egg-info")
+          ".ruff_cache", ".mypy_cache", ".import_linter_cache", ".grimp_cache", "site-packages",
+          ".egg-info")
 HOME_CACHES = {".cache", ".config", ".local", ".matplotlib", ".numba", ".python_history"}
 
 
