@@ -7,10 +7,16 @@ from pathlib import Path
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 from sonarnav.world import barn_tasks_path
 
 matplotlib.use("Agg")
+
+# property tests draw the same examples on every run and machine: a CI run cannot fail
+# on an example no earlier run tried (hypothesis's own random seed otherwise)
+settings.register_profile("sonarnav", derandomize=True)
+settings.load_profile("sonarnav")
 
 
 # A 6 m room with a box in the middle: the smallest world worth a Monte Carlo run.

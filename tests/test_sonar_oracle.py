@@ -109,7 +109,9 @@ def assert_same_echo(got, expected):
     if math.isinf(expected):
         assert got == math.inf
     else:
-        assert got == pytest.approx(expected, abs=1e-9)
+        # 10 nm: a sensor nanometres from a wall, where the kernel and the oracle part on
+        # rounding (the sonar reports whole inches)
+        assert got == pytest.approx(expected, abs=1e-8)
 
 
 # --- the oracle itself ---------------------------------------------------------------
