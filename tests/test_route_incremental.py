@@ -387,12 +387,13 @@ def test_truncated_distance_is_scipys_within_reach(h, w, density, reach, seed):
     assert np.array_equal(out, _truncated(_edt_d2(status == OCCUPIED), reach))
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.integers(4, 40), st.integers(4, 40), st.integers(1, 12), st.integers(0, 2**32 - 1))
-def test_truncated_distance_updates_are_a_rebuild(h, w, reach, seed):
+@pytest.mark.parametrize("method", ["flips", "windows", "auto"])
+@settings(max_examples=40, deadline=None)
+@given(st.integers(4, 70), st.integers(4, 70), st.integers(1, 15), st.integers(0, 2**32 - 1))
+def test_truncated_distance_updates_are_a_rebuild(method, h, w, reach, seed):
     """Flips of two status bits, features = undeclared and not occupied (the route's
     second field): after each batch the field equals a rebuild and scipy's, and exactly
-    the cells whose value changed are reported."""
+    the cells whose value changed are reported, cell by cell or window by window."""
     rng = np.random.default_rng(seed)
     status = rng.integers(0, 4, (h, w)).astype(np.uint8)
     bits, want = OCCUPIED | UNDECLARED, UNDECLARED
@@ -401,13 +402,20 @@ def test_truncated_distance_updates_are_a_rebuild(h, w, reach, seed):
     changed = np.empty(h * w, dtype=np.int32)
     for stamp in range(1, 6):
         before_field = field.field.copy()
-        flips = rng.choice(h * w, size=int(rng.integers(1, max(2, h * w // 6))), replace=False)
+        if stamp % 2:                                 # anywhere
+            flips = rng.choice(h * w, size=int(rng.integers(1, max(2, h * w // 6))),
+                               replace=False)
+        else:                                         # in one small patch
+            y, x = int(rng.integers(0, h)), int(rng.integers(0, w))
+            patch = np.arange(h * w).reshape(h, w)[y:y + 5, x:x + 5].reshape(-1)
+            flips = rng.choice(patch, size=int(rng.integers(1, patch.size + 1)),
+                               replace=False)
         flat = status.reshape(-1)
         before = flat[flips].copy()
         flat[flips] = rng.integers(0, 4, flips.size).astype(np.uint8)
         real = flat[flips] != before                  # a tracker reports flips only
         n = field.apply(status, flips[real].astype(np.int32), before[real], mark, stamp,
-                        changed, 0)
+                        changed, 0, method=method)
         expected = _truncated(_edt_d2((status & bits) == want), reach)
         assert np.array_equal(field.field, expected)
         rebuilt = np.empty((h, w), dtype=np.int32)

@@ -14,7 +14,10 @@ or the undeclared cells that are not occupied.
 * ``apply``: after cells flipped status, a feature that appeared lowers the cells within
   ``reach`` of it (a brushfire of one disc); one that went lets the cells whose distance
   it gave search again, ring by ring outwards in order of distance, for the nearest
-  feature left. The cells whose distance changed are returned, so the layer built on the
+  feature left. Many flips in few places (a sonar sweep declaring a fan of cells free)
+  are cheaper the other way: the windows round them (the tiles of ``TILE`` cells that
+  hold a flip, grown by the tiles within reach) are recomputed as ``build`` does.
+  Either way the cells whose distance changed are returned, so the layer built on the
   field redoes only those.
 
 The fields serve the route of ``vfh-star-global`` (``planning.route_incremental``), whose
@@ -27,8 +30,11 @@ from __future__ import annotations
 import numpy as np
 
 from sonarnav.jit import kernel
+from sonarnav.mapping.kernels import TILE_SHIFT
 
 FAR = 1 << 30                 # beyond reach: no feature within reach cells
+TILE = 1 << TILE_SHIFT        # cells a side of the windows ``apply`` recomputes
+WINDOW_CELL_COST = 1          # work of one window cell recomputed, in offsets of a flip (measured)
 
 
 def disc_offsets(reach: int) -> np.ndarray:
@@ -43,41 +49,82 @@ def disc_offsets(reach: int) -> np.ndarray:
 
 
 @kernel
-def build_field(status, bits: int, want: int, reach: int, out) -> None:
-    """The whole field into ``out`` (int32 ``[iy, ix]``): module docstring, ``build``."""
+def window_field(status, bits: int, want: int, reach: int, x0: int, y0: int, x1: int,
+                 y1: int, field, mark, stamp: int, changed, n_changed: int) -> int:
+    """The field of the cells ``[y0, y1) × [x0, x1)`` recomputed from ``status`` alone,
+    exact (module docstring, ``build``): per column the distance to the nearest feature
+    within ``reach`` rows (from the rows ``reach`` beyond the window), then per cell the
+    least ``dy² + dx²`` over the columns within ``reach``. Every cell whose value changes
+    is written to ``field`` and appended to ``changed`` as in ``apply_flips``; returns the
+    new length of ``changed``."""
     h, w = status.shape
     cap = reach + 1
-    column = np.empty((h, w), dtype=np.int32)
-    for ix in range(w):
-        last = -cap
-        for iy in range(h):
+    cx0, cx1 = max(x0 - reach, 0), min(x1 + reach, w)
+    ry0, ry1 = max(y0 - reach, 0), min(y1 + reach, h)
+    column = np.empty((y1 - y0, cx1 - cx0), dtype=np.int32)
+    for ix in range(cx0, cx1):
+        last = ry0 - cap
+        for iy in range(ry0, y1):
             if (status[iy, ix] & bits) == want:
                 last = iy
-            column[iy, ix] = min(iy - last, cap)
-        last = h - 1 + cap
-        for iy in range(h - 1, -1, -1):
+            if iy >= y0:
+                column[iy - y0, ix - cx0] = min(iy - last, cap)
+        last = ry1 - 1 + cap
+        for iy in range(ry1 - 1, y0 - 1, -1):
             if (status[iy, ix] & bits) == want:
                 last = iy
-            column[iy, ix] = min(column[iy, ix], last - iy, cap)
+            if iy < y1:
+                column[iy - y0, ix - cx0] = min(column[iy - y0, ix - cx0], last - iy, cap)
     limit = reach * reach
-    for iy in range(h):
-        for ix in range(w):
+    left = np.empty(cx1 - cx0, dtype=np.int64)     # the nearest column with a feature
+    right = np.empty(cx1 - cx0, dtype=np.int64)    # within reach, on either side
+    for iy in range(y0, y1):
+        row = column[iy - y0]
+        near = -cap - reach
+        for k in range(cx1 - cx0):
+            if row[k] <= reach:
+                near = k
+            left[k] = near
+        near = cx1 - cx0 + cap + reach
+        for k in range(cx1 - cx0 - 1, -1, -1):
+            if row[k] <= reach:
+                near = k
+            right[k] = near
+        for ix in range(x0, x1):
             best = FAR
-            v = column[iy, ix]
+            v = row[ix - cx0]
             if v <= reach:
                 best = v * v
-            for dx in range(1, reach + 1):
+            first = min(ix - cx0 - left[ix - cx0], right[ix - cx0] - (ix - cx0))
+            for dx in range(max(first, 1), reach + 1):
                 if dx * dx >= best:
                     break
-                if ix - dx >= 0:
-                    v = column[iy, ix - dx]
+                if ix - dx >= cx0:
+                    v = row[ix - dx - cx0]
                     if v <= reach and v * v + dx * dx < best:
                         best = v * v + dx * dx
-                if ix + dx < w:
-                    v = column[iy, ix + dx]
+                if ix + dx < cx1:
+                    v = row[ix + dx - cx0]
                     if v <= reach and v * v + dx * dx < best:
                         best = v * v + dx * dx
-            out[iy, ix] = best if best <= limit else FAR
+            value = best if best <= limit else FAR
+            if field[iy, ix] != value:
+                field[iy, ix] = value
+                i = iy * w + ix
+                if mark[i] != stamp:
+                    mark[i] = stamp
+                    changed[n_changed] = i
+                    n_changed += 1
+    return n_changed
+
+
+def build_field(status: np.ndarray, bits: int, want: int, reach: int,
+                out: np.ndarray) -> None:
+    """The whole field into ``out`` (int32 ``[iy, ix]``): module docstring, ``build``."""
+    h, w = status.shape
+    out.fill(-1)
+    window_field(status, bits, want, reach, 0, 0, w, h, out, np.zeros(h * w, np.int32), 1,
+                 np.empty(h * w, np.int32), 0)
 
 
 @kernel
@@ -147,6 +194,59 @@ def apply_flips(field, status, bits: int, want: int, offsets, cells, before, que
     return n_changed
 
 
+@kernel
+def window_rects(cells, w: int, h: int, grow: int, out):
+    """Rectangles ``(x0, y0, x1, y1)`` (cells, end exclusive, disjoint; a view of ``out``)
+    covering every cell within ``grow`` tiles of ``TILE`` cells of one of ``cells``
+    (flat): the tiles holding them, grown by a square of ``grow`` tiles, as runs along
+    each row of tiles, a run merged with the one above when they span the same columns."""
+    rows, cols = (h + TILE - 1) // TILE, (w + TILE - 1) // TILE
+    tiles = np.zeros((rows, cols), dtype=np.bool_)
+    for c in cells:
+        ty, tx = c // w // TILE, c % w // TILE
+        for y in range(max(ty - grow, 0), min(ty + grow + 1, rows)):
+            for x in range(max(tx - grow, 0), min(tx + grow + 1, cols)):
+                tiles[y, x] = True
+    n = 0
+    above_end = np.full(cols, -1, dtype=np.int64)     # the end of the run that began at a
+    above_rect = np.full(cols, -1, dtype=np.int64)    # column in the row above, its rectangle
+    for ty in range(rows):
+        here_end = np.full(cols, -1, dtype=np.int64)
+        here_rect = np.full(cols, -1, dtype=np.int64)
+        tx = 0
+        while tx < cols:
+            if not tiles[ty, tx]:
+                tx += 1
+                continue
+            end = tx
+            while end < cols and tiles[ty, end]:
+                end += 1
+            x0, x1 = tx * TILE, min(end * TILE, w)
+            y1 = min((ty + 1) * TILE, h)
+            r = above_rect[tx]
+            if r >= 0 and above_end[tx] == end:          # the same columns as above
+                out[r, 3] = y1
+            else:
+                r = n
+                out[n, 0], out[n, 1], out[n, 2], out[n, 3] = x0, ty * TILE, x1, y1
+                n += 1
+            here_end[tx], here_rect[tx] = end, r
+            tx = end
+        above_end, above_rect = here_end, here_rect
+    return out[:n]
+
+
+@kernel
+def apply_windows(status, bits: int, want: int, reach: int, rects, field, mark, stamp: int,
+                  changed, n_changed: int) -> int:
+    """``window_field`` over each rectangle ``(x0, y0, x1, y1)`` of ``rects``."""
+    for k in range(rects.shape[0]):
+        n_changed = window_field(status, bits, want, reach, rects[k, 0], rects[k, 1],
+                                 rects[k, 2], rects[k, 3], field, mark, stamp, changed,
+                                 n_changed)
+    return n_changed
+
+
 class TruncatedDistance:
     """The squared distance (cells²) from every cell to the nearest feature, exact up to
     ``reach²`` and ``FAR`` beyond (module docstring). ``field`` is int32 ``[iy, ix]``;
@@ -159,14 +259,37 @@ class TruncatedDistance:
         build_field(status, bits, want, reach, self.field)
         self._queued = np.zeros(status.size, dtype=np.int32)
         self._again = np.empty(status.size, dtype=np.int32)
+        tiles = -(-status.shape[0] // TILE) * -(-status.shape[1] // TILE)
+        self._rects = np.empty((tiles, 4), dtype=np.int64)
 
     def apply(self, status: np.ndarray, cells: np.ndarray, before: np.ndarray,
-              mark: np.ndarray, stamp: int, changed: np.ndarray, n_changed: int) -> int:
+              mark: np.ndarray, stamp: int, changed: np.ndarray, n_changed: int,
+              *, method: str = "auto") -> int:
         """Update after ``cells`` flipped from ``before`` to their bits in ``status``;
-        appends the cells whose distance changed to ``changed`` (``apply_flips``)."""
-        return apply_flips(self.field, status, self.bits, self.want, self.offsets, cells,
-                           before, self._queued, self._again, mark, stamp, changed,
-                           n_changed)
+        appends the cells whose distance changed to ``changed``.
+
+        Cell by cell (``apply_flips``, ``method="flips"``) or, for many flips in few
+        places, by recomputing the windows round them (``window_field`` over the tiles of
+        ``TILE`` cells holding a flip and their neighbours within reach,
+        ``method="windows"``); ``"auto"`` takes whichever the work model
+        (``WINDOW_CELL_COST``) says is less work. Both give the same field and report."""
+        flat = status.reshape(-1)
+        moved = ((before & self.bits) == self.want) != ((flat[cells] & self.bits) == self.want)
+        cells, before = cells[moved], before[moved]
+        if not len(cells):
+            return n_changed
+        h, w = status.shape
+        windows = window_rects(cells, w, h, -(-self.reach // TILE), self._rects)
+        if method == "auto":
+            area = int(((windows[:, 2] - windows[:, 0]) * (windows[:, 3] - windows[:, 1])).sum())
+            method = ("windows" if WINDOW_CELL_COST * area < len(cells) * len(self.offsets)
+                      else "flips")
+        if method == "flips":
+            return apply_flips(self.field, status, self.bits, self.want, self.offsets, cells,
+                               before, self._queued, self._again, mark, stamp, changed,
+                               n_changed)
+        return apply_windows(status, self.bits, self.want, self.reach, windows, self.field,
+                             mark, stamp, changed, n_changed)
 
     def distance_m(self, resolution: float) -> np.ndarray:
         """The field in metres: √(cells²) × ``resolution``, inf where ``FAR`` (the form of
