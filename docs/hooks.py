@@ -136,6 +136,7 @@ def bench_markdown(path: Path) -> str:
                                "certainty cells"],
                               [[k, _num(v["decision_ms"]), _num(v["sim_s_per_s"]),
                                 f"{v['grid_cells']:,}"] for k, v in sizes[key].items()]))
+    out.append(_route(data.get("route", {})))
     ratios = data.get("ratios")
     if ratios:
         rows = []
@@ -173,6 +174,22 @@ def _episodes(data: dict[str, Any]) -> str:
                      _num(e["wall_s"]) if "wall_s" in e else "", _num(ratio)])
     return _table("A whole episode", ["planner", "world", "outcome", "simulated s", "wall s",
                                       "simulated s per wall s"], rows)
+
+
+def _route(route: dict[str, Any]) -> str:
+    """The route layer of vfh-star-global: a plan repaired against the full replan."""
+    if not route:
+        return ""
+    rows = []
+    for world, r in route.items():
+        inc, full, dec = r["incremental_ms"], r["full_ms"], r["decision_ms"]
+        rows.append([f"`{world}`", f"{r['grid_cells']:,}", r["plans"], _num(inc["mean"]),
+                     _num(inc["p99"]), _num(full["mean"]), _num(full["mean"] / inc["mean"]),
+                     _num(dec["mean"]), _num(dec["p99"]), _num(r["sim_s_per_s"])])
+    return _table("The route layer of `vfh-star-global` in flight",
+                  ["world", "map cells", "plans", "plan mean (ms)", "plan p99 (ms)",
+                   "full replan mean (ms)", "full / repaired", "decision mean (ms)",
+                   "decision p99 (ms)", "simulated s per wall s"], rows)
 
 
 def _table(title: str, head: list[str], rows: list[list[Any]]) -> str:

@@ -48,6 +48,14 @@ def test_report_has_every_key_with_its_type(report):
     assert set(sizes) == {"size_m", "cell_m"}
     for row in (*sizes["size_m"].values(), *sizes["cell_m"].values()):
         assert set(row) == {"decision_ms", "sim_s_per_s", "grid_cells"}
+    assert list(report["route"]) == ["course-a"]
+    for row in report["route"].values():
+        assert row["plans"] >= 1 and row["grid_cells"] > 0 and row["sim_s_per_s"] > 0
+        for key in ("incremental_ms", "full_ms", "decision_ms"):
+            assert _is_stats(row[key]), key
+    ratios = report["ratios"]
+    assert set(ratios["route_full_over_incremental_mean"]) == {"course-a"}
+    assert ratios["vfh_star_global_over_vfh_star_decision_mean"] > 0
     assert report["corpus"]["flights"] == ["course-a", "course-b", "course-c", "course-d",
                                            "bench-posts"]
     json.dumps(report)  # JSON-friendly
@@ -58,6 +66,7 @@ def test_text_report_names_every_planner(report):
     for name in planner_names():
         assert f"decision {name} " in text
     assert "n_g=7" in text and "cold start" in text
+    assert "plan, incremental" in text and "plan, full (plan_route)" in text
 
 
 def test_cli_quick_json_prints_and_writes_the_report(capsys, tmp_path, monkeypatch, report):

@@ -42,25 +42,32 @@ from sonarnav.evaluation.experiment import (
     run_experiment,
     warm_up,
 )
+from sonarnav.evaluation.indoor import generate_suite
 from sonarnav.evaluation.store import ResultStore
+from sonarnav.geometry import Pose
 from sonarnav.planning import make_planner, planner_names
 from sonarnav.planning.base import map_config
+from sonarnav.planning.route import plan_route
 from sonarnav.sensing.sonar import Beam, nearest_echo
 from sonarnav.sim.conditions import Collision, Tick
 from sonarnav.types import VehicleState
-from sonarnav.world import load_world
+from sonarnav.world import World, load_world
 
 THESIS_DECISION_S = 0.15      # one VFH* iteration in MATLAB, thesis §5.3
 ONBOARD_BUDGET_S = 0.2        # 5 Hz on-board target, thesis §5.3
 DEPTHS = tuple(range(1, 8))   # planner.n_g of vfh_star_depth_ms
 EPISODE_WORLD = "course-a"
+# the route layer's worlds: a course, a generated office, a BARN world, and a 40 m square
+# (284 000 cells of route.map_cell_m = 0.075 m)
+ROUTE_WORLDS = ("course-a", "office", "barn-0", "square-40m")
+ROUTE_PLANNER = "vfh-star-global"
 
 COLD_START = """
 import numpy as np
 from sonarnav.config import Config
 from sonarnav.planning import make_planner
 from sonarnav.sim import run_episode
-from sonarnav.world import load_world
+from sonarnav.world import World, load_world
 c = Config().with_overrides(["sim.time_limit_s=2"])
 run_episode(load_world("course-a"), make_planner("vfh-star", c), c,
             np.random.default_rng(0), record=False)
@@ -97,18 +104,23 @@ class BenchPlan:
     prep_tasks: int = 25                # random tasks it samples
     cells_m: tuple[float, ...] = (0.1, 0.15, 0.3)
     size_flight_s: float = 20.0         # simulated seconds of each world-size flight
+    route_s: float = 60.0               # time limit of the route-layer flights (s)
+    route_full_every: int = 1           # the full replan is timed at every k-th plan
+    route_worlds: tuple[str, ...] = ROUTE_WORLDS
 
     @classmethod
     def quick(cls) -> BenchPlan:
         return cls(corpus_s=15.0, per_world=30, passes=2, kernel_passes=3, episode_s=30.0,
-                   mc_tasks=6, mc_time_s=20.0, cold_runs=1, size_flight_s=10.0)
+                   mc_tasks=6, mc_time_s=20.0, cold_runs=1, size_flight_s=10.0,
+                   route_s=30.0, route_full_every=3)
 
     @classmethod
     def tiny(cls) -> BenchPlan:
         """For the tests: every key, in a few seconds."""
         return cls(corpus_s=1.0, per_world=2, passes=1, kernel_passes=1, episode_s=1.0,
                    mc_tasks=1, mc_time_s=1.0, cold_runs=1, sizes_m=(10.0,),
-                   cells_m=(0.3,), size_flight_s=1.0, prep_size_m=10.0, prep_tasks=2)
+                   cells_m=(0.3,), size_flight_s=1.0, prep_size_m=10.0, prep_tasks=2,
+                   route_s=1.0, route_worlds=("course-a",))
 
 
 def machine_info() -> dict:
@@ -274,6 +286,75 @@ def world_size(config: Config, plan: BenchPlan) -> dict[str, dict]:
     return {"size_m": sizes, "cell_m": cells}
 
 
+def route_world(name: str, config: Config) -> tuple[World, Pose, tuple[float, float]]:
+    """A world of ``ROUTE_WORLDS`` with its start and goal: a built-in world's own, the
+    first task of the first generated office of seed 0, or ``square_world`` of the size."""
+    if name == "office":
+        item = next(generate_suite(["office"], 0, 1, config, tasks_per_world=1))
+        return item.world, item.tasks[0].start, item.tasks[0].goal
+    if name.startswith("square-"):
+        world = square_world(float(name.removeprefix("square-").removesuffix("m")), 0.05)
+    else:
+        world = load_world(name)
+    assert world.start is not None and world.goal is not None
+    return world, world.start, world.goal
+
+
+def route_layer(config: Config, plan: BenchPlan) -> dict[str, dict]:
+    """The route layer of ``vfh-star-global`` flying each of ``plan.route_worlds`` twice,
+    the same flight: once as it flies (its decisions (ms), simulated s per wall s), once
+    with every plan (incremental, as flown) timed and, at every
+    ``plan.route_full_every``-th plan, ``route.plan_route`` on the same grid, start,
+    goal, previous route and visits (the full replan it repairs instead)."""
+    cfg = config.with_overrides([f"sim.time_limit_s={plan.route_s}"])
+    warm_up([ROUTE_PLANNER])
+    planner = make_planner(ROUTE_PLANNER, cfg)      # plan_route's kernels loaded too
+    _timed_plans(planner.engine, 1)
+    fly(warm(load_world(EPISODE_WORLD)), planner, cfg, 0, 2.0)
+    out = {}
+    for name in plan.route_worlds:
+        world, start, goal = route_world(name, config)
+        warm(world)
+        started = time.perf_counter()
+        sim = fly(world, ROUTE_PLANNER, cfg, 0, plan.route_s, start=start, goal=goal)
+        wall = time.perf_counter() - started
+        planner = make_planner(ROUTE_PLANNER, cfg)
+        incremental, full = _timed_plans(planner.engine, plan.route_full_every)
+        fly(world, planner, cfg, 0, plan.route_s, start=start, goal=goal)
+        out[name] = {"grid_cells": int(sim.grid.counts.size), "plans": len(incremental),
+                     "outcome": sim.outcome, "sim_s": sim.t_s,
+                     "incremental_ms": percentiles(incremental, 1e3),
+                     "full_ms": percentiles(full, 1e3),
+                     "decision_ms": percentiles(sim.decision_times, 1e3),
+                     "sim_s_per_s": sim.t_s / wall}
+    return out
+
+
+def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
+    """Wrap ``engine.plan`` (an ``IncrementalRoute``'s) so that each plan's wall time (s)
+    goes to the first list and, every ``full_every``-th plan, that of ``plan_route`` for
+    the same arguments to the second."""
+    incremental: list[float] = []
+    full: list[float] = []
+    plan_now = engine.plan
+    previous: list = [None]
+
+    def timed(grid, start_xy, goal_xy, t_s):
+        if len(incremental) % full_every == 0:
+            visits = None if engine.visits is None else engine.visits.copy()
+            started = time.perf_counter()
+            plan_route(grid, start_xy, goal_xy, engine.route, engine.radius_m, t_s,
+                       previous=previous[0], visits=visits)
+            full.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        route = plan_now(grid, start_xy, goal_xy, t_s)
+        incremental.append(time.perf_counter() - started)
+        previous[0] = route
+        return route
+    engine.plan = timed
+    return incremental, full
+
+
 def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = None,
                    progress: Callable[[str], object] | None = None) -> dict:
     """Run every benchmark; returns the JSON-friendly report (see benchmarks/README.md)."""
@@ -308,6 +389,8 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
     prep = world_prep(plan.prep_size_m, plan.prep_tasks)
     step("world size")
     sizes = world_size(config, plan)
+    step("route layer")
+    route = route_layer(config, plan)
     return {
         "machine": machine_info(),
         "corpus": {"flights": list(corpus.by_world()), "states": len(corpus.states),
@@ -320,8 +403,13 @@ def run_benchmarks(config: Config | None = None, *, plan: BenchPlan | None = Non
         "episodes": episodes, "montecarlo_episodes_per_s": montecarlo,
         "montecarlo_start_s": montecarlo_start,
         "cold_start_s": cold, "cold_start_compiled_s": cold_compiled, "world_prep": prep,
-        "world_size": sizes,
-        "ratios": {"vfh_star_speedup_vs_thesis_matlab":
+        "world_size": sizes, "route": route,
+        "ratios": {"route_full_over_incremental_mean": {
+                       n: r["full_ms"]["mean"] / r["incremental_ms"]["mean"]
+                       for n, r in route.items()},
+                   "vfh_star_global_over_vfh_star_decision_mean":
+                   decisions[ROUTE_PLANNER]["mean"] / decisions["vfh-star"]["mean"],
+                   "vfh_star_speedup_vs_thesis_matlab":
                    THESIS_DECISION_S * 1e3 / decisions["vfh-star"]["median"],
                    "vfh_star_p99_share_of_5hz_budget":
                    decisions["vfh-star"]["p99"] / (ONBOARD_BUDGET_S * 1e3)},
@@ -370,6 +458,17 @@ def format_report(report: dict) -> str:
         for key, row in report["world_size"][group].items():
             lines.append(f"{key + ' ' + unit:<32} {row['decision_ms']:>12.3f} "
                          f"{row['sim_s_per_s']:>9.1f} {row['grid_cells']:>11}")
+    if "route" in report:                    # results written before it was measured
+        lines += ["", f"{ROUTE_PLANNER + ' route layer':<32} {'mean':>10} {'median':>10} "
+                      f"{'p95':>10} {'p99':>10}  unit"]
+        for name, row in report["route"].items():
+            lines.append(f"{name}: {row['grid_cells']} cells, {row['plans']} plans in "
+                         f"{row['sim_s']:.0f} s ({row['outcome']}), "
+                         f"{row['sim_s_per_s']:.1f} sim s/s")
+            for key, label in (("incremental_ms", "  plan, incremental"),
+                               ("full_ms", "  plan, full (plan_route)"),
+                               ("decision_ms", "  decision, in flight")):
+                lines.append(_row(label, row[key], "ms"))
     r = report["ratios"]
     lines += ["", f"VFH* decision vs the thesis's 0.15 s MATLAB iteration: "
                   f"{r['vfh_star_speedup_vs_thesis_matlab']:.0f}x faster (median); p99 is "

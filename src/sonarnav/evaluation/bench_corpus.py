@@ -21,7 +21,7 @@ from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning import Observation, make_planner
+from sonarnav.planning import Observation, Planner, make_planner
 from sonarnav.sim import DecisionRecord, Simulator
 from sonarnav.types import Belief, Reading, VehicleState
 from sonarnav.world import World, load_world
@@ -140,13 +140,16 @@ def warm(world: World) -> World:
     return world
 
 
-def fly(world: World, planner: str, config: Config, seed: int, seconds: float,
-        recorders=()) -> Simulator:
-    """Fly ``planner`` in ``world`` for at most ``seconds`` (simulated); the finished
-    simulator (``decision_times``, ``t_s``) is returned."""
+def fly(world: World, planner: str | Planner, config: Config, seed: int, seconds: float,
+        recorders=(), *, start: Pose | None = None,
+        goal: tuple[float, float] | None = None) -> Simulator:
+    """Fly ``planner`` (a name, or a planner made with ``config``) in ``world`` for at
+    most ``seconds`` (simulated), from the world's start to its goal unless given; the
+    finished simulator (``decision_times``, ``t_s``) is returned."""
     cfg = config.with_overrides([f"sim.time_limit_s={seconds}"])
-    sim = Simulator(world, make_planner(planner, cfg), cfg, recorders=list(recorders))
-    sim.reset(np.random.default_rng(seed))
+    flyer = make_planner(planner, cfg) if isinstance(planner, str) else planner
+    sim = Simulator(world, flyer, cfg, recorders=list(recorders))
+    sim.reset(np.random.default_rng(seed), start, goal)
     while sim.step() is None:
         pass
     return sim
