@@ -48,6 +48,8 @@ from sonarnav.geometry import Pose
 from sonarnav.planning import make_planner, planner_names
 from sonarnav.planning.base import map_config
 from sonarnav.planning.route import plan_route
+from sonarnav.planning.route_incremental import IncrementalRoute
+from sonarnav.planning.vfh_star_global import GlobalVFHStarPlanner
 from sonarnav.sensing.sonar import Beam, nearest_echo
 from sonarnav.sim.conditions import Collision, Tick
 from sonarnav.types import VehicleState
@@ -60,7 +62,7 @@ EPISODE_WORLD = "course-a"
 # the route layer's worlds: a course, a generated office, a BARN world, and a 40 m square
 # (284 000 cells of route.map_cell_m = 0.075 m)
 ROUTE_WORLDS = ("course-a", "office", "barn-0", "square-40m")
-ROUTE_PLANNER = "vfh-star-global"
+ROUTE_PLANNER = GlobalVFHStarPlanner.name
 
 COLD_START = """
 import numpy as np
@@ -308,7 +310,7 @@ def route_layer(config: Config, plan: BenchPlan) -> dict[str, dict]:
     goal, previous route and visits (the full replan it repairs instead)."""
     cfg = config.with_overrides([f"sim.time_limit_s={plan.route_s}"])
     warm_up([ROUTE_PLANNER])
-    planner = make_planner(ROUTE_PLANNER, cfg)      # plan_route's kernels loaded too
+    planner = GlobalVFHStarPlanner(cfg)             # plan_route's kernels loaded too
     _timed_plans(planner.engine, 1)
     fly(warm(load_world(EPISODE_WORLD)), planner, cfg, 0, 2.0)
     out = {}
@@ -318,7 +320,7 @@ def route_layer(config: Config, plan: BenchPlan) -> dict[str, dict]:
         started = time.perf_counter()
         sim = fly(world, ROUTE_PLANNER, cfg, 0, plan.route_s, start=start, goal=goal)
         wall = time.perf_counter() - started
-        planner = make_planner(ROUTE_PLANNER, cfg)
+        planner = GlobalVFHStarPlanner(cfg)
         incremental, full = _timed_plans(planner.engine, plan.route_full_every)
         fly(world, planner, cfg, 0, plan.route_s, start=start, goal=goal)
         out[name] = {"grid_cells": int(sim.grid.counts.size), "plans": len(incremental),
@@ -330,7 +332,7 @@ def route_layer(config: Config, plan: BenchPlan) -> dict[str, dict]:
     return out
 
 
-def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
+def _timed_plans(engine: IncrementalRoute, full_every: int) -> tuple[list[float], list[float]]:
     """Wrap ``engine.plan`` (an ``IncrementalRoute``'s) so that each plan's wall time (s)
     goes to the first list and, every ``full_every``-th plan, that of ``plan_route`` for
     the same arguments to the second."""
@@ -351,7 +353,7 @@ def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
         incremental.append(time.perf_counter() - started)
         previous[0] = route
         return route
-    engine.plan = timed
+    engine.plan = timed  # type: ignore[method-assign]  # this engine only, for timing
     return incremental, full
 
 
