@@ -312,9 +312,11 @@ def test_a_decision_is_drawn_by_the_inspection_figure(tmp_path):
     assert len(probes) == 69 + 3 + 1 + 2
     assert len(draw_margins(b, decision)) == 3
     plt.close(fig)
+    t = np.array([0.0])
     trace = SimpleNamespace(decisions=[DecisionRecord(0.0, decision.record.pose, decision,
                                                       1e-4)],
-                            snapshots=[Snapshot(0.0, grid.counts.copy())])
+                            snapshots=[Snapshot(0.0, grid.counts.copy())], t=t,
+                            x=t + XY, y=t + XY, est_x=t + XY + 0.2, est_y=t + XY)
     out = inspect.inspect_episode(SimpleNamespace(trace=trace, grid=grid), 0,
                                   tmp_path / "bendy.png", planner_name="bendy-ruler", dpi=30)
     assert out.read_bytes()[:4] == b"\x89PNG"

@@ -3,6 +3,7 @@
 from types import SimpleNamespace
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pytest
 
 from helpers import observe
@@ -12,6 +13,7 @@ from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning import make_planner
 from sonarnav.planning.histogram import thresholds
 from sonarnav.plotting import inspect
+from sonarnav.plotting.flight import draw_believed
 from sonarnav.sim.recorders import DecisionRecord, Snapshot
 
 RES, CENTRE = 0.15, 40
@@ -76,11 +78,39 @@ def test_tree_panel_without_a_search_says_so():
     plt.close(fig)
 
 
+def _trace(decision, grid, *, drift_m: float = 0.0):
+    """A recorded flight of one decision: 11 ticks along x, the estimate ``drift_m``
+    north of the truth."""
+    t = np.linspace(0.0, 1.0, 11)
+    x, y = XY - 1.0 + t, np.full(11, XY)
+    return SimpleNamespace(decisions=[DecisionRecord(0.5, decision.record.pose, decision,
+                                                     1e-3)],
+                           snapshots=[Snapshot(0.0, grid.counts.copy())], t=t, x=x, y=y,
+                           est_x=x.copy(), est_y=y + drift_m * t)
+
+
+def test_inspection_on_an_estimated_pose_draws_the_believed_and_the_true_path(tmp_path):
+    decision, grid = decision_for("vfh-star")
+    fig, ax = plt.subplots()
+    assert draw_believed(ax, _trace(decision, grid)) == []       # flown on the true pose
+    est, true, here = draw_believed(ax, _trace(decision, grid, drift_m=0.3), until_s=0.5)
+    assert [a.get_label() for a in (est, true, here)] == ["believed path", "true path",
+                                                           "true position"]
+    assert len(true.get_xdata()) == 6 and here.get_xdata()[0] == pytest.approx(XY - 0.5)
+    assert est.get_ydata()[-1] == pytest.approx(XY + 0.15)
+    plt.close(fig)
+    for drift, drawn in ((0.0, False), (0.3, True)):
+        fig = inspect.inspection_figure(decision, counts=grid.counts, geometry=grid.geometry,
+                                        grid_config=grid.config,
+                                        trace=_trace(decision, grid, drift_m=drift), t_s=0.5)
+        labels = {line.get_label() for ax in fig.axes for line in ax.get_lines()}
+        assert ("believed path" in labels) == drawn and ("true path" in labels) == drawn
+        plt.close(fig)
+
+
 def test_inspect_episode_checks_its_arguments(tmp_path):
     decision, grid = decision_for("vfh-plus")
-    trace = SimpleNamespace(decisions=[DecisionRecord(0.0, decision.record.pose, decision,
-                                                      1e-3)],
-                            snapshots=[Snapshot(0.0, grid.counts.copy())])
+    trace = _trace(decision, grid)
     episode = SimpleNamespace(trace=trace, grid=grid)
     with pytest.raises(ValueError, match=r"step must be in \[0, 0\]"):
         inspect.inspect_episode(episode, 3, tmp_path / "x.png")

@@ -109,6 +109,29 @@ def draw_path(ax, trace, *, colour="tab:red", label="path"):
     return [line, start]
 
 
+def believed_differs(trace) -> bool:
+    """True when the on-board estimate of the flight is not the true pose (the vehicle
+    flew on an estimated pose)."""
+    return not (np.array_equal(trace.est_x, trace.x) and np.array_equal(trace.est_y, trace.y))
+
+
+def draw_believed(ax, trace, until_s: float | None = None) -> list:
+    """The believed path (the on-board estimate, the frame of the vehicle's map) and,
+    thin, the true path, up to ``until_s`` (s; the whole flight if None), with the true
+    position at that time; nothing when the flight was on the true pose."""
+    if not believed_differs(trace):
+        return []
+    n = len(trace.t) if until_s is None else int(np.searchsorted(trace.t, until_s + 1e-9))
+    n = max(n, 1)
+    (est,) = ax.plot(trace.est_x[:n], trace.est_y[:n], color=BELIEVED, lw=1.2, ls="--",
+                     label="believed path")
+    (true,) = ax.plot(trace.x[:n], trace.y[:n], color="tab:red", lw=0.8, alpha=0.7,
+                      label="true path")
+    (here,) = ax.plot([trace.x[n - 1]], [trace.y[n - 1]], "x", color="tab:red", ms=7,
+                      mew=1.5, label="true position")
+    return [est, true, here]
+
+
 def draw_goal(ax, goal, tolerance_m: float):
     """The goal: a red square as in fig. 3.1, of side twice the goal tolerance."""
     side = max(2 * tolerance_m, 0.2)
@@ -176,8 +199,7 @@ def flight_figure(episode, config, *, planner_name: str = "", title: str | None 
     final = Pose(trace.x[-1], trace.y[-1], trace.yaw[-1])
     draw_path(left, trace, colour=OUTCOME_COLOURS.get(episode.outcome, "tab:red"),
               label="true path")
-    believed = not (np.array_equal(trace.est_x, trace.x)
-                    and np.array_equal(trace.est_y, trace.y))
+    believed = believed_differs(trace)
     if believed:
         left.plot(trace.est_x, trace.est_y, color=BELIEVED, lw=1.2, ls="--",
                   label="believed path")

@@ -316,11 +316,13 @@ def _summary(ax, decision, planner_name: str, compute_s: float | None):
 
 def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
                       planner_name: str = "", title: str | None = None,
-                      compute_s: float | None = None):
+                      compute_s: float | None = None, trace=None, t_s: float | None = None):
     """2 × 3 figure of one VFH-family decision (its ``record`` a ``HistogramRecord``):
     figs. 4.2, 4.3, 4.4, 4.7, the search tree and a summary. ``counts``/``geometry``/
     ``grid_config`` (optional) draw the certainty map under the search tree;
-    ``compute_s`` is the decision's wall time (s), shown in the summary."""
+    ``compute_s`` is the decision's wall time (s), shown in the summary; a ``trace``
+    flown on an estimated pose adds the believed and the true path up to ``t_s``
+    (``flight.draw_believed``)."""
     fig = Figure(figsize=(16, 10), layout="constrained")
     axes = [fig.add_subplot(2, 3, 1), fig.add_subplot(2, 3, 2),
             fig.add_subplot(2, 3, 3, projection="polar"), fig.add_subplot(2, 3, 4),
@@ -338,6 +340,10 @@ def inspection_figure(decision, *, counts=None, geometry=None, grid_config=None,
         draw_certainty(tree_ax, counts, geometry, grid_config)
     span = 2.0 * (h.magnitudes.shape[0] // 2) * r.resolution
     pose = r.pose
+    if trace is not None:
+        from sonarnav.plotting.flight import draw_believed
+
+        draw_believed(tree_ax, trace, t_s)
     draw_search_tree(tree_ax, decision)
     if r.search is None:
         tree_ax.plot([pose.x], [pose.y], "k^", ms=7, label="vehicle")
@@ -370,7 +376,8 @@ def save_inspection(decision, path: str | Path, *, dpi: int = 100, **kwargs) -> 
 def inspect_episode(episode, step: int, path: str | Path, *, planner_name: str = "",
                     dpi: int = 100) -> Path:
     """Save the inspection figure of decision number ``step`` of a recorded episode,
-    over the latest certainty snapshot taken at or before that decision."""
+    over the latest certainty snapshot taken at or before that decision (on an estimated
+    pose: with the believed and the true path up to it)."""
     trace = episode.trace
     if trace is None:
         raise ValueError("inspect_episode needs an episode recorded with record=True")
@@ -391,5 +398,5 @@ def inspect_episode(episode, step: int, path: str | Path, *, planner_name: str =
 
     figure = build(decision, counts=counts, geometry=episode.grid.geometry,
                    grid_config=episode.grid.config, planner_name=planner_name,
-                   title=title, compute_s=entry.compute_s)
+                   title=title, compute_s=entry.compute_s, trace=trace, t_s=t)
     return save_figure(figure, path, dpi=dpi)

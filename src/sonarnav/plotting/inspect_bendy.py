@@ -89,9 +89,11 @@ def draw_margins(ax, decision):
 
 def bendy_figure(decision, *, counts=None, geometry=None, grid_config=None,
                  planner_name: str = "", title: str | None = None,
-                 compute_s: float | None = None):
+                 compute_s: float | None = None, trace=None, t_s: float | None = None):
     """1 × 3 figure of one BendyRuler decision: the probes on the certainty map (when
-    ``counts``/``geometry``/``grid_config`` are given), the margins and a summary."""
+    ``counts``/``geometry``/``grid_config`` are given), the margins and a summary; a
+    ``trace`` flown on an estimated pose adds the believed and the true path up to
+    ``t_s``."""
     fig = Figure(figsize=(16, 5.5), layout="constrained")
     map_ax, margin_ax, text_ax = (fig.add_subplot(1, 3, i) for i in (1, 2, 3))
     r: BendyRulerRecord = decision.record
@@ -99,6 +101,10 @@ def bendy_figure(decision, *, counts=None, geometry=None, grid_config=None,
         from sonarnav.plotting.flight import draw_certainty
 
         draw_certainty(map_ax, counts, geometry, grid_config)
+    if trace is not None:
+        from sonarnav.plotting.flight import draw_believed
+
+        draw_believed(map_ax, trace, t_s)
     draw_probes(map_ax, decision)
     span = 2.2 * r.lookahead_m + 0.5
     map_ax.set_xlim(r.pose.x - span, r.pose.x + span)
