@@ -3,9 +3,14 @@ estimator (localization.method) on courses A-D x 25 tasks, with the optical-flow
 odometry; paired with the known pose (same tasks, same noise seeds) by McNemar's exact
 test. Every experiment runs through `sonarnav montecarlo --resume`, one results DB per
 method (OUT/localization-METHOD.db), so the script resumes where it stopped. Prints a
-markdown table.
+markdown table. `--tasks FILE` flies a tasks CSV instead of the courses (e.g. generated
+offices), `--benchmark barn` the BARN worlds by their rules.
 
     python docs/scripts/measure_localization.py [--runs 25] [--out out]
+    python docs/scripts/measure_localization.py --tasks g/tasks.csv \
+        --planners vfh-star-global --out g
+    python docs/scripts/measure_localization.py --benchmark barn \
+        --planners vfh-star-global --out barn
 """
 
 from __future__ import annotations
@@ -32,21 +37,28 @@ def main() -> None:
     parser.add_argument("--out", default="out", help="folder of the results DBs (out)")
     parser.add_argument("--workers", default="2", help="worker processes (2)")
     parser.add_argument("--methods", nargs="+", default=list(METHODS))
+    parser.add_argument("--planners", nargs="+", default=list(PLANNERS))
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument("--tasks", help="a tasks CSV instead of the courses")
+    source.add_argument("--benchmark", choices=["barn"], help="a benchmark's tasks and rules")
     args = parser.parse_args()
+    tasks = (["--tasks", args.tasks] if args.tasks else
+             ["--benchmark", args.benchmark] if args.benchmark else
+             ["--worlds", *WORLDS, "--runs", str(args.runs)])
     rows = {}
     for method in args.methods:
         db = f"{args.out}/localization-{method}.db"
-        command = ["sonarnav", "montecarlo", "--worlds", *WORLDS, "--planners", *PLANNERS,
-                   "--runs", str(args.runs), "--db", db, "--workers", args.workers,
+        command = ["sonarnav", "montecarlo", *tasks, "--planners", *args.planners,
+                   "--db", db, "--workers", args.workers,
                    "--resume", "--json", "--set", f"localization.method={method}"]
         print(" ".join(command), file=sys.stderr, flush=True)
         result = subprocess.run(command, check=True, capture_output=True, text=True)
         with ResultStore(db, create=False) as store:
             rows[method] = store.episodes(json.loads(result.stdout)["experiment_id"])
-    print(table(rows))
+    print(table(rows, args.planners))
 
 
-def table(rows: dict[str, list[dict]]) -> str:
+def table(rows: dict[str, list[dict]], planners=PLANNERS) -> str:
     """Per planner and method: reached, collisions, ATE mean/median, final error median,
     McNemar p against the known pose."""
     lines = ["| planner | localization | reached | collisions | ATE mean · median (m) | "
@@ -54,7 +66,7 @@ def table(rows: dict[str, list[dict]]) -> str:
              "|---|---|---|---|---|---|---|"]
     reached = {m: {(r["planner"], r["task_id"], r["run"]): r["outcome"] == "reached"
                    for r in rs} for m, rs in rows.items()}
-    for planner in PLANNERS:
+    for planner in planners:
         for method, rs in rows.items():
             mine = [r for r in rs if r["planner"] == planner]
             n, k = len(mine), sum(r["outcome"] == "reached" for r in mine)
