@@ -2,7 +2,8 @@
 
 * docs/images/localization_ate.png — the position error of the on-board estimate over a
   5-minute out-and-back patrol between course-b's start and goal, for dead reckoning,
-  nn-correction and the particle filter (optical-flow odometry, same seed);
+  nn-correction and the particle filter (optical-flow odometry, same seed), and below it
+  the relative pose error over each metre flown (``sim.metrics.relative_pose_error``);
 * docs/images/localization_maps.png — the maps the vehicle built on its dead-reckoned and
   on its corrected pose, beside the truth, with the true and the believed paths.
 
@@ -23,6 +24,7 @@ from matplotlib.figure import Figure
 from sonarnav import Config, load_world, make_planner
 from sonarnav.plotting.flight import draw_certainty, draw_world
 from sonarnav.sim.conditions import standard_conditions
+from sonarnav.sim.metrics import relative_pose_error
 from sonarnav.sim.recorders import TraceRecorder
 from sonarnav.sim.simulator import Simulator
 
@@ -67,20 +69,31 @@ def main() -> None:
     args = parser.parse_args()
     flights = {m: patrol(m, args.seconds, args.seed) for m in METHODS}
 
-    fig = Figure(figsize=(9, 4.2), layout="constrained")
-    ax = fig.subplots()
-    for method, (t, errors, _, _, outcome) in flights.items():
+    fig = Figure(figsize=(9, 6.6), layout="constrained")
+    ax, below = fig.subplots(2, 1, sharex=True, height_ratios=(3, 2))
+    summary = {}
+    for method, (t, errors, trace, _, outcome) in flights.items():
         rms = math.sqrt(float(np.mean(errors ** 2)))
         ax.plot(t, errors, color=METHODS[method], lw=1.2,
                 label=f"{method}: RMS {rms:.2f} m, max {errors.max():.2f} m ({outcome})")
-    ax.set_xlabel("time (s)")
+        rpe = relative_pose_error(trace, 1.0)
+        seen = np.isfinite(rpe)
+        rpe_rms = math.sqrt(float(np.mean(rpe[seen] ** 2)))
+        below.plot(t[seen], rpe[seen], color=METHODS[method], lw=0.7,
+                   label=f"{method}: RMS {rpe_rms:.3f} m per metre")
+        summary[method] = {"ate_rmse_m": round(rms, 3), "ate_max_m": round(float(errors.max()), 3),
+                           "rpe_1m_rmse_m": round(rpe_rms, 3),
+                           "rpe_1m_p95_m": round(float(np.percentile(rpe[seen], 95)), 3),
+                           "flight": outcome}
     ax.set_ylabel("position error of the estimate (m)")
     ax.set_title("course-b, out and back, vfh-star-global, optical-flow odometry")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    below.set_xlabel("time (s)")
+    below.set_ylabel("relative pose error,\nover the next 1 m (m)")
+    for a in (ax, below):
+        a.grid(alpha=0.3)
+        a.legend(loc="upper left", fontsize=8)
     fig.savefig("docs/images/localization_ate.png", dpi=110)
-    print({m: (round(math.sqrt(float(np.mean(f[1] ** 2))), 3), round(float(f[1].max()), 3),
-               f[4]) for m, f in flights.items()})
+    print(summary)
 
     fig = Figure(figsize=(13, 4.8), layout="constrained")
     axes = fig.subplots(1, 3)
