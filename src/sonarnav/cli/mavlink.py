@@ -19,6 +19,7 @@ from sonarnav.cli.common import (
     seed_value,
     start_goal,
 )
+from sonarnav.mavlink import ez4
 from sonarnav.planning import make_planner
 from sonarnav.world import load_world
 
@@ -86,6 +87,16 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                            help="stop streaming when the vehicle is silent for S s (3)")
     companion.add_argument("--baud", type=int, default=57600, help="serial baud rate")
     companion.add_argument("--key", metavar="FILE", help=KEY_HELP)
+    companion.add_argument("--sonar-serial", nargs="+", metavar="SONAR=DEVICE",
+                           help="read the sonar's LV-MaxSonar-EZ4 serial output (TX pin 5, "
+                                "RS232 levels: a TTL UART needs an inverter) instead of "
+                                "its DISTANCE_SENSOR: forward=DEVICE, a device such as "
+                                "/dev/ttyUSB0 or a pyserial URL; the forward sonar only "
+                                "(the panning sonar's angle comes with its "
+                                "DISTANCE_SENSOR); real time only, not with --lockstep")
+    companion.add_argument("--sonar-baud", type=int, metavar="BAUD",
+                           help=f"baud rate of --sonar-serial (default {ez4.BAUD}, the "
+                                "EZ4's, 8N1)")
     companion.add_argument("--json", action="store_true",
                            help="print a JSON summary at the end")
     add_config_options(companion)
@@ -111,6 +122,61 @@ def _key(args: argparse.Namespace) -> bytes | None:
         return load_key(args.key)
     except KeyFileError as exc:
         raise CliError(f"--key: {exc}") from None
+
+
+def _serial_sonars(args: argparse.Namespace) -> tuple[dict[str, str], int]:
+    """The sonars of ``--sonar-serial`` (name → device) and ``--sonar-baud``; a
+    one-line error naming the option for a value it does not accept."""
+    baud = args.sonar_baud
+    if not args.sonar_serial:
+        if baud is not None:
+            raise CliError("--sonar-baud is the baud rate of --sonar-serial: give "
+                           "--sonar-serial forward=DEVICE too")
+        return {}, ez4.BAUD
+    accepted = " ".join(f"{name}=DEVICE" for name in ez4.SERIAL_SONARS)
+    sonars: dict[str, str] = {}
+    for item in args.sonar_serial:
+        name, equals, device = item.partition("=")
+        if not (equals and name and device):
+            raise CliError(f"--sonar-serial {item}: expected SONAR=DEVICE, accepted: "
+                           f"{accepted} (e.g. forward=/dev/ttyUSB0)")
+        if name == "pan":
+            raise CliError(f"--sonar-serial {item}: the panning sonar cannot be read over "
+                           "serial (its beam angle is not in the EZ4's output: it comes "
+                           f"with its DISTANCE_SENSOR); accepted: {accepted}")
+        if name not in ez4.SERIAL_SONARS:
+            raise CliError(f"--sonar-serial {item}: no sonar {name!r}; accepted: "
+                           f"{accepted}")
+        if name in sonars:
+            raise CliError(f"--sonar-serial: {name} given twice ({name}={sonars[name]} "
+                           f"and {item}); accepted: {accepted}, once")
+        sonars[name] = device
+    if args.lockstep:
+        raise CliError("--sonar-serial reads a sonar in real time: not with --lockstep")
+    if baud is not None and not baud > 0:
+        raise CliError(f"--sonar-baud must be a baud rate > 0 (the EZ4's is {ez4.BAUD}), "
+                       f"got {baud}")
+    return sonars, ez4.BAUD if baud is None else baud
+
+
+def _open_sonars(sonars: dict[str, str], baud: int) -> dict[str, ez4.EZ4Reader]:
+    """An open ``EZ4Reader`` per sonar of ``--sonar-serial``; a one-line error naming
+    the option for one that cannot be opened (none left open)."""
+    readers: dict[str, ez4.EZ4Reader] = {}
+    try:
+        for name, device in sonars.items():
+            try:
+                readers[name] = ez4.EZ4Reader(device, sonar=name, baud=baud)
+            except ez4.PortError as exc:
+                raise CliError(f"--sonar-serial {name}={device}: {exc}") from None
+            except ImportError:
+                raise CliError("--sonar-serial needs pyserial, in the optional MAVLink "
+                               "extra: pip install 'sonarnav[mavlink]'") from None
+    except CliError:
+        for reader in readers.values():
+            reader.close()
+        raise
+    return readers
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -177,6 +243,7 @@ def cmd_companion(args: argparse.Namespace) -> int:
     if not (x0 < x1 and y0 < y1):
         raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: need XMIN < XMAX and "
                        "YMIN < YMAX")
+    sonars, sonar_baud = _serial_sonars(args)
     config = config_from_args(args)
     planner = make_planner(args.planner, config)
     try:   # lazy: pymavlink is an optional extra
@@ -186,21 +253,30 @@ def cmd_companion(args: argparse.Namespace) -> int:
         raise CliError("companion needs the optional MAVLink extra: pip install "
                        "'sonarnav[mavlink]'") from None
     key = _key(args)
-    link = connect(args.connect, COMPANION_ID, args.baud)
+    readers = _open_sonars(sonars, sonar_baud)
     try:
-        if key is not None:
-            link.sign(key)
-        companion = Companion(link, planner, config, tuple(args.goal), tuple(args.bounds),
-                              seed=args.seed, lockstep=args.lockstep, arm=args.arm,
-                              max_age_s=args.max_age, link_timeout_s=args.link_timeout,
-                              say=_note)
-        companion.warm_up()
-        if key is None:
-            _note("warning: the link is not authenticated (no --key, no MAVLink 2 "
-                  "signing): anyone on it can send the vehicle setpoints")
-        status = companion.run()
+        link = connect(args.connect, COMPANION_ID, args.baud)
+        try:
+            if key is not None:
+                link.sign(key)
+            companion = Companion(link, planner, config, tuple(args.goal),
+                                  tuple(args.bounds), seed=args.seed,
+                                  lockstep=args.lockstep, arm=args.arm,
+                                  max_age_s=args.max_age, link_timeout_s=args.link_timeout,
+                                  serial_sonars=readers, say=_note)
+            companion.warm_up()
+            if key is None:
+                _note("warning: the link is not authenticated (no --key, no MAVLink 2 "
+                      "signing): anyone on it can send the vehicle setpoints")
+            for name, reader in readers.items():
+                _note(f"{name} sonar on serial {reader.url} at {reader.baud} baud (its "
+                      "DISTANCE_SENSOR ignored)")
+            status = companion.run()
+        finally:
+            link.close()
     finally:
-        link.close()
+        for reader in readers.values():
+            reader.close()
     if args.json:
         print(json.dumps({"planner": planner.name, "seed": args.seed,
                           "exit": "ended" if status == 0 else "link-lost",

@@ -6,6 +6,7 @@ It waits for the vehicle's ``HEARTBEAT``, resets the stack on the take-off pose
 system's pose with ``localization.method = truth``, else ``ODOMETRY``'s body velocity and
 yaw rate) → ``on_odometry``; ``DISTANCE_SENSOR`` of the forward and panning sonars →
 ``on_measurements`` (all of one time together), of the downward one → ``on_altitude``.
+The forward sonar can come over serial instead (``serial_sonars``, below).
 Every ``sim.planner_period_s`` of the vehicle's time it decides and sends the command as
 a ``SET_POSITION_TARGET_LOCAL_NED`` (``wire.setpoint``): 5 Hz with the defaults. With
 ``lockstep`` a decision falls due at the vehicle's ``TIMESYNC`` request that ends a tick
@@ -28,6 +29,19 @@ counted (``counts``).
 
 It never holds the world: it knows the map's area (``bounds``), the goal and its
 configuration, and hears only what crosses the wire.
+
+Serial sonars (``serial_sonars``, real time only): the forward sonar's readings can
+come from its own serial output (``mavlink.ez4``: an ``EZ4Reader``, or anything whose
+``poll()`` returns ``EZ4Reading``s), read without waiting each time round the loop; its
+``DISTANCE_SENSOR``s, if the vehicle sends any, are then ignored and counted
+(``replaced_by_serial``). Only the forward sonar: the panning sonar's beam angle is
+not in the EZ4's serial output, so the panning sonar keeps coming over MAVLink, its
+angle in its ``DISTANCE_SENSOR``'s quaternion. A reading is stamped with the vehicle's
+time: that of the newest message handled plus the wall-clock time (``time.monotonic``)
+from its handling to the reading (early by the link's latency, a few ms), never earlier
+than the sonar's previous reading; its range is ``ez4.stack_range``'s. Readings before
+the take-off are dropped and counted (``serial_before_takeoff``). The watchdog hovers,
+too, while a serial sonar's newest reading is older than ``max_age_s``.
 """
 
 from __future__ import annotations
@@ -35,15 +49,16 @@ from __future__ import annotations
 import copy
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
 from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.mavlink import wire
+from sonarnav.mavlink import ez4, wire
 from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
 from sonarnav.onboard.autopilot import Autopilot
 from sonarnav.planning.base import Planner, map_config
@@ -73,13 +88,31 @@ def onboard_streams(seed: int, config: Config) -> tuple[np.random.Generator,
     return planner_rng, estimator_rng
 
 
+class SonarSource(Protocol):
+    """A sonar read by the companion itself: ``poll()``, without waiting, returns the
+    readings that have come since the last call, stamped on ``time.monotonic``'s clock
+    (``ez4.EZ4Reader``)."""
+
+    def poll(self) -> list[ez4.EZ4Reading]: ...
+
+
 class Companion:
-    """The companion on ``link`` (module docstring); ``say`` gets its one-line notices."""
+    """The companion on ``link`` (module docstring); ``say`` gets its one-line notices;
+    ``serial_sonars`` maps a sonar's name (``ez4.SERIAL_SONARS``: "forward") to the
+    source its readings come from instead of MAVLink."""
 
     def __init__(self, link: Link, planner: Planner, config: Config, goal, bounds, *,
                  seed: int = 0, lockstep: bool = False, arm: bool = False,
                  max_age_s: float = 0.5, link_timeout_s: float = 3.0,
+                 serial_sonars: Mapping[str, SonarSource] | None = None,
                  say: Callable[[str], None] = lambda line: None) -> None:
+        self.serial_sonars = dict(serial_sonars or {})
+        unknown = sorted(set(self.serial_sonars) - set(ez4.SERIAL_SONARS))
+        if unknown:
+            raise ValueError(f"serial sonars can only be {', '.join(ez4.SERIAL_SONARS)}, "
+                             f"not {', '.join(unknown)}")
+        if self.serial_sonars and lockstep:
+            raise ValueError("serial sonars read in real time: not with lockstep")
         self.link, self.config, self.say = link, config, say
         self.autopilot = Autopilot(planner, config)
         self.goal = (float(goal[0]), float(goal[1]))
@@ -97,6 +130,8 @@ class Companion:
         self.pending_ms = -1
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = -1
         self.last_odometry_us = 0
+        self.last_serial_ms = {name: -1 for name in self.serial_sonars}
+        self.now_wall = 0.0         # time.monotonic() when now_ms was last advanced
         self.next_ns = 0
         self.decisions = self.setpoints = 0
         self.told: set[str] = set()
@@ -113,6 +148,7 @@ class Companion:
             if now - last_beat >= HEARTBEAT_S:
                 self.heartbeat()
                 last_beat = now
+            self.poll_sonars()
             if self.lockstep or not self.started:
                 msg = self.link.recv(0.05)
                 if msg is not None:
@@ -203,7 +239,10 @@ class Companion:
                                                                  "LOCAL_POSITION_NED")):
             self.counts["ignored"] += 1
         else:
+            before = self.now_ms
             handler(msg)
+            if self.now_ms != before:
+                self.now_wall = time.monotonic()
         return True
 
     def _on_heartbeat(self, msg) -> None:
@@ -268,6 +307,7 @@ class Companion:
         self.started = True
         self.wall_takeoff = time.monotonic()
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
+        self.last_serial_ms = {name: 0 for name in self.serial_sonars}
         self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
                  f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
 
@@ -275,6 +315,10 @@ class Companion:
         t_ms = int(msg.time_boot_ms)
         if t_ms < self.last_sonar_ms:
             self.counts["out_of_order"] += 1
+            return
+        if wire.SONAR_NAMES.get(int(msg.id)) in self.serial_sonars:
+            self.counts["replaced_by_serial"] += 1
+            self.now_ms = max(self.now_ms, t_ms)
             return
         if msg.id == wire.SONAR_IDS["down"]:
             self._flush()
@@ -291,6 +335,23 @@ class Companion:
             self.pending.append(m)
         self.last_sonar_ms = t_ms
         self.now_ms = max(self.now_ms, t_ms)
+
+    def poll_sonars(self) -> None:
+        """Hand the stack what the serial sonars have sent since the last call (each
+        reading stamped with the vehicle's time, module docstring)."""
+        for name, source in self.serial_sonars.items():
+            for reading in source.poll():
+                if not self.started:
+                    self.counts["serial_before_takeoff"] += 1
+                    continue
+                t_ms = max(self.now_ms + round((reading.t_s - self.now_wall) * 1000.0),
+                           self.last_serial_ms[name])
+                if t_ms != self.pending_ms:
+                    self._flush()
+                self.pending_ms = t_ms
+                self.pending.append(Measurement(t_ms / 1000.0, name, 0.0, ez4.stack_range(
+                    reading.range_m, self.config.sonar)))
+                self.last_serial_ms[name] = t_ms
 
     def _flush(self) -> None:
         """The measurements of one time, to the stack together (as the simulator does)."""
@@ -325,8 +386,11 @@ class Companion:
     def _decide(self, t_s: float) -> None:
         self._flush()
         state = self.autopilot.state
+        newest_sonar = max([self.last_sonar_ms, *self.last_serial_ms.values()])
         stale = [what for what, last in (("pose", self.last_pose_ms),
-                                         ("sonar", self.last_sonar_ms))
+                                         ("sonar", newest_sonar),
+                                         *((f"serial {name} sonar", ms)
+                                           for name, ms in self.last_serial_ms.items()))
                  if t_s - last / 1000.0 > self.max_age_s]
         if stale:
             command = Command(state.yaw, 0.0)
@@ -356,12 +420,18 @@ class Companion:
             severity, f"sonarnav: {text}".encode()[:50]))
 
     def summary(self) -> dict:
-        """What the run did and what it ignored."""
+        """What the run did and what it ignored; with serial sonars, their counters
+        (``ez4.EZ4Reader.counts``) under ``serial_sonars``."""
         wall = max((self.wall_end or time.monotonic()) - self.wall_takeoff, 1e-9)
-        return {"decisions": self.decisions, "setpoints": self.setpoints,
-                "wall_s": round(wall, 3) if self.started else None,
-                "received_hz": round(self.link.received / wall, 1) if self.started else None,
-                "statustext": sorted(self.told), "received": self.link.received,
-                "signed": self.link.signed,
-                "ignored": {"bad_data": self.link.bad_data, "refused": self.link.refused,
-                            **dict(sorted(self.counts.items()))}}
+        summary: dict[str, Any] = {
+            "decisions": self.decisions, "setpoints": self.setpoints,
+            "wall_s": round(wall, 3) if self.started else None,
+            "received_hz": round(self.link.received / wall, 1) if self.started else None,
+            "statustext": sorted(self.told), "received": self.link.received,
+            "signed": self.link.signed,
+            "ignored": {"bad_data": self.link.bad_data, "refused": self.link.refused,
+                        **dict(sorted(self.counts.items()))}}
+        if self.serial_sonars:
+            summary["serial_sonars"] = {name: dict(getattr(source, "counts", {}))
+                                        for name, source in self.serial_sonars.items()}
+        return summary
