@@ -113,13 +113,21 @@ def _refuse_unsigned(mav, msg_id: int) -> bool:
 
 
 class MavutilLink(Link):
-    """A ``mavutil`` connection."""
+    """A ``mavutil`` connection.
+
+    Over UDP every datagram is parsed on its own, from a fresh parser state: mavutil
+    feeds all datagrams, whoever sent them, into one byte stream, so that a datagram
+    from another sender ending in what looks like the start of a frame swallowed the
+    peer's next message (one stray packet on the port could cost a lockstep answer).
+    A MAVLink frame never spans two datagrams."""
 
     def __init__(self, url: str, system: tuple[int, int], baud: int = 57600) -> None:
         self.connection = mavutil.mavlink_connection(
             url, baud=baud, source_system=system[0], source_component=system[1],
             dialect="common", robust_parsing=True, autoreconnect=True)
         super().__init__(self.connection.mav, url)
+        self.datagrams = isinstance(self.connection, mavutil.mavudp)
+        self._parsed: collections.deque = collections.deque()
 
     def sign(self, key: bytes, link_id: int = 0) -> None:
         super().sign(key, link_id)      # checks the key; then pymavlink's own set-up
@@ -128,7 +136,24 @@ class MavutilLink(Link):
                                       link_id=link_id)
 
     def _next(self, timeout: float):
-        return self.connection.recv_match(blocking=timeout > 0, timeout=timeout or None)
+        if not self.datagrams:
+            return self.connection.recv_match(blocking=timeout > 0, timeout=timeout or None)
+        deadline = time.monotonic() + timeout
+        while not self._parsed:
+            data = self.connection.recv()            # one datagram, b"" if none waits
+            if not data:
+                left = deadline - time.monotonic()
+                if left <= 0 or not self.connection.select(left):
+                    return None
+                continue
+            mav = self.mav                            # a fresh parser for each datagram
+            mav.buf, mav.buf_index = bytearray(), 0
+            mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+            for msg in mav.parse_buffer(data) or ():
+                if msg.get_type() != "BAD_DATA":
+                    self.connection.post_message(msg)  # mavutil's bookkeeping, as recv_match
+                self._parsed.append(msg)
+        return self._parsed.popleft()
 
     def close(self) -> None:
         self.connection.close()
