@@ -1,6 +1,7 @@
 """MAVLink faults between the simulated vehicle and the companion, over UDP loopback:
 noise on the vehicle's port, the companion killed mid-flight, a link that delays and
-loses messages. The flights of ``tests/test_mavlink.py``'s ``loopback``."""
+loses messages (the flights of ``tests/test_mavlink.py``'s ``loopback``); and the
+companion's geofence."""
 
 import json
 import os
@@ -18,7 +19,15 @@ import pytest
 pytest.importorskip("pymavlink")
 
 from sonarnav import Config, load_world
+from sonarnav.geometry import Pose
+from sonarnav.mavlink.companion import Companion
+from sonarnav.mavlink.link import COMPANION_ID, VEHICLE_ID, memory_pair
 from sonarnav.mavlink.reference import fly_over_memory
+from sonarnav.mavlink.vehicle import MavlinkVehicle
+from sonarnav.planning import make_planner
+from sonarnav.planning.motion import stopping_speed
+from sonarnav.types import Command, VehicleState
+from sonarnav.world.shapes import ShapeWorld
 from test_mavlink import free_port, loopback
 
 
@@ -197,3 +206,104 @@ def test_a_link_with_200_ms_delay_and_10_percent_loss_still_ends_cleanly(tmp_pat
     latency = vehicle["mavlink"]["realtime"]["setpoint_latency_ms"]["median"]
     assert latency >= 200                          # the relay's delay is in it
     assert companion["setpoints"] > vehicle["steps"] > 0     # some were lost on the way
+
+
+# ------------------------------------------------------------------------ the geofence
+
+def _companion(bounds, margin=0.0, planner="vfh", goal=(12.0, 9.0)):
+    vehicle_end, companion_end = memory_pair(VEHICLE_ID, COMPANION_ID)
+    config = Config()
+    return Companion(companion_end, make_planner(planner, config), config, goal,
+                     bounds, lockstep=True, fence_margin_m=margin), vehicle_end, config
+
+
+def test_the_fence_speed_stops_the_vehicle_at_the_fence_by_hand():
+    """Fence = bounds less radius + margin; a heading towards it may keep the speed that
+    stops there (v·T + v²/2a = d); beyond it, only a heading back in moves."""
+    companion, _, config = _companion((0.0, 0.0, 10.0, 10.0), margin=0.2)
+    r = config.vehicle.radius_m
+    a, period = config.vehicle.max_accel_mps2, config.sim.planner_period_s
+    x = 10.0 - r - 0.2 - 1.0                          # 1 m short of the east fence
+    state = VehicleState(x, 5.0, 0.0)
+    assert companion.fence_speed(state, 0.0) == pytest.approx(stopping_speed(1.0, a, period))
+    assert companion.fence_speed(state, np.pi) == pytest.approx(
+        stopping_speed(x - r - 0.2, a, period))       # the west fence, farther away
+    north_east = companion.fence_speed(state, np.pi / 4)   # 1 m east = sqrt(2) m along
+    assert north_east == pytest.approx(stopping_speed(np.sqrt(2.0), a, period))
+    beyond = VehicleState(10.0 - r, 5.0, 0.0)         # 0.2 m past the east fence
+    assert companion.fence_speed(beyond, 0.0) == 0.0             # farther out: none
+    assert companion.fence_speed(beyond, 0.4 * np.pi) == 0.0     # north, a little out: none
+    assert companion.fence_speed(beyond, np.pi) == pytest.approx(    # back in: to the west
+        stopping_speed((10.0 - r) - (r + 0.2), a, period))
+    with pytest.raises(ValueError, match="no room inside the geofence"):
+        _companion((0.0, 0.0, 0.5, 10.0))
+
+
+def test_the_fenced_command_limits_along_the_heading_and_the_nose():
+    """1 m short of the east fence: a command east is slowed to the speed that stops
+    there; a command west with the nose still east is slowed too (the vehicle flies
+    along its nose while it turns); faster than the limit already, it stops; a slow
+    command, or one along the fence with the nose along it, passes unchanged."""
+    companion, _, config = _companion((0.0, 0.0, 10.0, 10.0))
+    a, period = config.vehicle.max_accel_mps2, config.sim.planner_period_s
+    x = 10.0 - config.vehicle.radius_m - 1.0
+    limit = stopping_speed(1.0, a, period)
+    east = VehicleState(x, 5.0, 0.0, speed=0.5)
+    assert companion.fenced_command(east, Command(0.0, 9.0)) == Command(0.0, limit)
+    assert companion.fenced_command(east, Command(np.pi, 9.0)) == Command(np.pi, limit)
+    fast = VehicleState(x, 5.0, 0.0, speed=limit + 0.1)
+    assert companion.fenced_command(fast, Command(0.0, 9.0)) == Command(0.0, 0.0)
+    assert companion.fenced_command(east, Command(0.0, limit / 2)) == Command(0.0, limit / 2)
+    north = VehicleState(x, 5.0, np.pi / 2)
+    assert companion.fenced_command(north, Command(np.pi / 2, 1.0)) == Command(np.pi / 2, 1.0)
+    assert companion.fenced == 3
+
+
+def test_a_goal_beyond_the_fence_stops_the_vehicle_at_it():
+    """An empty 20 × 10 m hall, the goal at x = 18 m and the companion's map area cut at
+    x = 8 m: the vehicle stops at the fence, never crosses it, and says so."""
+    world = ShapeWorld("hall", "map", "", (0.0, 0.0, 20.0, 10.0), 0.1, Pose(2.0, 5.0, 0.0),
+                       (18.0, 5.0), ()).build()
+    companion, vehicle_end, config = _companion((0.0, 0.0, 8.0, 10.0), goal=(18.0, 5.0))
+    config = config.with_overrides(["sim.time_limit_s=20"])
+    said = []
+    companion.say = said.append
+    vehicle_end.pump = companion.poll
+    vehicle = MavlinkVehicle(world, config, vehicle_end, lockstep=True)
+    xs = []
+    original = vehicle._control
+
+    def control(t):
+        original(t)
+        xs.append(vehicle.state.x)
+    vehicle._control = control
+    companion.heartbeat()
+    vehicle.wait_for_companion(1.0)
+    episode = vehicle.fly(np.random.default_rng(0))
+    fence_x = 8.0 - config.vehicle.radius_m
+    assert episode.outcome == "timeout" and not episode.collided
+    assert max(xs) <= fence_x + 1e-6 and max(xs) > fence_x - 0.5
+    assert companion.fenced > 0 and companion.summary()["fenced"] == companion.fenced
+    assert said.count("geofence: held at the edge of the map area") == 1
+
+
+@pytest.mark.parametrize("extra, option, says", [
+    (["--fence-margin", "-0.1"], "--fence-margin", ">= 0 m"),
+    (["--fence-margin", "nan"], "--fence-margin", ">= 0 m"),
+    (["--bounds", "0", "0", "0.5", "11"], "--bounds", "no room inside the geofence"),
+    (["--fence-margin", "6"], "--bounds", "no room inside the geofence"),
+])
+def test_a_fence_with_no_room_is_one_line_before_connecting(extra, option, says, capsys,
+                                                            monkeypatch):
+    from sonarnav.cli import main
+    from sonarnav.mavlink import link
+
+    def no_link(*args, **kwargs):
+        raise AssertionError("connected before the options were checked")
+
+    monkeypatch.setattr(link, "connect", no_link)
+    assert main(["companion", "--connect", "udpout:127.0.0.1:9", "--goal", "12", "9",
+                 "--bounds", "0", "0", "14", "11", *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"sonarnav: error: {option}"), err
+    assert says in err, err

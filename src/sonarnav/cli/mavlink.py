@@ -85,6 +85,9 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
                            help="hover when pose or sonar data is older than S s (0.5)")
     companion.add_argument("--link-timeout", type=float, default=3.0, metavar="S",
                            help="stop streaming when the vehicle is silent for S s (3)")
+    companion.add_argument("--fence-margin", type=float, default=0.0, metavar="M",
+                           help="geofence: keep the vehicle's disc M m inside --bounds, "
+                                "slowing to stop at the fence and hovering beyond it (0)")
     companion.add_argument("--baud", type=int, default=57600, help="serial baud rate")
     companion.add_argument("--key", metavar="FILE", help=KEY_HELP)
     companion.add_argument("--sonar-serial", nargs="+", metavar="SONAR=DEVICE",
@@ -243,8 +246,15 @@ def cmd_companion(args: argparse.Namespace) -> int:
     if not (x0 < x1 and y0 < y1):
         raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: need XMIN < XMAX and "
                        "YMIN < YMAX")
+    if not args.fence_margin >= 0:
+        raise CliError(f"--fence-margin must be a distance >= 0 m, got {args.fence_margin:g}")
     sonars, sonar_baud = _serial_sonars(args)
     config = config_from_args(args)
+    inset = 2 * (config.vehicle.radius_m + args.fence_margin)
+    if x1 - x0 <= inset or y1 - y0 <= inset:
+        raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: no room inside the geofence "
+                       f"(the vehicle's disc and --fence-margin {args.fence_margin:g} m "
+                       "from each side)")
     planner = make_planner(args.planner, config)
     try:   # lazy: pymavlink is an optional extra
         from sonarnav.mavlink.companion import Companion
@@ -263,6 +273,7 @@ def cmd_companion(args: argparse.Namespace) -> int:
                                   tuple(args.bounds), seed=args.seed,
                                   lockstep=args.lockstep, arm=args.arm,
                                   max_age_s=args.max_age, link_timeout_s=args.link_timeout,
+                                  fence_margin_m=args.fence_margin,
                                   serial_sonars=readers, say=_note)
             companion.warm_up()
             if key is None:

@@ -20,8 +20,14 @@ It sends its own ``HEARTBEAT`` (``MAV_TYPE_ONBOARD_CONTROLLER``) once a second a
 ``STATUSTEXT`` when it believes it has reached the goal, when the planner is trapped and
 when the watchdog acts. It never arms and never changes mode unless ``arm`` is set.
 
-Safety: the watchdog hovers (a zero-velocity setpoint at the believed yaw) while the
-pose or the sonar data is older than ``max_age_s`` of the vehicle's time; a link silent
+Safety: a geofence keeps the believed disc of the vehicle inside the map area
+(``bounds`` shrunk by the vehicle radius and ``fence_margin_m``): a command is slowed to
+the speed that stops at the fence along its heading and along the nose
+(``planning.motion.stopping_speed`` over one planner period), to a stop when the vehicle
+is already faster than that, and, beyond the fence, to a hover unless it leads back in
+(``STATUSTEXT`` the first time; ``fenced`` counts the setpoints slowed). The watchdog
+hovers (a zero-velocity setpoint at the believed yaw) while the pose or the sonar data
+is older than ``max_age_s`` of the vehicle's time; a link silent
 for ``link_timeout_s`` (wall clock) stops the streaming — the autopilot's offboard-loss
 fail-safe takes over — and ends the run. Messages from another system, unexpected
 ones, malformed bytes and messages older than what was already handled are ignored and
@@ -47,6 +53,7 @@ too, while a serial sonar's newest reading is older than ``max_age_s``.
 from __future__ import annotations
 
 import copy
+import math
 import time
 from collections import Counter
 from collections.abc import Callable, Mapping
@@ -62,6 +69,7 @@ from sonarnav.mavlink import ez4, wire
 from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
 from sonarnav.onboard.autopilot import Autopilot
 from sonarnav.planning.base import Planner, map_config
+from sonarnav.planning.motion import stopping_speed
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.types import Command, Measurement, OdometrySample, VehicleState
 
@@ -104,6 +112,7 @@ class Companion:
     def __init__(self, link: Link, planner: Planner, config: Config, goal, bounds, *,
                  seed: int = 0, lockstep: bool = False, arm: bool = False,
                  max_age_s: float = 0.5, link_timeout_s: float = 3.0,
+                 fence_margin_m: float = 0.0,
                  serial_sonars: Mapping[str, SonarSource] | None = None,
                  say: Callable[[str], None] = lambda line: None) -> None:
         self.serial_sonars = dict(serial_sonars or {})
@@ -118,11 +127,19 @@ class Companion:
         self.goal = (float(goal[0]), float(goal[1]))
         self.area = MapArea(tuple(float(b) for b in bounds))  # type: ignore[arg-type]
         self.grid_config = map_config(planner, config)
+        if not fence_margin_m >= 0:
+            raise ValueError(f"the fence margin must be >= 0 m, got {fence_margin_m!r}")
+        inset = config.vehicle.radius_m + fence_margin_m
+        x0, y0, x1, y1 = self.area.bounds
+        self.fence = (x0 + inset, y0 + inset, x1 - inset, y1 - inset)
+        if not (self.fence[0] < self.fence[2] and self.fence[1] < self.fence[3]):
+            raise ValueError(f"no room inside the geofence of {bounds} (inset {inset:g} m)")
         self.seed, self.lockstep, self.arm = seed, lockstep, arm
         self.max_age_s, self.link_timeout_s = max_age_s, link_timeout_s
         self.truth = config.localization.method == "truth"
         self.period_ns = wire.ns(config.sim.planner_period_s)
         self.counts: Counter[str] = Counter()
+        self.fenced = 0   # setpoints the geofence slowed
         self.connected = self.started = self.ended = False
         self.target = VEHICLE_ID
         self.attitude = None
@@ -402,6 +419,7 @@ class Companion:
             self.stale = False
             decided = self.autopilot.decide(t_s)
             command = decided.command
+            command = self.fenced_command(state, command)
             self.decisions += 1
             if decided.decision.trapped:
                 self._tell("trapped", mavlink.MAV_SEVERITY_WARNING)
@@ -410,6 +428,34 @@ class Companion:
                 self._tell("goal reached", mavlink.MAV_SEVERITY_INFO)
         self.link.send(wire.setpoint(self.link.mav, t_s, self.target, command, state.yaw))
         self.setpoints += 1
+
+    def fenced_command(self, state: VehicleState, command: Command) -> Command:
+        """``command`` under the geofence (module docstring): the vehicle flies along its
+        nose while it turns to the commanded heading, so both lines must stop at the
+        fence; already faster than that, it brakes to a stop."""
+        limit = min(self.fence_speed(state, command.heading),
+                    self.fence_speed(state, state.yaw))
+        if command.speed <= limit:
+            return command
+        self.fenced += 1
+        self._tell("geofence: held at the edge of the map area", mavlink.MAV_SEVERITY_WARNING)
+        return Command(command.heading, limit if state.speed <= limit else 0.0)
+
+    def fence_speed(self, state: VehicleState, heading: float) -> float:
+        """The highest speed (m/s) along ``heading`` (rad) from the believed ``state``
+        that stops inside the fence (module docstring): inf when the heading never meets
+        it, 0 when it leads farther out of a fence the vehicle is already beyond, so a
+        vehicle pushed outside may still fly back in."""
+        x0, y0, x1, y1 = self.fence
+        c, s = detmath.cos(heading), detmath.sin(heading)
+        reach = math.inf
+        for along, low, high, at in ((c, x0, x1, state.x), (s, y0, y1, state.y)):
+            if along > 0:
+                reach = min(reach, (high - at) / along)   # < 0 beyond the fence: 0
+            elif along < 0:
+                reach = min(reach, (low - at) / along)
+        return stopping_speed(reach, self.config.vehicle.max_accel_mps2,
+                              self.config.sim.planner_period_s)
 
     def _tell(self, text: str, severity: int, once: bool = True) -> None:
         if once and text in self.told:
@@ -428,7 +474,7 @@ class Companion:
             "wall_s": round(wall, 3) if self.started else None,
             "received_hz": round(self.link.received / wall, 1) if self.started else None,
             "statustext": sorted(self.told), "received": self.link.received,
-            "signed": self.link.signed,
+            "signed": self.link.signed, "fenced": self.fenced,
             "ignored": {"bad_data": self.link.bad_data, "refused": self.link.refused,
                         **dict(sorted(self.counts.items()))}}
         if self.serial_sonars:
