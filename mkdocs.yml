@@ -107,6 +107,7 @@ nav:
       - sonarnav.planning: reference/planning.md
       - sonarnav.vehicle: reference/vehicle.md
       - sonarnav.sim: reference/sim.md
+      - sonarnav.recording: reference/recording.md
       - sonarnav.onboard: reference/onboard.md
       - sonarnav.evaluation: reference/evaluation.md
       - sonarnav.envs: reference/envs.md

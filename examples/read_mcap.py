@@ -18,7 +18,7 @@ import numpy as np
 from sonarnav import Config, load_world, make_planner, run_episode
 from sonarnav.plotting import save_figure
 from sonarnav.plotting.recording import recording_figure
-from sonarnav.sim.mcap_recorder import (
+from sonarnav.recording.mcap_recorder import (
     McapRecorder,
     grid_from_message,
     read_recording,

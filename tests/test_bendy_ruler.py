@@ -301,7 +301,8 @@ def test_a_decision_is_drawn_by_the_inspection_figure(tmp_path):
 
     from sonarnav.plotting import inspect
     from sonarnav.plotting.inspect_bendy import draw_margins, draw_probes
-    from sonarnav.sim.recorders import DecisionRecord, Snapshot
+    from sonarnav.recording import DecisionRecord
+    from sonarnav.sim.recorders import Snapshot
 
     grid = open_grid()
     wall(grid, 8, -8, 14)

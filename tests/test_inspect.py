@@ -14,7 +14,8 @@ from sonarnav.planning import make_planner
 from sonarnav.planning.histogram import thresholds
 from sonarnav.plotting import inspect
 from sonarnav.plotting.flight import draw_believed
-from sonarnav.sim.recorders import DecisionRecord, Snapshot
+from sonarnav.recording import DecisionRecord
+from sonarnav.sim.recorders import Snapshot
 
 RES, CENTRE = 0.15, 40
 XY = (CENTRE + 0.5) * RES

@@ -25,6 +25,7 @@ from sonarnav.mavlink.reference import fly_over_memory
 from sonarnav.mavlink.vehicle import MavlinkVehicle
 from sonarnav.planning import make_planner
 from sonarnav.planning.checker import _truth_forbidden
+from sonarnav.recording.mcap_recorder import McapRecorder, read_recording, recording_metadata
 from sonarnav.sim.simulator import Simulator
 from sonarnav.types import Command, VehicleState
 from sonarnav.world import World
@@ -137,7 +138,10 @@ def reachable(root):
 
 
 @pytest.mark.parametrize("method", ["truth", "dead-reckoning"])
-def test_the_companion_never_reads_or_holds_the_world(method, monkeypatch):
+def test_the_companion_never_reads_or_holds_the_world(method, monkeypatch, tmp_path):
+    """Nothing the companion holds is the world, the simulator or the vehicle's true
+    state, its recorder (``--record``) included; it reads none while it handles the
+    link."""
     config = Config().with_overrides(["sim.time_limit_s=4", f"localization.method={method}"])
     real = Companion.handle
 
@@ -154,8 +158,12 @@ def test_the_companion_never_reads_or_holds_the_world(method, monkeypatch):
         held.append(reachable(self))
 
     monkeypatch.setattr(Companion, "_decide", spy)
-    _, vehicle, companion = fly_over_memory(load_world("fig3-1"), "vfh-star", config, 1)
-    assert companion.decisions == 20 and held
+    world = load_world("fig3-1")
+    recorder = McapRecorder(tmp_path / "f.mcap", None, world.goal, config)
+    _, vehicle, companion = fly_over_memory(world, "vfh-star", config, 1, recorder=recorder)
+    assert companion.decisions == 20 and held and companion.recorder is recorder
+    assert recorder.counts["/planner/command"] == 20
+    assert any(o is recorder for o in held[-1])            # the search reached it
     for objects in held[::5]:
         assert not any(isinstance(o, (World, Simulator, MavlinkVehicle)) for o in objects)
         assert all(o is not vehicle.state for o in objects if isinstance(o, VehicleState))
@@ -221,10 +229,11 @@ def free_port() -> int:
 
 
 def loopback(world: str, planner: str, seed: int, overrides: list[str], tmp_path,
-             key=None, forger=None):
+             key=None, forger=None, companion_args=()):
     """The two commands of the docs over UDP loopback in lockstep (both with ``--key
     key`` if given; ``forger(port)`` started once the vehicle is bound and stopped
-    after the flight): the vehicle's JSON, the companion's, the companion's stderr."""
+    after the flight; ``companion_args`` added to the companion's): the vehicle's JSON,
+    the companion's, the companion's stderr."""
     world_obj = load_world(world)
     port = free_port()
     sets = ["--set", *overrides] if overrides else []
@@ -243,7 +252,8 @@ def loopback(world: str, planner: str, seed: int, overrides: list[str], tmp_path
             [sys.executable, "-m", "sonarnav", "companion", "--connect",
              f"udpout:127.0.0.1:{port}", "--planner", planner, "--goal",
              *map(str, world_obj.goal), "--bounds", *map(str, world_obj.bounds),
-             "--seed", str(seed), "--lockstep", "--json", *keys, *sets], cwd=tmp_path,
+             "--seed", str(seed), "--lockstep", "--json", *keys, *companion_args, *sets],
+            cwd=tmp_path,
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             start_new_session=True)
         out, err = sim.communicate(timeout=240)
@@ -276,7 +286,11 @@ FLIGHTS = [
 @pytest.mark.parametrize(("world", "planner", "seed", "overrides"), FLIGHTS)
 def test_a_lockstep_flight_over_udp_is_the_in_process_reference(world, planner, seed,
                                                                  overrides, tmp_path):
-    vehicle, companion, said = loopback(world, planner, seed, overrides, tmp_path)
+    """The two commands over UDP loopback fly the in-process reference's flight, the
+    companion recording it (``--record``: one command per decision), which changes
+    nothing."""
+    vehicle, companion, said = loopback(world, planner, seed, overrides, tmp_path,
+                                        companion_args=["--record", "flight.mcap"])
     config = Config().with_overrides(overrides) if overrides else Config()
     episode, ref_vehicle, ref_companion = fly_over_memory(load_world(world), planner,
                                                           config, seed)
@@ -287,6 +301,9 @@ def test_a_lockstep_flight_over_udp_is_the_in_process_reference(world, planner, 
     assert companion["decisions"] == ref_companion.decisions
     assert companion["ignored"]["bad_data"] == 0 and vehicle["mavlink"]["bad_data"] == 0
     assert said.count("not authenticated") == 1          # no --key: said once
+    commands = list(read_recording(tmp_path / "flight.mcap", topics=["/planner/command"]))
+    assert len(commands) == companion["decisions"]
+    assert recording_metadata(tmp_path / "flight.mcap")["outcome"] in ("reached", "ended")
 
 
 # ------------------------------------------------------------------------ signing

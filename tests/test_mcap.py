@@ -13,7 +13,7 @@ import pytest
 
 from sonarnav import Config, load_world, make_planner, run_episode
 from sonarnav.cli import main
-from sonarnav.sim.mcap_recorder import (
+from sonarnav.recording.mcap_recorder import (
     McapRecorder,
     RecordingError,
     grid_from_message,

@@ -3,8 +3,8 @@ from types import SimpleNamespace
 
 from sonarnav.geometry import Pose
 from sonarnav.planning import Decision
+from sonarnav.recording import DecisionRecord
 from sonarnav.sim.metrics import heading_reversals
-from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.types import Command
 
 

@@ -20,8 +20,8 @@ from sonarnav.cli.paths import output_file, output_folder
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.planning import Planner, make_planner
+from sonarnav.recording.mcap_recorder import McapRecorder
 from sonarnav.sim import Episode, Recorder, run_episode
-from sonarnav.sim.mcap_recorder import McapRecorder
 from sonarnav.sim.tum import save_trajectories
 from sonarnav.world import World, load_world
 

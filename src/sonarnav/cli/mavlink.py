@@ -19,8 +19,10 @@ from sonarnav.cli.common import (
     seed_value,
     start_goal,
 )
+from sonarnav.cli.paths import output_file
 from sonarnav.mavlink import ez4
 from sonarnav.planning import make_planner
+from sonarnav.recording.mcap_recorder import McapRecorder, require_mcap
 from sonarnav.world import load_world
 
 URLS = ("URL as pymavlink and MAVProxy spell it: udpin:HOST:PORT, udpout:HOST:PORT, "
@@ -88,6 +90,10 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     companion.add_argument("--fence-margin", type=float, default=0.0, metavar="M",
                            help="geofence: keep the vehicle's disc M m inside --bounds, "
                                 "slowing to stop at the fence and hovering beyond it (0)")
+    companion.add_argument("--record", metavar="FILE.mcap",
+                           help="write the flight as an MCAP recording (the vehicle's time) "
+                                "to open in Foxglove, as `fly --record` does, less the "
+                                "truth topics (needs sonarnav[record])")
     companion.add_argument("--baud", type=int, default=57600, help="serial baud rate")
     companion.add_argument("--key", metavar="FILE", help=KEY_HELP)
     companion.add_argument("--sonar-serial", nargs="+", metavar="SONAR=DEVICE",
@@ -249,6 +255,9 @@ def cmd_companion(args: argparse.Namespace) -> int:
     if not args.fence_margin >= 0:
         raise CliError(f"--fence-margin must be a distance >= 0 m, got {args.fence_margin:g}")
     sonars, sonar_baud = _serial_sonars(args)
+    if args.record is not None:
+        output_file(args.record, "--record", (".mcap",))
+        require_mcap("--record")
     config = config_from_args(args)
     inset = 2 * (config.vehicle.radius_m + args.fence_margin)
     if x1 - x0 <= inset or y1 - y0 <= inset:
@@ -269,12 +278,16 @@ def cmd_companion(args: argparse.Namespace) -> int:
         try:
             if key is not None:
                 link.sign(key)
+            recorder = None if args.record is None else McapRecorder(
+                args.record, None, tuple(args.goal), config,
+                metadata={"planner": planner.name, "seed": str(args.seed),
+                          "source": f"sonarnav companion --connect {args.connect}"})
             companion = Companion(link, planner, config, tuple(args.goal),
                                   tuple(args.bounds), seed=args.seed,
                                   lockstep=args.lockstep, arm=args.arm,
                                   max_age_s=args.max_age, link_timeout_s=args.link_timeout,
                                   fence_margin_m=args.fence_margin,
-                                  serial_sonars=readers, say=_note)
+                                  serial_sonars=readers, recorder=recorder, say=_note)
             companion.warm_up()
             if key is None:
                 _note("warning: the link is not authenticated (no --key, no MAVLink 2 "
@@ -282,7 +295,12 @@ def cmd_companion(args: argparse.Namespace) -> int:
             for name, reader in readers.items():
                 _note(f"{name} sonar on serial {reader.url} at {reader.baud} baud (its "
                       "DISTANCE_SENSOR ignored)")
-            status = companion.run()
+            try:
+                status = companion.run()
+            finally:   # a recording is closed, and so readable, however the run ends
+                if recorder is not None:
+                    recorder.close(companion.outcome)
+                    _note(f"wrote {args.record} ({companion.outcome})")
         finally:
             link.close()
     finally:

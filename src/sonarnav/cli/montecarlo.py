@@ -42,7 +42,7 @@ from sonarnav.evaluation.experiment import (
 from sonarnav.evaluation.replay import record_failures
 from sonarnav.evaluation.store import ResultStore, StoreError, check_compatible
 from sonarnav.evaluation.tasks import BENCHMARKS, read_tasks_csv
-from sonarnav.sim.mcap_recorder import require_mcap
+from sonarnav.recording.mcap_recorder import require_mcap
 
 COURSES = ("course-a", "course-b", "course-c", "course-d")
 REPRODUCE_PLANNERS = ("vfh", "vfh-star")

@@ -27,8 +27,8 @@ from sonarnav.evaluation.tasks import sample_tasks
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.planning.base import Decision, Observation, Planner
+from sonarnav.recording import DecisionRecord
 from sonarnav.sensing.sonar import Beam
-from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.sim.simulator import Simulator
 from sonarnav.types import Belief, Command, Reading, VehicleState
 from sonarnav.world import World, load_world

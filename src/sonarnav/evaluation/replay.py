@@ -18,8 +18,8 @@ import numpy as np
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.planning import make_planner
+from sonarnav.recording.mcap_recorder import McapRecorder
 from sonarnav.sim import Episode, Recorder, run_episode
-from sonarnav.sim.mcap_recorder import McapRecorder
 from sonarnav.world import World, load_world
 
 FAILURES = ("collision", "trapped", "timeout")   # outcomes a flight can be replayed for

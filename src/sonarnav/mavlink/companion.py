@@ -70,6 +70,8 @@ from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
 from sonarnav.onboard.autopilot import Autopilot
 from sonarnav.planning.base import Planner, map_config
 from sonarnav.planning.motion import stopping_speed
+from sonarnav.recording.base import DecisionRecord
+from sonarnav.recording.mcap_recorder import McapRecorder
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.types import Command, Measurement, OdometrySample, VehicleState
 
@@ -114,8 +116,10 @@ class Companion:
                  max_age_s: float = 0.5, link_timeout_s: float = 3.0,
                  fence_margin_m: float = 0.0,
                  serial_sonars: Mapping[str, SonarSource] | None = None,
+                 recorder: McapRecorder | None = None,
                  say: Callable[[str], None] = lambda line: None) -> None:
         self.serial_sonars = dict(serial_sonars or {})
+        self.recorder = recorder
         unknown = sorted(set(self.serial_sonars) - set(ez4.SERIAL_SONARS))
         if unknown:
             raise ValueError(f"serial sonars can only be {', '.join(ez4.SERIAL_SONARS)}, "
@@ -140,6 +144,7 @@ class Companion:
         self.period_ns = wire.ns(config.sim.planner_period_s)
         self.counts: Counter[str] = Counter()
         self.fenced = 0   # setpoints the geofence slowed
+        self.states = 0   # states handed to the recorder
         self.connected = self.started = self.ended = False
         self.target = VEHICLE_ID
         self.attitude = None
@@ -316,6 +321,14 @@ class Companion:
         self.autopilot.on_odometry(sample)
         self.last_pose_ms = max(self.last_pose_ms, t_ms)
         self.now_ms = max(self.now_ms, t_ms)
+        self._record_state(sample.t_s)
+
+    def _record_state(self, t_s: float) -> None:
+        if self.recorder is not None:
+            assert self.autopilot.grid is not None
+            self.recorder.on_tick(self.states, t_s, None, self.autopilot.belief,
+                                  self.autopilot.grid)
+            self.states += 1
 
     def _take_off(self, start: VehicleState) -> None:
         planner_rng, estimator_rng = onboard_streams(self.seed, self.config)
@@ -325,6 +338,7 @@ class Companion:
         self.wall_takeoff = time.monotonic()
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
         self.last_serial_ms = {name: 0 for name in self.serial_sonars}
+        self._record_state(0.0)
         self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
                  f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
 
@@ -373,8 +387,11 @@ class Companion:
     def _flush(self) -> None:
         """The measurements of one time, to the stack together (as the simulator does)."""
         if self.pending:
-            self.autopilot.on_measurements(self.pending, self.pending[0].t_s)
+            readings, _ = self.autopilot.on_measurements(self.pending, self.pending[0].t_s)
             self.pending = []
+            if self.recorder is not None:
+                for reading in readings:
+                    self.recorder.on_reading(reading)
 
     def _on_timesync(self, msg) -> None:
         if msg.tc1 != 0:
@@ -419,12 +436,14 @@ class Companion:
             self.stale = False
             decided = self.autopilot.decide(t_s)
             command = decided.command
+            if self.recorder is not None:
+                self.recorder.on_decision(DecisionRecord(
+                    t_s, decided.state.pose, decided.decision, decided.compute_s))
             command = self.fenced_command(state, command)
             self.decisions += 1
             if decided.decision.trapped:
                 self._tell("trapped", mavlink.MAV_SEVERITY_WARNING)
-            tolerance = self.config.sim.goal_tolerance_m
-            if detmath.hypot(state.x - self.goal[0], state.y - self.goal[1]) <= tolerance:
+            if self._at_goal(state):
                 self._tell("goal reached", mavlink.MAV_SEVERITY_INFO)
         self.link.send(wire.setpoint(self.link.mav, t_s, self.target, command, state.yaw))
         self.setpoints += 1
@@ -464,6 +483,21 @@ class Companion:
         self.say(text)
         self.link.send(self.link.mav.statustext_encode(
             severity, f"sonarnav: {text}".encode()[:50]))
+
+    @property
+    def outcome(self) -> str:
+        """How the flight ended as the companion knows it: ``reached`` when it believed
+        the vehicle at the goal (at a decision, or now, within ``sim.goal_tolerance_m``),
+        else ``ended`` when the vehicle ended the flight, ``link-lost`` otherwise (the
+        truth is the vehicle's)."""
+        if "goal reached" in self.told or (self.started and self._at_goal(
+                self.autopilot.state)):
+            return "reached"
+        return "ended" if self.ended else "link-lost"
+
+    def _at_goal(self, state: VehicleState) -> bool:
+        return detmath.hypot(state.x - self.goal[0], state.y - self.goal[1]) \
+            <= self.config.sim.goal_tolerance_m
 
     def summary(self) -> dict:
         """What the run did and what it ignored; with serial sonars, their counters

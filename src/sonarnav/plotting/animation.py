@@ -41,8 +41,8 @@ from sonarnav.plotting.flight import (
     draw_world,
 )
 from sonarnav.plotting.inspect import BLOCKED, CHOSEN, FREE, MASKED, TARGET
+from sonarnav.recording import DecisionRecord
 from sonarnav.sensing.sonar import Beam
-from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.types import Belief, Reading, VehicleState
 
 FORMATS = (".gif", ".mp4")

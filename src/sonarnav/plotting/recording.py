@@ -1,9 +1,10 @@
 """A figure of an MCAP recording read back, laid out as a Foxglove session would show it:
-a top-down 3D panel (certainty grid in the ``map`` colours, truth outlines, path, vehicle,
-the latest sonar beams, the chosen direction and the polar histogram round the vehicle)
-beside a Plot panel of the commanded speed and heading over time.
+a top-down 3D panel (certainty grid in the ``map`` colours, truth outlines when the
+recording has them, path, vehicle, the latest sonar beams, the chosen direction and the
+polar histogram round the vehicle) beside a Plot panel of the commanded speed and
+heading over time.
 
-Everything drawn comes from the file (``sim.mcap_recorder.read_recording``), nothing
+Everything drawn comes from the file (``recording.mcap_recorder.read_recording``), nothing
 from the simulation, so the figure shows what a recording holds.
 """
 
@@ -17,7 +18,7 @@ import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
-from sonarnav.sim.mcap_recorder import grid_from_message, read_recording, recording_metadata
+from sonarnav.recording.mcap_recorder import grid_from_message, read_recording, recording_metadata
 
 BACKGROUND = "#15151f"
 # Foxglove's "map" colour mode: unknown grey-blue, free near-black, occupied light
@@ -70,15 +71,16 @@ def _draw_grids_and_path(ax, latest: dict[str, dict]) -> None:
     classes = np.where(occupancy == 100, 2, np.where(occupancy == 0, 1, 0))
     ax.imshow(classes, cmap=MAP_COLOURS, vmin=0, vmax=2, origin="lower",
               extent=geometry.extent, interpolation="nearest")
-    truth, truth_geometry = grid_from_message(latest["/map/truth"], "occupancy")
-    ax.contour(truth == 100, levels=[0.5], colors="#ff5c5c", linewidths=0.8,
-               extent=truth_geometry.extent, origin="lower")
+    if "/map/truth" in latest:   # a simulated flight; a real one has no truth
+        truth, geometry = grid_from_message(latest["/map/truth"], "occupancy")
+        ax.contour(truth == 100, levels=[0.5], colors="#ff5c5c", linewidths=0.8,
+                   extent=geometry.extent, origin="lower")
     poses = latest["/vehicle/path"]["poses"]
     ax.plot([p["position"]["x"] for p in poses], [p["position"]["y"] for p in poses],
             color="#4fc3f7", lw=1.6)
     goal = latest["/goal"]["pose"]["position"]
     ax.plot([goal["x"]], [goal["y"]], marker="*", ms=14, color="#ffd54f", ls="none")
-    x0, x1, y0, y1 = truth_geometry.extent
+    x0, x1, y0, y1 = geometry.extent
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
 
@@ -128,7 +130,8 @@ def recording_figure(path: str | Path) -> Figure:
     if "/planner/scene" in latest:
         _draw_decision(ax, latest["/planner/scene"])
     ax.set_aspect("equal")
-    _style(ax, f"3D (top-down, frame map) · {metadata.get('world', '')} · "
+    simulated = "world" in metadata     # a real flight's recording has no world
+    _style(ax, f"3D (top-down, frame map) · {metadata.get('world', 'flown over MAVLink')} · "
                f"{metadata.get('planner', '')} · {metadata.get('outcome', '')}")
     speed_ax = fig.add_subplot(layout[0, 1])
     heading_ax = fig.add_subplot(layout[1, 1], sharex=speed_ax)
@@ -138,5 +141,6 @@ def recording_figure(path: str | Path) -> Figure:
         axis.plot(series["t"], series[key], color=colour, lw=1.2, drawstyle="steps-post")
         _style(axis, f"Plot · {label}")
         axis.grid(color="0.3", lw=0.5)
-    heading_ax.set_xlabel("log time (s, simulated)", color="0.7", fontsize=8)
+    clock = "simulated" if simulated else "the vehicle's clock"
+    heading_ax.set_xlabel(f"log time (s, {clock})", color="0.7", fontsize=8)
     return fig

@@ -1,36 +1,24 @@
-"""Recorders: what the ``Simulator`` tells about an episode while it flies.
+"""Recorders of a simulated episode (the interface: ``recording.base.Recorder``).
 
-A recorder has four methods, called in this order: ``on_tick`` before each physics tick
-and once more with the final state (the true state and the on-board belief),
-``on_reading`` for every sonar reading as placed on board,
-``on_decision`` for every planner decision, and ``close`` when the episode has ended.
-``TraceRecorder`` keeps everything in memory as a ``Trace``; ``sim.mcap_recorder.McapRecorder``
-(MCAP files for Foxglove) and ``plotting.animation.FlightAnimator`` (GIF, MP4) follow the
-same interface. Plotting reads a ``Trace`` after the fact.
+The ``Simulator`` calls ``on_tick`` before each physics tick and once more with the
+final state (the true state and the on-board belief), ``on_reading`` for every sonar
+reading as placed on board, ``on_decision`` for every planner decision, and ``close``
+when the episode has ended. ``TraceRecorder`` keeps everything in memory as a ``Trace``;
+``recording.mcap_recorder.McapRecorder`` (MCAP files for Foxglove) and
+``plotting.animation.FlightAnimator`` (GIF, MP4) follow the same interface. Plotting
+reads a ``Trace`` after the fact.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
 from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning.base import Decision
+from sonarnav.recording.base import DecisionRecord
 from sonarnav.types import Belief, Reading, VehicleState
-
-
-@dataclass(frozen=True)
-class DecisionRecord:
-    """A decision as recorded: time ``t_s`` (s), the ``pose`` it was taken at, the
-    ``decision`` and the wall time ``compute_s`` (s) the planner took."""
-
-    t_s: float
-    pose: Pose
-    decision: Decision
-    compute_s: float
 
 
 @dataclass(frozen=True)
@@ -39,25 +27,6 @@ class Snapshot:
 
     t_s: float
     counts: np.ndarray
-
-
-class Recorder(Protocol):
-    """What the simulator calls while an episode flies."""
-
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
-                grid: CertaintyGrid) -> None:
-        """The true ``state`` and the on-board stack's ``belief`` (its estimated state and
-        odometry-frame pose) at the start of tick number ``tick`` (time ``t_s``, s), and
-        the vehicle's map."""
-
-    def on_reading(self, reading: Reading) -> None:
-        """A sonar reading (it carries its own time)."""
-
-    def on_decision(self, record: DecisionRecord) -> None:
-        """A planner decision."""
-
-    def close(self, outcome: str) -> None:
-        """The episode has ended with ``outcome``."""
 
 
 @dataclass

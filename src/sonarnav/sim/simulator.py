@@ -35,17 +35,12 @@ from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.onboard.autopilot import Autopilot
 from sonarnav.planning.base import Planner, map_config
+from sonarnav.recording.base import DecisionRecord, Recorder
 from sonarnav.sensing.faults import FaultySonarArray, sonar_array
 from sonarnav.sensing.odometry import Odometry
 from sonarnav.sim.conditions import EndCondition, Failsafe, Tick, standard_conditions
 from sonarnav.sim.episode import Episode, EpisodeStats, PoseError
-from sonarnav.sim.recorders import (
-    MAX_TRACE_BYTES,
-    DecisionRecord,
-    Recorder,
-    TraceRecorder,
-    trace_bytes,
-)
+from sonarnav.sim.recorders import MAX_TRACE_BYTES, TraceRecorder, trace_bytes
 from sonarnav.types import Command, OdometrySample, VehicleState
 from sonarnav.vehicle.quadrotor import step_altitude, step_planar
 

@@ -2,9 +2,12 @@
 (``read_recording``).
 
 ``McapRecorder`` is a ``Recorder``: give it to ``run_episode(…, recorders=[…])`` or a
-``Simulator`` and it writes the episode as it flies. Log times are simulated time (t = 0
-at the start of the episode, shown by Foxglove as 1970-01-01 00:00:00). Messages are
-JSON with the schemas of ``sim.foxglove_schemas``. Frames follow REP 103/105: ``map``
+``Simulator`` and it writes the episode as it flies; give it to the MAVLink companion
+(``sonarnav companion --record``) with no world and it writes a real flight the same way,
+less the truth topics, which nobody on board knows. Log times are the flight's time
+(t = 0 at take-off, shown by Foxglove as 1970-01-01 00:00:00): simulated, or the
+vehicle's own clock. Messages are
+JSON with the schemas of ``recording.foxglove_schemas``. Frames follow REP 103/105: ``map``
 (x east, y north, z up) is the fixed frame, ``odom`` the frame of the motion sensors
 (the odometry integrated alone: continuous, drifting) and ``base_link`` the vehicle
 (x forward, y left) where it believes it is, at its altitude: ``map`` → ``odom`` is the
@@ -15,7 +18,11 @@ sonar has its frame, child of ``base_link``:
 ``sonar_forward`` (along x), ``sonar_pan`` (turned by the pan angle, x along the beam
 axis) and ``sonar_down`` (x pointing down).
 
-Topics (counts for an episode of N physics ticks, R_s readings of sonar s, D decisions):
+Poses and grids are written with the first state of each ``pose_period_s`` and
+``grid_period_s`` of flight time (in the simulator: every so many physics ticks).
+
+Topics (counts for an episode of N physics ticks, R_s readings of sonar s, D decisions;
+the ``/truth`` topics only with a world):
 
 ==========================  =========================  ======================================
 topic                       schema                     when
@@ -77,9 +84,9 @@ from sonarnav import detmath
 from sonarnav.config import Config
 from sonarnav.geometry import GridGeometry, angle_diff, sector_angle
 from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.recording import foxglove_schemas as fx
+from sonarnav.recording.base import DecisionRecord
 from sonarnav.sensing.sonar import Beam
-from sonarnav.sim import foxglove_schemas as fx
-from sonarnav.sim.recorders import DecisionRecord
 from sonarnav.types import Belief, Reading, VehicleState
 
 BEAM_RGBA = {"forward": fx.color(0.12, 0.47, 0.71, 0.9), "pan": fx.color(1.0, 0.5, 0.05, 0.9)}
@@ -115,16 +122,18 @@ class McapRecorder:
     ----------
     path : str or Path
         The ``.mcap`` file to write (parents created, an existing file replaced).
-    world : World
-        Ground truth (its occupancy becomes ``/map/truth``).
+    world : World or None
+        Ground truth (its occupancy becomes ``/map/truth``, the true states
+        ``/truth/pose`` and ``/truth/path``); None on board, where nobody knows it.
     goal : (float, float)
         The goal (m, ``map`` frame).
     config : Config
         The episode's parameters (physics step, sonar beam, altitude, vehicle radius).
     grid_period_s : float
-        Time between certainty grids (s, simulated; rounded to whole physics ticks).
+        Time between certainty grids (s of flight; rounded to whole physics ticks).
     pose_period_s : float
-        Time between vehicle poses and map→base_link transforms (s, simulated).
+        Time between vehicle poses and map→base_link transforms (s of flight; rounded
+        to whole physics ticks).
     metadata : dict, optional
         Extra ``str → str`` entries for the ``sonarnav`` metadata record (e.g. planner).
     """
@@ -134,11 +143,12 @@ class McapRecorder:
                  metadata: dict[str, str] | None = None) -> None:
         mcap = require_mcap("recording a flight")
         dt = config.sim.physics_dt_s
-        self.grid_every = _every(grid_period_s, dt, "grid_period_s")
-        self.pose_every = _every(pose_period_s, dt, "pose_period_s")
+        self.periods = {"grid": _every(grid_period_s, dt, "grid_period_s") * dt,
+                        "pose": _every(pose_period_s, dt, "pose_period_s") * dt}
         self.world, self.goal, self.config = world, goal, config
         self.beam = Beam.from_config(config.sonar)
-        self.metadata = {"world": world.name, **(metadata or {}),
+        self.metadata = {**({"world": world.name} if world is not None else {}),
+                         **(metadata or {}),
                          "config": json.dumps(config.to_dict(), sort_keys=True)}
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -149,8 +159,9 @@ class McapRecorder:
         self._channels: dict[str, int] = {}
         self._path_poses: list[dict[str, Any]] = []     # believed
         self._truth_poses: list[dict[str, Any]] = []
-        self._last: tuple[int, float, VehicleState, Belief, CertaintyGrid] | None = None
-        self._written: set[tuple[str, int]] = set()
+        self._last: tuple[float, VehicleState | None, Belief, CertaintyGrid] | None = None
+        self._sampled = {"grid": -1, "pose": -1}    # index of the last period written
+        self._written: set[tuple[str, float]] = set()
         self.counts: dict[str, int] = {}      # messages written per topic
 
     # ------------------------------------------------------------------ writing
@@ -185,9 +196,10 @@ class McapRecorder:
 
     def _start(self, t_s: float) -> None:
         altitude = self.config.vehicle.altitude_m
-        self._write("/map/truth", "foxglove.Grid", t_s, self._grid(
-            t_s, self.world.geometry,
-            [("occupancy", fx.INT8, np.where(self.world.occupied, 100, 0))]))
+        if self.world is not None:
+            self._write("/map/truth", "foxglove.Grid", t_s, self._grid(
+                t_s, self.world.geometry,
+                [("occupancy", fx.INT8, np.where(self.world.occupied, 100, 0))]))
         self._write("/goal", "foxglove.PoseInFrame", t_s, {
             "timestamp": fx.stamp(t_s), "frame_id": "map",
             "pose": fx.pose(self.goal[0], self.goal[1], 0.0, altitude)})
@@ -195,9 +207,10 @@ class McapRecorder:
         down["rotation"] = {"x": 0.0, "y": math.sqrt(0.5), "z": 0.0, "w": math.sqrt(0.5)}
         self._write("/tf", "foxglove.FrameTransform", t_s, down)
 
-    def _pose(self, t_s: float, state: VehicleState, belief: Belief) -> None:
+    def _pose(self, t_s: float, state: VehicleState | None, belief: Belief) -> None:
         """REP 105: map → odom (the localisation's correction), odom → base_link (the
-        odometry) at the believed altitude; the believed and the true pose in map."""
+        odometry) at the believed altitude; the believed and (with a world) the true
+        pose in map."""
         correction, odom, altitude = belief.map_to_odom(), belief.odom, belief.state.altitude
         self._write("/tf", "foxglove.FrameTransform", t_s, fx.frame_transform(
             t_s, "map", "odom", correction.x, correction.y, 0.0, correction.yaw))
@@ -205,6 +218,8 @@ class McapRecorder:
             t_s, "odom", "base_link", odom.x, odom.y, altitude, odom.yaw))
         for topic, s, path in (("/vehicle", belief.state, self._path_poses),
                                ("/truth", state, self._truth_poses)):
+            if s is None or (topic == "/truth" and self.world is None):
+                continue
             pose = fx.pose(s.x, s.y, s.yaw, s.altitude)
             self._write(f"{topic}/pose", "foxglove.PoseInFrame", t_s,
                         {"timestamp": fx.stamp(t_s), "frame_id": "map", "pose": pose})
@@ -220,25 +235,37 @@ class McapRecorder:
             [("certainty", fx.UINT8, c), ("occupancy", fx.INT8, occupancy)]))
         for topic, poses in (("/vehicle/path", self._path_poses),
                              ("/truth/path", self._truth_poses)):
+            if topic == "/truth/path" and self.world is None:
+                continue
             self._write(topic, "foxglove.PosesInFrame", t_s, {
                 "timestamp": fx.stamp(t_s), "frame_id": "map", "poses": poses})
 
-    def on_tick(self, tick: int, t_s: float, state: VehicleState, belief: Belief,
+    def _due(self, what: str, t_s: float) -> bool:
+        """True for the first state of each period of ``what`` (module docstring)."""
+        index = math.floor(t_s / self.periods[what] + 1e-9)
+        if index <= self._sampled[what]:
+            return False
+        self._sampled[what] = index
+        self._written.add((what, t_s))
+        return True
+
+    def on_tick(self, tick: int, t_s: float, state: VehicleState | None, belief: Belief,
                 grid: CertaintyGrid) -> None:
+        """The state at time ``t_s`` (s): the true ``state`` (None on board), the
+        ``belief`` and the vehicle's map; ``tick`` is not used (poses and grids are
+        sampled by time)."""
         if self._last is None:
             self._start(t_s)
-        self._last = (tick, t_s, state, belief, grid)
-        if tick % self.pose_every == 0:
+        self._last = (t_s, state, belief, grid)
+        if self._due("pose", t_s):
             self._pose(t_s, state, belief)
-            self._written.add(("pose", tick))
-        if tick % self.grid_every == 0:
+        if self._due("grid", t_s):
             self._certainty(t_s, grid)
-            self._written.add(("grid", tick))
 
     def on_reading(self, reading: Reading) -> None:
         if self._last is None:
             raise RuntimeError("McapRecorder.on_reading before the first on_tick")
-        believed = self._last[3].state   # the readings of a tick follow its on_tick, placed
+        believed = self._last[2].state   # the readings of a tick follow its on_tick, placed
         t, frame = reading.t_s, f"sonar_{reading.sonar}"     # on the believed pose
         self._write("/tf", "foxglove.FrameTransform", t, fx.frame_transform(
             t, "base_link", frame, 0.0, 0.0, 0.0, angle_diff(reading.heading, believed.yaw)))
@@ -332,10 +359,10 @@ class McapRecorder:
         """Write the final pose, grid and path (unless just written), the outcome as a
         ``foxglove.Log`` and the metadata, and finish the file."""
         if self._last is not None:
-            tick, t_s, state, belief, grid = self._last
-            if ("pose", tick) not in self._written:
+            t_s, state, belief, grid = self._last
+            if ("pose", t_s) not in self._written:
                 self._pose(t_s, state, belief)
-            if ("grid", tick) not in self._written:
+            if ("grid", t_s) not in self._written:
                 self._certainty(t_s, grid)
             level = fx.LOG_INFO if outcome == "reached" else fx.LOG_WARNING
             self._write("/episode", "foxglove.Log", t_s, {
