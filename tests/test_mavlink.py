@@ -130,6 +130,37 @@ def test_the_vehicle_hovers_half_a_second_after_the_last_setpoint(first):
         assert vehicle.counts["setpoint_timeouts"] == 1 and episode.path_length_m > 0.1
 
 
+def test_only_the_companion_s_timesync_answer_ends_a_lockstep_tick():
+    """A ground station on the link answers each TIMESYNC first: were its answer taken,
+    the vehicle would move before the companion's setpoint of the same tick arrived."""
+    config = Config().with_overrides(["sim.time_limit_s=0.3"])
+    vehicle_end, other = memory_pair(VEHICLE_ID, COMPANION_ID)
+    ground_station = mavlink.MAVLink(other, 255, mavlink.MAV_COMP_ID_MISSIONPLANNER)
+
+    class Meddled(Silent):
+        def poll(self):
+            while (msg := self.link.recv(0.0)) is not None:
+                if msg.get_type() == "TIMESYNC" and msg.tc1 == 0:
+                    ground_station.send(ground_station.timesync_encode(1, msg.ts1))
+                    self.link.send(wire.setpoint(self.link.mav, 0.0, VEHICLE_ID,
+                                                 Command(0.0, 1.0), 0.0))
+                    self.link.send(self.link.mav.timesync_encode(1, msg.ts1))
+
+    vehicle_end.pump = Meddled(other).poll
+    vehicle = MavlinkVehicle(load_world("fig3-1"), config, vehicle_end, lockstep=True)
+    speeds = []
+    original = vehicle._control
+
+    def control(t):
+        original(t)
+        speeds.append(vehicle.command.speed)
+
+    vehicle._control = control
+    vehicle.fly(np.random.default_rng(0))
+    assert speeds and all(s > 0.9 for s in speeds)        # each tick's setpoint, in time
+    assert vehicle.counts["foreign_timesync"] == len(speeds)
+
+
 # ------------------------------------------------------------------------ the companion
 
 def reachable(root):

@@ -41,7 +41,7 @@ import numpy as np
 from sonarnav.config import Config
 from sonarnav.geometry import Pose
 from sonarnav.mavlink import wire
-from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
+from sonarnav.mavlink.link import COMPANION_ID, VEHICLE_ID, Link, mavlink
 from sonarnav.planning import make_planner
 from sonarnav.sim.conditions import Collision, TimeLimit, standard_conditions
 from sonarnav.sim.simulator import Simulator, run_episode
@@ -257,6 +257,9 @@ class MavlinkVehicle(Simulator):
                                       - msg.time_boot_ms / 1000.0)
         elif kind == "TIMESYNC":
             if msg.tc1 != 0:
+                if (msg.get_srcSystem(), msg.get_srcComponent()) != COMPANION_ID:
+                    self.counts["foreign_timesync"] += 1    # a ground station's, say:
+                    return None                             # never the end of a tick
                 if not self.lockstep:   # ts1: the vehicle time of the request
                     self.round_trips.append(time.monotonic() - self.wall_start
                                             - msg.ts1 / 1e9)
