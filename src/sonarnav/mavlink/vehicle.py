@@ -51,6 +51,7 @@ SETPOINT_TIMEOUT_S = 0.5
 POSE_RATE_HZ = 50.0     # real time: ATTITUDE + LOCAL_POSITION_NED or ODOMETRY
 TIMESYNC_HZ = 10.0      # real time: PX4's rate in its onboard mode
 ENDED = mavlink.MAV_STATE_POWEROFF
+ENDED_REPEATS = 3     # the final heartbeat, sent this many times
 
 
 class LinkLost(RuntimeError):
@@ -289,7 +290,8 @@ class MavlinkVehicle(Simulator):
         self.link.send(self.link.mav.statustext_encode(
             mavlink.MAV_SEVERITY_NOTICE, f"sonarnav sim: flight ended: {self.outcome}"
             .encode()))
-        self._heartbeat(ENDED)
+        for _ in range(ENDED_REPEATS):   # on a lossy link one may not arrive
+            self._heartbeat(ENDED)
 
     def realtime_summary(self) -> dict:
         """Of a real-time flight: wall time, message rates both ways, and the setpoint
