@@ -99,27 +99,32 @@ def test_missing_db_is_not_created_when_reading(tmp_path):
     assert not path.exists()
 
 
-def test_a_version_1_file_is_read_as_it_is_and_upgraded_when_written(tmp_path):
+@pytest.mark.parametrize("version", [1, 2])
+def test_an_older_file_is_read_as_it_is_and_upgraded_when_written(version, tmp_path):
+    """Version 1 had no pose error, version 2 no recoveries."""
     from sonarnav.evaluation.store import ADDED
 
-    path = tmp_path / "v1.db"
+    path = tmp_path / f"v{version}.db"
     with ResultStore(path) as store:
         store.add(_row())
-    conn = sqlite3.connect(path)          # the file as version 1 wrote it: no pose error
+    conn = sqlite3.connect(path)          # the file as that version wrote it
+    dropped = [name for newer in range(version + 1, SCHEMA_VERSION + 1)
+               for name in ADDED[newer]]
     with conn:
-        for name in ADDED[2]:
+        for name in dropped:
             conn.execute(f"ALTER TABLE episodes DROP COLUMN {name}")
-        conn.execute("UPDATE schema_version SET version = 1")
+        conn.execute("UPDATE schema_version SET version = ?", (version,))
     conn.close()
     before = _hash(path)
     with ResultStore(path, create=False) as store:
         (old,) = store.episodes()
-    assert old["time_s"] == 12.5 and "ate_rmse_m" not in old
+    assert old["time_s"] == 12.5 and not set(dropped) & set(old)
     assert _hash(path) == before                         # reading changes nothing
     with ResultStore(path) as store:
-        store.add(_row(run=1, ate_rmse_m=0.25))
+        store.add(_row(run=1, ate_rmse_m=0.25, recoveries=2))
         rows = {r["run"]: r for r in store.episodes()}
-    assert rows[0]["ate_rmse_m"] is None and rows[1]["ate_rmse_m"] == 0.25
+    assert all(rows[0][name] is None for name in dropped)
+    assert rows[1]["ate_rmse_m"] == 0.25 and rows[1]["recoveries"] == 2
     conn = sqlite3.connect(path)
     assert conn.execute("SELECT version FROM schema_version").fetchone() == (SCHEMA_VERSION,)
     conn.close()

@@ -3,12 +3,12 @@
 (Over 400 lines: the schema, its checks and every fault the store survives belong to
 one file format.)
 
-Tables (``SCHEMA_VERSION`` 2):
+Tables (``SCHEMA_VERSION`` 3):
 
 * ``schema_version(version)``: one row. A file of version 1 (before the pose error was
-  stored) is read as it is and upgraded in place when an experiment is written to it:
-  the columns ``ADDED`` in version 2 are added, empty for its earlier rows. A file of
-  another version is refused, unchanged.
+  stored) or 2 (before the recoveries were) is read as it is and upgraded in place when
+  an experiment is written to it: the columns ``ADDED`` in the later versions are added,
+  empty for its earlier rows. A file of another version is refused, unchanged.
 * ``experiments``: one row per experiment definition (id, seed, runs, planners, number
   of tasks, parameter set as JSON, description, creation time, sonarnav version).
 * ``episodes``: ``EPISODE_COLUMNS``, primary key (experiment_id, planner, task_id, run).
@@ -39,10 +39,10 @@ from pathlib import Path
 from sonarnav import __version__
 from sonarnav.sim.episode import OUTCOMES, TIMING_FIELDS, EpisodeStats
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 # the episode columns each version added, for upgrading an older file in place
-ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m")}
-READABLE_VERSIONS = (1, 2)
+ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m"), 3: ("recoveries",)}
+READABLE_VERSIONS = (1, 2, 3)
 _SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
 
 EPISODE_COLUMNS = (

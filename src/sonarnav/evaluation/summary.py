@@ -6,7 +6,8 @@ reasons, path length relative to the shortest path, paired comparisons; JSON and
     {"planners": {NAME: {"episodes", "successes", "success_rate", "ci95": [lo, hi],
                          "collisions", "timeouts", "trapped", "errors",
                          "path_ratio_median", "ate_rmse_m_mean", "ate_rmse_m_median",
-                         "pose_error_final_m_median", "per_world": {WORLD: {same keys}}}},
+                         "pose_error_final_m_median", "recoveries",
+                         "episodes_with_recoveries", "per_world": {WORLD: {same keys}}}},
      "paired": [{"a", "b", "both", "only_a", "only_b", "neither", "p_value"}]}
 
 Success = reaching the goal with no collision (thesis §5.3). ``path_ratio`` is the flown
@@ -14,6 +15,8 @@ path length over the shortest collision-free path on the truth map (``tasks.Free
 over successful episodes only. The pose error (``ate_rmse_m``: RMS over a flight of the
 on-board estimate's distance from the true position; ``pose_error_final_m`` at the end)
 is over every episode; 0 on the known pose (``localization.method = truth``).
+``recoveries``: the recovery behaviours begun over all episodes (``planning.recovery``;
+None if the rows predate them), ``episodes_with_recoveries`` the episodes with one.
 """
 
 from __future__ import annotations
@@ -93,6 +96,7 @@ def _stats(rows: list[dict]) -> dict:
     ates = [r["ate_rmse_m"] for r in rows if r.get("ate_rmse_m") is not None]
     finals = [r["pose_error_final_m"] for r in rows
               if r.get("pose_error_final_m") is not None]
+    recoveries = [r["recoveries"] for r in rows if r.get("recoveries") is not None]
     return {
         "episodes": n, "successes": k, "success_rate": k / n if n else 0.0,
         "ci95": [round(lo, 4), round(hi, 4)],
@@ -105,6 +109,8 @@ def _stats(rows: list[dict]) -> dict:
         "ate_rmse_m_mean": round(float(np.mean(ates)), 4) if ates else None,
         "ate_rmse_m_median": round(float(np.median(ates)), 4) if ates else None,
         "pose_error_final_m_median": round(float(np.median(finals)), 4) if finals else None,
+        "recoveries": sum(recoveries) if recoveries else None,
+        "episodes_with_recoveries": sum(1 for c in recoveries if c) if recoveries else None,
     }
 
 
@@ -237,6 +243,14 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
                 for world in shown]
         lines += _table(header, body)
 
+    if any(p.get("recoveries") for p in summary["planners"].values()):
+        lines += ["", "## Recoveries from a stall", "",
+                  "Recovery behaviours begun (back up, turn, mark the place tried: "
+                  "`planning.recovery`) in all, and the episodes with one.", ""]
+        body = [[world or "**All**"] + [_recoveries(summary, p, world) for p in planners]
+                for world in shown]
+        lines += _table(header, body)
+
     if summary["paired"]:
         lines += ["", "## Paired comparison (same task, same sensor-noise seed)", ""]
         body = [[f"{display_name(c['a'])} vs {display_name(c['b'])}", str(c["both"]),
@@ -268,6 +282,13 @@ def _pose_error(summary: dict, planner: str, world: str | None) -> str:
         return "—"
     return (f"{stats['ate_rmse_m_mean']:.3f} · {stats['ate_rmse_m_median']:.3f}; "
             f"{stats['pose_error_final_m_median']:.3f}")
+
+
+def _recoveries(summary: dict, planner: str, world: str | None) -> str:
+    stats = _stats_of(summary, planner, world)
+    if stats is None or stats.get("recoveries") is None:
+        return "—"
+    return f"{stats['recoveries']} in {stats['episodes_with_recoveries']} episodes"
 
 
 def _reasons(summary: dict, planner: str, world: str | None) -> str:

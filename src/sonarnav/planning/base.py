@@ -61,6 +61,8 @@ class Decision:
         planner is trapped or in its stop-and-turn manoeuvre.
     trapped : no direction was free and the planner began its stop-and-turn manoeuvre.
     searched : a look-ahead search ran.
+    recovery : a recovery behaviour began (``planning.recovery``: the vehicle had
+        stalled).
     record : a planner-specific, typed record of the intermediates (e.g.
         ``HistogramRecord``), or None.
     """
@@ -69,6 +71,7 @@ class Decision:
     direction: float | None = None
     trapped: bool = False
     searched: bool = False
+    recovery: bool = False
     record: Any = None
 
 

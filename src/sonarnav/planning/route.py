@@ -91,7 +91,6 @@ class RouteConfig:
     narrow_buffer_m: float = param(0.03, "m", "clearance kept beyond the vehicle radius "
                                    "when following the route through a narrow gap", 0, 1)
     narrow_speed_mps: float = param(0.5, "m/s", "speed limit through a narrow gap", 0.01, 10)
-
     def __post_init__(self) -> None:
         check_ranges(self)
 

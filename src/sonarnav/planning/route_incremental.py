@@ -39,6 +39,7 @@ import weakref
 
 import numpy as np
 
+from sonarnav import detmath
 from sonarnav.mapping.distance import TruncatedDistance
 from sonarnav.mapping.tracking import OCCUPIED, UNDECLARED, MapTracker
 from sonarnav.planning import route_kernels as rk
@@ -175,6 +176,22 @@ class IncrementalRoute:
         if g.contains_cell(ix, iy):
             self.visits[max(iy - 1, 0):iy + 2, max(ix - 1, 0):ix + 2] += 1.0 / 9.0
             self._visited.append((ix, iy))
+
+    def mark_tried(self, grid, x: float, y: float, radius_m: float, visits: float) -> None:
+        """``visits`` more visits of every cell whose centre is within ``radius_m`` (m) of
+        ``(x, y)`` (m): a place the vehicle tried and could not pass."""
+        g = grid.geometry
+        if self.visits is None or self.visits.shape != g.shape:
+            self.visits = np.zeros(g.shape)
+            self._visited = []
+        cx, cy = g.world_to_cell(x, y)
+        reach = int(radius_m / g.resolution) + 1
+        for iy in range(max(cy - reach, 0), min(cy + reach + 1, g.height)):
+            for ix in range(max(cx - reach, 0), min(cx + reach + 1, g.width)):
+                px, py = g.cell_to_world(ix, iy)
+                if detmath.hypot(px - x, py - y) <= radius_m:
+                    self.visits[iy, ix] += visits
+                    self._visited.append((ix, iy))
 
     def cost_params(self, block_m: float) -> np.ndarray:
         """``route_kernels.COST_PARAMS`` for a blocking radius of ``block_m``."""

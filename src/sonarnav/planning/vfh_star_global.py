@@ -47,6 +47,7 @@ from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
 from sonarnav.planning.motion import LOOK_STEP, braking_speed, stopping_speed
 from sonarnav.planning.records import HistogramRecord
+from sonarnav.planning.recovery import Recovery, RecoveryConfig
 from sonarnav.planning.registry import register
 from sonarnav.planning.route import (
     Route,
@@ -65,14 +66,17 @@ from sonarnav.types import Command
 class RouteRecord(HistogramRecord):
     """``HistogramRecord`` of the local VFH* decision plus the global layer's choices:
     the ``route`` (None before the first plan), the ``subgoal`` (m) handed to VFH*,
-    whether the route was ``replanned`` at this decision and why (``reason``), and
-    whether the ``narrow`` passage mode ran."""
+    whether the route was ``replanned`` at this decision and why (``reason``), whether
+    the ``narrow`` passage mode ran, the stage of a running ``recovery`` ("" when none:
+    ``planning.recovery``) and the ``recoveries`` of the episode so far."""
 
     route: Route | None = None
     subgoal: tuple[float, float] | None = None
     replanned: bool = False
     reason: str = ""
     narrow: bool = False
+    recovery: str = ""
+    recoveries: int = 0
 
 
 @register("vfh-star-global", aliases=("vfh*-global",))
@@ -90,6 +94,7 @@ class GlobalVFHStarPlanner:
         self.local = VFHStarPlanner(self.config.replace(
             planner=dataclasses.replace(config.planner, brake_travel=True)))
         self.engine = IncrementalRoute(route, self.config.vehicle.radius_m)
+        self.recovery = Recovery(config.group(RecoveryConfig), route, self.config.vehicle)
         self._inflate: dict[float, np.ndarray] = {}
         self.reset()
 
@@ -103,15 +108,25 @@ class GlobalVFHStarPlanner:
         """Forget the route, the visits and the local planner's state."""
         self.local.reset(rng)
         self.engine.reset()
+        self.recovery.reset()
         self.route: Route | None = None
         self._trapped = False
         self._look_until = -1.0
+        self._commanded = 0.0      # the speed of the last command (m/s)
 
     def decide(self, observation: Observation) -> Decision:
         """Replan if due, pick the sub-goal, and let VFH* steer for it."""
         grid, pose = observation.grid, observation.pose
         self.engine.visit(grid, pose.x, pose.y)
+        self.recovery.observe(pose.x, pose.y, observation.t_s, speed=self._commanded,
+                              resting=observation.t_s < self._look_until)
+        begun = self.recovery.count
+        recovering, recovered = self.recovery.command(
+            observation, self.engine, self.local.active_window(grid.geometry.resolution))
+        begun = self.recovery.count > begun
         reason, subgoal = self._replan_reason(observation)
+        if recovered and not reason:
+            reason = "recovered"
         if reason:
             # plan_route(grid, …, previous=self.route, visits=self.visits), repaired; the
             # old route is let go first, so that its cost map need not be copied
@@ -128,13 +143,18 @@ class GlobalVFHStarPlanner:
         limit = self._route_speed(pose, subgoal)
         if command.speed > limit:
             command = Command(command.heading, limit)
+        if recovering is not None:     # backing away from the route: not its limit
+            command = recovering
+        self._commanded = command.speed
         record = decision.record
         if isinstance(record, HistogramRecord):
             record = RouteRecord(**{f.name: getattr(record, f.name)
                                     for f in dataclasses.fields(HistogramRecord)},
                                  route=self.route, subgoal=subgoal, replanned=bool(reason),
-                                 reason=reason, narrow=narrow)
-        return dataclasses.replace(decision, command=command, record=record)
+                                 reason=reason, narrow=narrow,
+                                 recovery=self.recovery.stage if recovering else "",
+                                 recoveries=self.recovery.count)
+        return dataclasses.replace(decision, command=command, record=record, recovery=begun)
 
     def _subgoal(self, observation: Observation) -> tuple[float, float]:
         """``route.carrot``, pushed out to ``route.carrot_min_m`` along its bearing when it

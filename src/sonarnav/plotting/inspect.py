@@ -308,7 +308,9 @@ def _summary(ax, decision, planner_name: str, compute_s: float | None):
                   f"{route.target[1]:.2f})" + ("" if route.reachable else
                                                 " — goal out of reach"),
                   f"replanned: {r.replanned} ({r.reason or 'route kept'}), "
-                  f"narrow passage: {r.narrow}"]
+                  f"narrow passage: {r.narrow}",
+                  f"recovery: {r.recovery or 'none running'} "
+                  f"({r.recoveries} this flight)"]
     ax.axis("off")
     return [ax.text(0.0, 1.0, "\n".join(lines), va="top", family="monospace", fontsize=8,
                     transform=ax.transAxes)]

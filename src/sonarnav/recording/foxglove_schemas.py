@@ -93,7 +93,7 @@ SCHEMAS: dict[str, dict[str, Any]] = {
     "sonarnav.Command": _object(
         "sonarnav.Command", timestamp=TIME, heading=NUMBER, speed=NUMBER,
         velocity=VECTOR2, direction={"type": ["number", "null"]}, trapped=BOOLEAN,
-        searched=BOOLEAN, compute_s=NUMBER),
+        searched=BOOLEAN, recovery=BOOLEAN, compute_s=NUMBER),
     "sonarnav.PolarHistogram": _object(
         "sonarnav.PolarHistogram", timestamp=TIME, sector_angle=_array(NUMBER),
         primary=_array(NUMBER), binary=_array(BOOLEAN), masked=_array(BOOLEAN),

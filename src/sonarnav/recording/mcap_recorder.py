@@ -293,7 +293,8 @@ class McapRecorder:
             "velocity": {"x": command.speed * detmath.cos(command.heading),
                          "y": command.speed * detmath.sin(command.heading)},
             "direction": decision.direction, "trapped": decision.trapped,
-            "searched": decision.searched, "compute_s": record.compute_s})
+            "searched": decision.searched, "recovery": decision.recovery,
+            "compute_s": record.compute_s})
         arrows = [fx.arrow(p.x, p.y, command.heading, max(command.speed, 0.05),
                            fx.color(0.1, 0.1, 0.1, 0.9))]
         if decision.direction is not None:

@@ -24,7 +24,9 @@ class EpisodeStats:
     distance flown (m); ``steps`` planner decisions; ``min_clearance_m`` least distance
     from the vehicle's disc to an obstacle (m); ``decision_time_mean_s`` and
     ``decision_time_p95_s`` wall time of a decision (s); ``searches`` decisions that ran
-    a look-ahead search; ``trapped_count`` decisions that found no free direction.
+    a look-ahead search; ``trapped_count`` decisions that found no free direction;
+    ``recoveries`` recovery behaviours begun (the vehicle had stalled:
+    ``planning.recovery``).
     """
 
     outcome: str
@@ -40,6 +42,7 @@ class EpisodeStats:
     ate_rmse_m: float = 0.0
     pose_error_final_m: float = 0.0
     pose_error_max_m: float = 0.0
+    recoveries: int = 0
 
     @property
     def reached(self) -> bool:

@@ -129,7 +129,7 @@ class Simulator:
         self.path_length_m = 0.0
         self.min_clearance_m = float(self.world.clearance(start.x, start.y)) - vehicle.radius_m
         self.decision_times: list[float] = []
-        self.searches = self.trapped_count = 0
+        self.searches = self.trapped_count = self.recoveries = 0
         self.error_sum2, self.error_max, self.error_count = 0.0, 0.0, 0
         for condition in self.conditions:
             condition.reset(self.state, self.goal)
@@ -216,6 +216,7 @@ class Simulator:
         self.decision_times.append(decided.compute_s)
         self.searches += bool(decision.searched)
         self.trapped_count += bool(decision.trapped)
+        self.recoveries += bool(decision.recovery)
         self.command = decided.command
         record = DecisionRecord(t, decided.state.pose, decision, decided.compute_s)
         for recorder in self.recorders:
@@ -240,7 +241,7 @@ class Simulator:
             decision_time_p95_s=float(np.percentile(times, 95)),
             searches=self.searches, trapped_count=self.trapped_count,
             ate_rmse_m=error.ate_rmse_m, pose_error_final_m=error.final_m,
-            pose_error_max_m=error.max_m)
+            pose_error_max_m=error.max_m, recoveries=self.recoveries)
         return Episode(stats, self.grid)
 
     def _pose_error_summary(self) -> PoseError:
