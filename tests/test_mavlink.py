@@ -311,6 +311,18 @@ FLIGHTS = [
     pytest.param("long-wall", "bendy-ruler", 0,
                  ["sim.time_limit_s=8", "localization.method=particle-filter"],
                  id="long-wall-bendy-ruler-particle-filter"),
+    # the courses of Table 5.1 and every scenario, each planner family, 10 s each
+    *(pytest.param(course, planner, seed, ["sim.time_limit_s=10"],
+                   id=f"{course}-{planner}")
+      for course, seed in (("course-a", 2), ("course-b", 3), ("course-c", 4),
+                           ("course-d", 5))
+      for planner in ("vfh-star", "vfh-star-global")),
+    *(pytest.param(world, planner, 6, ["sim.time_limit_s=10"], id=f"{world}-{planner}")
+      for world, planner in (("unstructured", "vfh-plus"), ("room", "vfh-star"),
+                             ("room", "vff"), ("three-walls", "vfh"),
+                             ("close-quarters", "bendy-ruler"),
+                             ("perpendicular-wall", "vfh-star-global"),
+                             ("barn-12", "vfh-star-global"))),
 ]
 
 
