@@ -105,6 +105,19 @@ class Silent:
                 self.link.send(self.link.mav.timesync_encode(1, msg.ts1))
 
 
+def watch(vehicle, what) -> list:
+    """``what(vehicle)`` after each tick's control, as the vehicle flies."""
+    seen = []
+    original = vehicle._control
+
+    def control(t):
+        original(t)
+        seen.append(what(vehicle))
+
+    vehicle._control = control
+    return seen
+
+
 @pytest.mark.parametrize("first", [None, Command(0.6682894188305841, 1.0)])
 def test_the_vehicle_hovers_half_a_second_after_the_last_setpoint(first):
     config = Config().with_overrides(["sim.time_limit_s=2"])
@@ -113,14 +126,7 @@ def test_the_vehicle_hovers_half_a_second_after_the_last_setpoint(first):
     peer = Silent(other, first)
     vehicle_end.pump = peer.poll
     vehicle = MavlinkVehicle(world, config, vehicle_end, lockstep=True)
-    speeds = []
-    original = vehicle._control
-
-    def control(t):
-        original(t)
-        speeds.append(vehicle.command.speed)
-
-    vehicle._control = control
+    speeds = watch(vehicle, lambda v: v.command.speed)
     episode = vehicle.fly(np.random.default_rng(0))
     assert episode.outcome == "timeout"
     if first is None:
@@ -148,14 +154,7 @@ def test_only_the_companion_s_timesync_answer_ends_a_lockstep_tick():
 
     vehicle_end.pump = Meddled(other).poll
     vehicle = MavlinkVehicle(load_world("fig3-1"), config, vehicle_end, lockstep=True)
-    speeds = []
-    original = vehicle._control
-
-    def control(t):
-        original(t)
-        speeds.append(vehicle.command.speed)
-
-    vehicle._control = control
+    speeds = watch(vehicle, lambda v: v.command.speed)
     vehicle.fly(np.random.default_rng(0))
     assert speeds and all(s > 0.9 for s in speeds)        # each tick's setpoint, in time
     assert vehicle.counts["foreign_timesync"] == len(speeds)

@@ -28,7 +28,7 @@ from sonarnav.planning import make_planner
 from sonarnav.planning.motion import stopping_speed
 from sonarnav.types import Command, VehicleState
 from sonarnav.world.shapes import ShapeWorld
-from test_mavlink import free_port, loopback
+from test_mavlink import free_port, loopback, watch
 
 
 def spray(port: int, seed: int = 0):
@@ -270,13 +270,7 @@ def test_a_goal_beyond_the_fence_stops_the_vehicle_at_it():
     companion.say = said.append
     vehicle_end.pump = companion.poll
     vehicle = MavlinkVehicle(world, config, vehicle_end, lockstep=True)
-    xs = []
-    original = vehicle._control
-
-    def control(t):
-        original(t)
-        xs.append(vehicle.state.x)
-    vehicle._control = control
+    xs = watch(vehicle, lambda v: v.state.x)
     companion.heartbeat()
     vehicle.wait_for_companion(1.0)
     episode = vehicle.fly(np.random.default_rng(0))

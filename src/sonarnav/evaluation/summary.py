@@ -235,21 +235,18 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
             for world in shown]
     lines += _table(header, body)
 
-    if any(p.get("ate_rmse_m_mean") for p in summary["planners"].values()):
-        lines += ["", "## Pose error of the on-board estimate (m)", "",
-                  "ATE (RMS of true minus estimated position over a flight): mean · median; "
-                  "the error at the end: median.", ""]
-        body = [[world or "**All**"] + [_pose_error(summary, p, world) for p in planners]
-                for world in shown]
-        lines += _table(header, body)
-
-    if any(p.get("recoveries") for p in summary["planners"].values()):
-        lines += ["", "## Recoveries from a stall", "",
-                  "Recovery behaviours begun (back up, turn, mark the place tried: "
-                  "`planning.recovery`) in all, and the episodes with one.", ""]
-        body = [[world or "**All**"] + [_recoveries(summary, p, world) for p in planners]
-                for world in shown]
-        lines += _table(header, body)
+    for key, title, intro, cell in (
+            ("ate_rmse_m_mean", "Pose error of the on-board estimate (m)",
+             "ATE (RMS of true minus estimated position over a flight): mean · median; "
+             "the error at the end: median.", _pose_error),
+            ("recoveries", "Recoveries from a stall",
+             "Recovery behaviours begun (back up, turn, mark the place tried: "
+             "`planning.recovery`) in all, and the episodes with one.", _recoveries)):
+        if any(p.get(key) for p in summary["planners"].values()):
+            lines += ["", f"## {title}", "", intro, ""]
+            body = [[world or "**All**"] + [cell(summary, p, world) for p in planners]
+                    for world in shown]
+            lines += _table(header, body)
 
     if summary["paired"]:
         lines += ["", "## Paired comparison (same task, same sensor-noise seed)", ""]
