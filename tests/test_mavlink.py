@@ -396,11 +396,37 @@ def test_a_key_file_of_the_wrong_size_or_unreadable_is_one_line_naming_the_optio
     assert str(path) in err
 
 
-def forge(port: int):
-    """From another socket, as the companion (1/191) would: unsigned velocity setpoints
-    and arm commands, and a setpoint signed with another key, every 10 ms, to the
-    vehicle's port, until the returned ``stop`` is called (it joins the thread)."""
+def send_every(port: int, period_s: float, datagrams):
+    """From another socket: the datagrams ``datagrams()`` returns, to ``port``, every
+    ``period_s`` (s) until the returned ``stop`` is called, which joins the thread and
+    returns how many were sent."""
     import threading
+    done = threading.Event()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sent = [0]
+
+    def send():
+        while not done.wait(period_s):
+            for data in datagrams():
+                sock.sendto(data, ("127.0.0.1", port))
+                sent[0] += 1
+
+    thread = threading.Thread(target=send, daemon=True)
+    thread.start()
+
+    def stop() -> int:
+        done.set()
+        thread.join()
+        sock.close()
+        return sent[0]
+
+    return stop
+
+
+def forge(port: int):
+    """As the companion (1/191) would: unsigned velocity setpoints and arm commands, and
+    a setpoint signed with another key, every 10 ms, to the vehicle's port
+    (``send_every``)."""
     mav = mavlink.MAVLink(None, *COMPANION_ID)
     wrong = mavlink.MAVLink(None, *COMPANION_ID)
     wrong.signing.secret_key, wrong.signing.sign_outgoing = bytes(32), True
@@ -409,23 +435,7 @@ def forge(port: int):
                 mav.command_long_encode(*VEHICLE_ID, mavlink.MAV_CMD_COMPONENT_ARM_DISARM,
                                         0, 1, 0, 0, 0, 0, 0, 0).pack(mav),
                 wire.setpoint(wrong, 0.0, VEHICLE_ID, Command(3.0, 3.0), 0.0).pack(wrong)]
-    done = threading.Event()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-
-    def send():
-        while not done.wait(0.01):
-            for data in messages:
-                sock.sendto(data, ("127.0.0.1", port))
-
-    thread = threading.Thread(target=send, daemon=True)
-    thread.start()
-
-    def stop():
-        done.set()
-        thread.join()
-        sock.close()
-
-    return stop
+    return send_every(port, 0.01, lambda: messages)
 
 
 def test_forged_setpoints_and_arm_commands_change_nothing_on_a_signed_link(tmp_path):

@@ -28,36 +28,27 @@ from sonarnav.planning import make_planner
 from sonarnav.planning.motion import stopping_speed
 from sonarnav.types import Command, VehicleState
 from sonarnav.world.shapes import ShapeWorld
-from test_mavlink import free_port, loopback, watch
+from test_mavlink import free_port, loopback, send_every, watch
 
 
 def spray(port: int, seed: int = 0):
     """From another socket: random bytes (1-280 of them, now and then starting with a
     MAVLink 1 or 2 start byte so the parser takes them for a frame) every 5 ms to
-    ``port``, until the returned ``stop`` is called."""
+    ``port`` (``send_every``), until the returned ``stop`` is called."""
     rng = np.random.default_rng(seed)
-    done = threading.Event()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sent = [0]
 
-    def send():
-        while not done.wait(0.005):
-            data = bytearray(rng.integers(0, 256, int(rng.integers(1, 281)), dtype=np.uint8))
-            if rng.random() < 0.5:
-                data[0] = 0xFD if rng.random() < 0.5 else 0xFE
-            sock.sendto(bytes(data), ("127.0.0.1", port))
-            sent[0] += 1
+    def noise():
+        data = bytearray(rng.integers(0, 256, int(rng.integers(1, 281)), dtype=np.uint8))
+        if rng.random() < 0.5:
+            data[0] = 0xFD if rng.random() < 0.5 else 0xFE
+        return [bytes(data)]
 
-    thread = threading.Thread(target=send, daemon=True)
-    thread.start()
+    stop = send_every(port, 0.005, noise)
 
-    def stop():
-        done.set()
-        thread.join()
-        sock.close()
-        assert sent[0] > 100
+    def stopped():
+        assert stop() > 100
 
-    return stop
+    return stopped
 
 
 def test_random_bytes_at_the_vehicles_port_change_nothing(tmp_path):
