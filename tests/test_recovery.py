@@ -56,7 +56,7 @@ def test_the_trace_keeps_a_point_every_trace_step_and_backs_up_over_backup_m():
         r.observe(i / 16, 0.0, 0.1 * i, speed=1.0)
     xs = [x for x, _ in r.trace]
     assert TRACE_STEP_M == 0.1 and np.all(np.diff(xs) == 0.125)   # every other sample
-    targets = r._backup_targets()                      # newest first, not where it is
+    targets = [r.trace[i] for i in r._backup_targets()]   # newest first, not where it is
     assert targets == [(2.0 - 0.125 * k, 0.0) for k in range(1, 9)]   # 1 m of trace
 
 
@@ -73,8 +73,8 @@ def test_a_stall_backs_up_turning_first_then_turns_in_place_then_marks_and_repla
     grid, engine = open_grid(), _Engine()
     from sonarnav.planning import make_planner
     table = make_planner("vfh-star-global", Config()).local.active_window(0.15)
-    for i in range(11):                                # flown 1 m east to (4, 5)
-        r.observe(3.0 + 0.1 * i, 5.0, 0.1 * i, speed=1.0)
+    for i in range(9):                                 # flown 1 m east to (4, 5)
+        r.observe(3.0 + i / 8, 5.0, 0.1 * i, speed=1.0)
     here = Pose(4.0, 5.0, 0.0)
     t = 1.0
     r.observe(4.0, 5.0, t, speed=0.0)
@@ -87,6 +87,10 @@ def test_a_stall_backs_up_turning_first_then_turns_in_place_then_marks_and_repla
     turned = Pose(4.0, 5.0, math.pi - math.radians(10))      # within 15°: it flies
     command, _ = r.command(observe(grid, turned, (9.0, 5.0), t_s=3.2), engine, table)
     assert 0.0 < command.speed <= ROUTE.narrow_speed_mps
+    passed = Pose(3.875, 5.0, math.pi)           # at the first trace point behind it
+    r.observe(3.9, 5.0, 3.4, speed=command.speed)        # backing up adds no trace point
+    r.command(observe(grid, passed, (9.0, 5.0), t_s=3.4), engine, table)
+    assert r.trace[-1] == (3.875, 5.0) and len(r.trace) == 8   # the stretch backed over goes
     command, _ = r.command(observe(grid, turned, (9.0, 5.0), t_s=6.0), engine, table)
     assert r.stage == TURN and command == type(command)(turned.yaw + LOOK_STEP, 0.0)
     command, replan = r.command(observe(grid, turned, (9.0, 5.0), t_s=7.0), engine, table)

@@ -90,17 +90,18 @@ class Recovery:
         self.anchor: _Stall | None = None
         self.stage = ""
         self.stage_until = 0.0
-        self.targets: list[tuple[float, float]] = []
+        self.targets: list[int] = []      # indices into the trace, newest first
         self.stalled_at: tuple[float, float] | None = None
         self.count = 0
 
     def observe(self, x: float, y: float, t_s: float, *, speed: float,
                 resting: bool = False) -> None:
         """The vehicle's believed position (m) at time ``t_s`` (s) and the speed (m/s) it
-        was last commanded: extends the trace and the stall clock (which stands still
+        was last commanded: extends the trace (not while it backs up along it: the
+        stretch backed over leaves the trace) and the stall clock (which stands still
         while the vehicle is ``resting`` on purpose, e.g. looking round)."""
-        if not self.trace or detmath.hypot(x - self.trace[-1][0],
-                                           y - self.trace[-1][1]) >= TRACE_STEP_M:
+        if self.stage != BACKUP and (not self.trace or detmath.hypot(
+                x - self.trace[-1][0], y - self.trace[-1][1]) >= TRACE_STEP_M):
             self.trace.append((x, y))
         a = self.anchor
         if (a is None or resting or self.stage or speed >= STALL_SPEED
@@ -124,8 +125,8 @@ class Recovery:
             self.targets = self._backup_targets()
             self.stage, self.stage_until = BACKUP, t + self.config.backup_s
         if self.stage == BACKUP:
-            while self.targets and pose.distance_to(self.targets[0]) <= ARRIVED_M:
-                self.targets.pop(0)
+            while self.targets and pose.distance_to(self.trace[self.targets[0]]) <= ARRIVED_M:
+                del self.trace[self.targets.pop(0) + 1:]
             if self.targets and t < self.stage_until:
                 return self._back_up(observation, table), False
             self.stage, self.stage_until = TURN, t + self.config.spin_s
@@ -135,21 +136,21 @@ class Recovery:
             self.stage = ""
             assert self.stalled_at is not None
             engine.mark_tried(observation.grid, *self.stalled_at, self.config.tried_m,
-                        self.config.tried_visits)
+                              self.config.tried_visits)
             self.anchor = _Stall(pose.x, pose.y, t)
             return None, True
         return None, False
 
-    def _backup_targets(self) -> list[tuple[float, float]]:
-        """The trace points behind the vehicle, newest first, over ``recovery.backup_m`` of
-        trace (all of it if it is shorter)."""
+    def _backup_targets(self) -> list[int]:
+        """The indices of the trace points behind the vehicle, newest first, over
+        ``recovery.backup_m`` of trace (all of it if it is shorter)."""
         points = np.asarray(self.trace[::-1])
         if len(points) < 2:
             return []
         along = np.concatenate([[0.0], np.cumsum(detmath.hypot_array(
             *np.diff(points, axis=0).T))])
         last = min(int(np.searchsorted(along, self.config.backup_m)), len(points) - 1)
-        return [(float(x), float(y)) for x, y in points[1:last + 1]]
+        return [len(points) - 1 - k for k in range(1, last + 1)]
 
     def _back_up(self, observation: Observation, table: ActiveWindow) -> Command:
         """Towards the next trace point: turning in place until the nose is within
@@ -157,7 +158,7 @@ class Recovery:
         no faster than stops short of a mapped cell within the vehicle radius plus
         ``route.narrow_buffer_m`` of the line ahead or of the nose."""
         pose, grid = observation.pose, observation.grid
-        heading = pose.bearing_to(self.targets[0])
+        heading = pose.bearing_to(self.trace[self.targets[0]])
         error = abs(angle_diff(heading, pose.yaw))
         if error > TURN_FIRST:
             return Command(heading, 0.0)
