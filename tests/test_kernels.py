@@ -8,6 +8,7 @@ and chosen directions) with every polar view computed by the reference instead.
 """
 
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -23,6 +24,7 @@ from sonarnav.geometry import (
     angle_diff,
     sector_angle,
     sector_delta,
+    sector_width,
     wrap_angle,
 )
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -319,6 +321,27 @@ def test_scalar_angle_paths_give_the_bits_of_the_array_paths():
         sector_delta(a, b, 72).tolist()
     k = rng.integers(-100, 100, 500)
     assert [sector_angle(int(v), 72) for v in k] == sector_angle(k, 72).tolist()
+
+
+def test_initial_cost_kernel_gives_the_bits_of_the_numpy_reference():
+    """Eq. 4.20 for VFH+'s candidates: fractional sectors, the wrap at K, negative yaws,
+    the thesis's and other weights."""
+    from sonarnav.planning.kernels import initial_costs
+    rng = np.random.default_rng(13)
+    for trial in range(400):
+        n = int(rng.choice([36, 72, 90]))
+        mu2, mu3 = float(rng.uniform(0, 5)), float(rng.uniform(0, 5))
+        p = CONFIG.planner if trial % 2 else dataclasses.replace(
+            CONFIG.planner, n_sectors=n, mu1=mu2 + mu3 + float(rng.uniform(0.01, 5)),
+            mu2=mu2, mu3=mu3)
+        k = p.n_sectors
+        candidates = rng.uniform(0, k, int(rng.integers(0, 9)))
+        target, previous = float(rng.uniform(0, k)), float(rng.uniform(0, k))
+        yaw = float(rng.uniform(-np.pi, np.pi))
+        reference = vfh_plus.initial_cost(candidates, target, yaw, previous, p)
+        compiled = initial_costs(candidates, target, yaw / sector_width(k), previous, k,
+                                 p.mu1, p.mu2, p.mu3)
+        assert compiled.tolist() == np.atleast_1d(reference).tolist()
 
 
 def test_posts_world_clearance_kernel_equals_the_reference():

@@ -12,6 +12,7 @@ They import nothing of sonarnav but ``geometry``, so every layer can use them.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 from sonarnav import detmath
@@ -70,8 +71,10 @@ class VehicleState:
     altitude: float = 0.0
     yaw_rate: float = 0.0
 
-    @property
+    @functools.cached_property
     def pose(self) -> Pose:
+        """The planar pose (built once: the state is immutable, and a decision asks for
+        it several times)."""
         return Pose(self.x, self.y, self.yaw)
 
 

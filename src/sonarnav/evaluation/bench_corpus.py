@@ -13,7 +13,7 @@ import copy
 import math
 import statistics
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -82,9 +82,12 @@ class DecisionState:
     t_s: float
 
     def observation(self, config: Config) -> Observation:
+        """The observation of this decision, with a fresh copy of the state: what a state
+        computes once and keeps (its pose) is then computed in every timed decision, as
+        in flight."""
         sim = config.sim
-        return Observation(self.grid, self.state, self.goal, self.t_s, sim.planner_period_s,
-                           sim.goal_tolerance_m)
+        return Observation(self.grid, replace(self.state), self.goal, self.t_s,
+                           sim.planner_period_s, sim.goal_tolerance_m)
 
 
 @dataclass

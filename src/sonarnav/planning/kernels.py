@@ -215,6 +215,20 @@ def sector_delta(c1: float, c2: float, n_sectors: int) -> float:
 
 
 @kernel
+def initial_costs(candidates, target: float, heading: float, previous: float,
+                  n_sectors: int, mu1: float, mu2: float, mu3: float):
+    """Eq. 4.20 for every candidate (``vfh_plus.initial_cost``, compiled): g0(c) =
+    μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}), in the same order of arithmetic."""
+    out = np.empty(candidates.size)
+    for i in range(candidates.size):
+        c = candidates[i]
+        out[i] = (mu1 * sector_delta(c, target, n_sectors)
+                  + mu2 * sector_delta(c, heading, n_sectors)
+                  + mu3 * sector_delta(c, previous, n_sectors))
+    return out
+
+
+@kernel
 def search_children(x: float, y: float, yaw: float, speed: float, node_sector: float,
                     depth: int, candidates, target: float, previous: float,
                     goal_x: float, goal_y: float, weights, discounts, motion):

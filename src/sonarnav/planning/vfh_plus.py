@@ -37,7 +37,7 @@ from sonarnav.planning.histogram import (
     turn_limits,
 )
 from sonarnav.planning.histogram_planner import Context, HistogramPlanner, target_sector
-from sonarnav.planning.kernels import candidate_sectors, polar_view_kernel
+from sonarnav.planning.kernels import candidate_sectors, initial_costs, polar_view_kernel
 from sonarnav.planning.records import Histograms, Plan, SearchRecord
 from sonarnav.planning.registry import register
 
@@ -115,8 +115,8 @@ def initial_cost(candidates, target: float, yaw: float, previous: float,
     """Eq. 4.20: g0(c) = μ1·Δ(c, k_t) + μ2·Δ(c, θ/α) + μ3·Δ(c, k_{d,n−1}) per candidate.
 
     ``candidates``, ``target`` and ``previous`` are (float) sectors, ``yaw`` θ in rad;
-    Δ is eq. 4.21. Returns an array of the candidates' shape (sector units).
-    """
+    Δ is eq. 4.21. Returns an array of the candidates' shape (sector units). The oracle
+    of ``planning.kernels.initial_costs``, which the planner runs."""
     k = p.n_sectors
     c = np.asarray(candidates, dtype=float)
     heading = yaw / sector_width(k)
@@ -150,8 +150,9 @@ class VFHPlusPlanner(HistogramPlanner):
         view = polar_view(context.observation.grid, context.table, pose, context.goal,
                           context.speed, self.config, context.thresholds, self._binary)
         self._binary = view.binary
-        costs = initial_cost(view.candidates, view.target_sector, pose.yaw,
-                             context.previous, p)
+        costs = initial_costs(np.asarray(view.candidates, dtype=float), view.target_sector,
+                              pose.yaw / sector_width(p.n_sectors), context.previous,
+                              p.n_sectors, p.mu1, p.mu2, p.mu3)             # eq. 4.20
         candidates = [(c, float(g)) for c, g in zip(view.candidates, costs, strict=True)]
         chosen, search = self._choose(context, view, candidates)
         return Plan(chosen, candidates, view.histograms(context.thresholds), search)
