@@ -259,18 +259,19 @@ def cmd_companion(args: argparse.Namespace) -> int:
         output_file(args.record, "--record", (".mcap",))
         require_mcap("--record")
     config = config_from_args(args)
-    inset = 2 * (config.vehicle.radius_m + args.fence_margin)
-    if x1 - x0 <= inset or y1 - y0 <= inset:
-        raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: no room inside the geofence "
-                       f"(the vehicle's disc and --fence-margin {args.fence_margin:g} m "
-                       "from each side)")
     planner = make_planner(args.planner, config)
     try:   # lazy: pymavlink is an optional extra
-        from sonarnav.mavlink.companion import Companion
+        from sonarnav.mavlink.companion import Companion, geofence
         from sonarnav.mavlink.link import COMPANION_ID, connect
     except ImportError:
         raise CliError("companion needs the optional MAVLink extra: pip install "
                        "'sonarnav[mavlink]'") from None
+    try:
+        geofence(args.bounds, config.vehicle.radius_m + args.fence_margin)
+    except ValueError:
+        raise CliError(f"--bounds {x0:g} {y0:g} {x1:g} {y1:g}: no room inside the geofence "
+                       f"(the vehicle's disc and --fence-margin {args.fence_margin:g} m "
+                       "from each side)") from None
     key = _key(args)
     readers = _open_sonars(sonars, sonar_baud)
     try:

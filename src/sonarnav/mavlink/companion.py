@@ -86,6 +86,17 @@ class MapArea:
     bounds: tuple[float, float, float, float]
 
 
+def geofence(bounds, inset_m: float) -> tuple[float, float, float, float]:
+    """``bounds`` (x0, y0, x1, y1, m) shrunk by ``inset_m`` on every side: where the
+    centre of the vehicle may be; ``ValueError`` when nothing is left."""
+    x0, y0, x1, y1 = (float(b) for b in bounds)
+    fence = (x0 + inset_m, y0 + inset_m, x1 - inset_m, y1 - inset_m)
+    if not (fence[0] < fence[2] and fence[1] < fence[3]):
+        raise ValueError(f"no room inside the geofence of {tuple(bounds)} "
+                         f"(inset {inset_m:g} m)")
+    return fence
+
+
 def onboard_streams(seed: int, config: Config) -> tuple[np.random.Generator,
                                                        np.random.Generator]:
     """The planner's and the estimator's generators of the flight of ``seed``, spawned
@@ -133,11 +144,7 @@ class Companion:
         self.grid_config = map_config(planner, config)
         if not fence_margin_m >= 0:
             raise ValueError(f"the fence margin must be >= 0 m, got {fence_margin_m!r}")
-        inset = config.vehicle.radius_m + fence_margin_m
-        x0, y0, x1, y1 = self.area.bounds
-        self.fence = (x0 + inset, y0 + inset, x1 - inset, y1 - inset)
-        if not (self.fence[0] < self.fence[2] and self.fence[1] < self.fence[3]):
-            raise ValueError(f"no room inside the geofence of {bounds} (inset {inset:g} m)")
+        self.fence = geofence(self.area.bounds, config.vehicle.radius_m + fence_margin_m)
         self.seed, self.lockstep, self.arm = seed, lockstep, arm
         self.max_age_s, self.link_timeout_s = max_age_s, link_timeout_s
         self.truth = config.localization.method == "truth"

@@ -161,7 +161,7 @@ class McapRecorder:
         self._truth_poses: list[dict[str, Any]] = []
         self._last: tuple[float, VehicleState | None, Belief, CertaintyGrid] | None = None
         self._sampled = {"grid": -1, "pose": -1}    # index of the last period written
-        self._written: set[tuple[str, float]] = set()
+        self._written = {"grid": -1.0, "pose": -1.0}   # time (s) of the last one written
         self.counts: dict[str, int] = {}      # messages written per topic
 
     # ------------------------------------------------------------------ writing
@@ -246,7 +246,7 @@ class McapRecorder:
         if index <= self._sampled[what]:
             return False
         self._sampled[what] = index
-        self._written.add((what, t_s))
+        self._written[what] = t_s
         return True
 
     def on_tick(self, tick: int, t_s: float, state: VehicleState | None, belief: Belief,
@@ -361,9 +361,9 @@ class McapRecorder:
         ``foxglove.Log`` and the metadata, and finish the file."""
         if self._last is not None:
             t_s, state, belief, grid = self._last
-            if ("pose", t_s) not in self._written:
+            if self._written["pose"] != t_s:
                 self._pose(t_s, state, belief)
-            if ("grid", t_s) not in self._written:
+            if self._written["grid"] != t_s:
                 self._certainty(t_s, grid)
             level = fx.LOG_INFO if outcome == "reached" else fx.LOG_WARNING
             self._write("/episode", "foxglove.Log", t_s, {
