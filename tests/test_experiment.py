@@ -7,7 +7,9 @@ import json
 import multiprocessing
 import os
 import signal
+import time
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
 import pytest
 
@@ -197,6 +199,38 @@ def test_a_killed_pool_worker_stops_the_run_and_the_pool_resumes_it(tiny, tmp_pa
         assert run_experiment(experiment, store, executor=pool, resume=True) == 8 - stored
         assert victim not in pool.pids
         assert _deterministic(store.episodes()) == _deterministic(full)
+
+
+def _wait_until_dead(pid: int, timeout_s: float = 30.0) -> None:
+    """Until ``pid`` is a zombie or gone (a forkserver's child: not ours to wait for)."""
+    deadline = time.monotonic() + timeout_s
+    stat = Path(f"/proc/{pid}/stat")
+    while time.monotonic() < deadline:
+        try:
+            if stat.read_text().rsplit(")", 1)[1].split()[0] in "ZX":
+                return
+        except (FileNotFoundError, ProcessLookupError):
+            return
+        time.sleep(0.01)
+    raise AssertionError(f"process {pid} still runs {timeout_s} s after SIGKILL")
+
+
+def test_a_worker_that_died_waiting_for_episodes_stops_the_run_with_the_same_error(
+        tiny, tmp_path):
+    # the worker has asked for episodes and is gone before they are sent: the send
+    # breaks its pipe, which is the same death as a closed pipe seen while waiting
+    experiment = _experiment(tiny, runs=2)
+    with open_executor(workers=2) as pool, ResultStore(tmp_path / "cut.db") as store:
+        assert isinstance(pool, WorkerPool)
+        pool.wait_ready()
+        victim = pool.pids[0]
+        os.kill(victim, signal.SIGKILL)
+        _wait_until_dead(victim)
+        with pytest.raises(ExperimentError, match=r"worker process died after \d+ of 8 "
+                                                  r"episodes.*exit status.*--resume"):
+            run_experiment(experiment, store, executor=pool)
+        stored = len(store.episodes())
+        assert run_experiment(experiment, store, executor=pool, resume=True) == 8 - stored
 
 
 @pytest.mark.parametrize("workers", [1, 2])

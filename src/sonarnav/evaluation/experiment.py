@@ -50,6 +50,7 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection, wait
+from typing import NoReturn
 
 import numpy as np
 
@@ -673,7 +674,10 @@ class WorkerPool:
                     if member.hungry and pending:
                         size = max(1, min(CHUNK_MAX, len(pending) // (2 * len(members))))
                         chunk = [pending.popleft() for _ in range(min(size, len(pending)))]
-                        member.conn.send(chunk)
+                        try:
+                            member.conn.send(chunk)
+                        except OSError:   # it ended after asking (a broken pipe)
+                            self._died(member, finish)
                         member.hungry = False
                         self._in_flight += len(chunk)
                 self._receive(members, finish)
@@ -694,10 +698,14 @@ class WorkerPool:
                 member = by_conn[id(ready)]
                 if self._handle(member, finish):
                     continue
-            while self._handle(member, finish):   # it has ended: take what it sent
-                pass
-            member.process.join(PARENT_POLL_S)
-            raise WorkerDied(f"exit status {member.process.exitcode}")
+            self._died(member, finish)
+
+    def _died(self, member: _Worker, finish: Callable[[tuple], None]) -> NoReturn:
+        """``member`` has ended: handle what it sent before, then raise ``WorkerDied``."""
+        while self._handle(member, finish):
+            pass
+        member.process.join(PARENT_POLL_S)
+        raise WorkerDied(f"exit status {member.process.exitcode}")
 
     def _handle(self, member: _Worker, finish: Callable[[tuple], None]) -> bool:
         """Handle one message of ``member``; False if there is none or its pipe is
