@@ -20,12 +20,15 @@ from sonarnav.evaluation.indoor import generate_suite
 from sonarnav.geometry import GridGeometry
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.mapping.distance import FAR, TruncatedDistance, build_field
+from sonarnav.mapping.free_space import FreeSpace
 from sonarnav.mapping.kernels import TILE_SHIFT
 from sonarnav.mapping.tracking import OCCUPIED, UNDECLARED, MapTracker, status_array
 from sonarnav.planning import make_planner
 from sonarnav.planning import route_kernels as rk
 from sonarnav.planning.route import (
     RouteConfig,
+    block_radius_m,
+    clearance_field,
     clip_cell,
     descend,
     grid_dijkstra,
@@ -423,6 +426,40 @@ def test_truncated_distance_updates_are_a_rebuild(method, h, w, reach, seed):
         assert np.array_equal(field.field, rebuilt)
         moved = set(np.flatnonzero(field.field != before_field).tolist())
         assert sorted(changed[:n].tolist()) == sorted(moved)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_free_space_layer_is_the_brute_force_one_after_every_change(seed):
+    # blocked = an occupied centre within the blocking radius (scipy's transform of the
+    # whole grid), undeclared = route.undeclared; every cell whose blocked or undeclared
+    # state flipped is among the cells sync reports
+    rng = np.random.default_rng(seed)
+    res = ROUTE.map_cell_m
+    grid = _random_grid(rng, int(rng.integers(10, 40)), int(rng.integers(10, 40)), res)
+    _walls(rng, grid, 4)
+    grid.touch()
+    block = block_radius_m(RADIUS, res)
+    reach = math.ceil(block / res) + 1
+    space = FreeSpace(grid, reach, 3)
+    n_cells = grid.counts.size
+    mark, changed = np.zeros(n_cells, dtype=np.int32), np.empty(n_cells, dtype=np.int32)
+    before = (space.blocked(block), space.undeclared())
+    for step in range(1, 15):
+        _edit(rng, grid)
+        assert space.follows(grid)
+        n, flips = space.sync(grid, mark, step, changed, 0)
+        clearance = clearance_field(grid.counts >= grid.config.threshold, res)
+        for radius in (2 * res, 3 * res):           # on cell distances: <= matters
+            assert np.array_equal(space.blocked(radius), clearance <= radius)
+        now = (space.blocked(block), space.undeclared())
+        assert np.array_equal(now[0], clearance <= block)
+        assert np.array_equal(now[1], undeclared(grid))
+        flipped = np.flatnonzero((now[0] != before[0]) | (now[1] != before[1]))
+        assert set(flipped) <= set(changed[:n].tolist())
+        assert len(set(changed[:n].tolist())) == n          # each once
+        before = now
+    with pytest.raises(ValueError, match="exceeds the field's reach"):
+        space.blocked((reach + 1) * res)
 
 
 def test_distance_in_metres_is_scipys_times_the_cell():

@@ -332,10 +332,11 @@ def route_layer(config: Config, plan: BenchPlan) -> dict[str, dict]:
     return out
 
 
-def _timed_plans(engine: IncrementalRoute, full_every: int) -> tuple[list[float], list[float]]:
+def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
     """Wrap ``engine.plan`` (an ``IncrementalRoute``'s) so that each plan's wall time (s)
     goes to the first list and, every ``full_every``-th plan, that of ``plan_route`` for
     the same arguments to the second."""
+    assert isinstance(engine, IncrementalRoute)
     incremental: list[float] = []
     full: list[float] = []
     plan_now = engine.plan

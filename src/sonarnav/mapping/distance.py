@@ -49,6 +49,18 @@ def disc_offsets(reach: int) -> np.ndarray:
 
 
 @kernel
+def append_unmarked(cells, mark, stamp: int, changed, n_changed: int) -> int:
+    """Append each of ``cells`` not yet marked ``stamp`` to ``changed`` (and mark it)."""
+    for k in range(cells.shape[0]):
+        i = cells[k]
+        if mark[i] != stamp:
+            mark[i] = stamp
+            changed[n_changed] = i
+            n_changed += 1
+    return n_changed
+
+
+@kernel
 def window_field(status, bits: int, want: int, reach: int, x0: int, y0: int, x1: int,
                  y1: int, field, mark, stamp: int, changed, n_changed: int) -> int:
     """The field of the cells ``[y0, y1) × [x0, x1)`` recomputed from ``status`` alone,

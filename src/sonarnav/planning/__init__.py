@@ -12,6 +12,7 @@ contract of ``planning.base``.
 from sonarnav.planning.base import Decision, Observation, Planner, cruise_speed
 from sonarnav.planning.bendy_ruler import BendyRulerPlanner
 from sonarnav.planning.checker import PlannerCheckError, check_planner
+from sonarnav.planning.global_planner import global_names, make_global, register_global
 from sonarnav.planning.look_again import LookAgainPlanner
 from sonarnav.planning.registry import (
     canonical_name,
@@ -22,14 +23,16 @@ from sonarnav.planning.registry import (
     register,
     unregister,
 )
+from sonarnav.planning.route_incremental import IncrementalRoute  # global: "dijkstra"
 from sonarnav.planning.vff import VFFPlanner
 from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
 from sonarnav.planning.vfh_star import VFHStarPlanner
 from sonarnav.planning.vfh_star_global import GlobalVFHStarPlanner
 
-__all__ = ["BendyRulerPlanner", "Decision", "GlobalVFHStarPlanner", "LookAgainPlanner",
-           "Observation", "Planner", "PlannerCheckError", "VFFPlanner", "VFHPlanner",
-           "VFHPlusPlanner", "VFHStarPlanner", "canonical_name", "check_planner",
-           "cruise_speed", "make_planner", "planner_aliases", "planner_names",
-           "planner_summary", "register", "unregister"]
+__all__ = ["BendyRulerPlanner", "Decision", "GlobalVFHStarPlanner", "IncrementalRoute",
+           "LookAgainPlanner", "Observation", "Planner", "PlannerCheckError",
+           "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner",
+           "canonical_name", "check_planner", "cruise_speed", "global_names",
+           "make_global", "make_planner", "planner_aliases", "planner_names",
+           "planner_summary", "register", "register_global", "unregister"]

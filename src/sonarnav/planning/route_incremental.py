@@ -7,14 +7,15 @@ grid, start, goal, previous route and visits — the same cost map, cost-to-go a
 everything between plans and redoes only what the cells that changed since the last
 plan touch:
 
-1. **what changed** (``mapping.tracking``): the cells whose status (occupied,
-   undeclared) flipped, read from the change-tracking tiles the certainty grid's
-   kernels stamp; the cells the vehicle visited; the cells that came near, or left, the
-   previous path (a stencil of the path, no whole-grid dilation);
-2. **clearance** (``mapping.distance``): two truncated distance fields — to the nearest
-   occupied cell, and to the nearest undeclared cell that is not occupied — exact up to
-   the vehicle radius plus the soft margin (about 14 cells of 0.075 m) and updated
-   around each flipped cell only; the soft cost needs no more;
+1. **what changed and clearance** (the free-space layer, ``mapping.free_space``): the
+   cells whose status (occupied, undeclared) flipped, read from the change-tracking
+   tiles the certainty grid's kernels stamp, and two truncated distance fields — to the
+   nearest occupied cell, and to the nearest undeclared cell that is not occupied —
+   exact up to the vehicle radius plus the soft margin (about 14 cells of 0.075 m) and
+   updated around each flipped cell only (the soft cost needs no more); then the cells
+   the vehicle visited, and the cells that came near, or left, the previous path (a
+   stencil of the path, no whole-grid dilation);
+2. **cost-to-go inputs**: the visits and the previous-path mark;
 3. **cost** (``route_kernels.cell_cost``): recomputed at the cells whose inputs changed;
 4. **cost-to-go**: D* Lite from the goal towards the vehicle's cell, compiled, with an
    index-array binary heap (``route_kernels``), repaired at the cells whose cost changed;
@@ -40,9 +41,11 @@ import weakref
 import numpy as np
 
 from sonarnav import detmath
-from sonarnav.mapping.distance import TruncatedDistance
-from sonarnav.mapping.tracking import OCCUPIED, UNDECLARED, MapTracker
+from sonarnav.config import Config
+from sonarnav.mapping.distance import append_unmarked
+from sonarnav.mapping.free_space import FreeSpace
 from sonarnav.planning import route_kernels as rk
+from sonarnav.planning.global_planner import register_global
 from sonarnav.planning.route import Route, RouteConfig, block_radius_m, clip_cell, route_of
 
 ENTRY_REACH = 3           # cells: plan_route enters the route from a cell this near
@@ -72,9 +75,10 @@ class _Search:
         n, w = engine.n, engine.width
         self.params = engine.cost_params(block_m)
         self.cost = np.empty(n)
-        rk.all_costs(self.cost, engine.occupied.field.reshape(-1),
-                     engine.unknown.field.reshape(-1), engine.status, engine.visits_flat,
-                     engine.previous, self.params)
+        space = engine.space
+        assert space is not None
+        rk.all_costs(self.cost, space.occupied_d2, space.unknown_d2, space.status,
+                     engine.visits_flat, engine.previous, self.params)
         self.g = np.empty(n)
         self.rhs = np.empty(n)
         self.keys = np.empty((n, 2))
@@ -103,10 +107,11 @@ class _Search:
         if not len(cells):
             return
         self.writable()
-        n = rk.update_costs(self.cost, cells, engine.occupied.field.reshape(-1),
-                            engine.unknown.field.reshape(-1), engine.status,
-                            engine.visits_flat, engine.previous, self.params, self.changed,
-                            self.old)
+        space = engine.space
+        assert space is not None
+        n = rk.update_costs(self.cost, cells, space.occupied_d2, space.unknown_d2,
+                            space.status, engine.visits_flat, engine.previous, self.params,
+                            self.changed, self.old)
         engine.last["cost_changed"] += n
         if n:
             rk.dstar_retarget(self.meta, self.fmeta, target, engine.width)
@@ -156,11 +161,12 @@ class IncrementalRoute:
         self.visits: np.ndarray | None = None
         self.reset()
 
-    def reset(self) -> None:
-        """Forget the map, the searches, the previous path and the visits."""
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Forget the map, the searches, the previous path and the visits (``rng`` is
+        not used: the search draws nothing)."""
         self.visits = None
         self._visited: list[tuple[int, int]] = []
-        self.tracker: MapTracker | None = None
+        self.space: FreeSpace | None = None
         self._last_xy: np.ndarray | None = None     # the previous route's path (m)
         self.stats = {"plans": 0, "builds": 0}
 
@@ -202,9 +208,8 @@ class IncrementalRoute:
     # ------------------------------------------------------------ state
 
     def _follows(self, grid, goal_cell: int) -> bool:
-        return (self.tracker is not None and self.tracker.follows(grid)
-                and goal_cell == self.goal_cell
-                and grid.geometry.resolution == self.resolution)
+        return (self.space is not None and self.space.follows(grid)
+                and goal_cell == self.goal_cell)
 
     def _build(self, grid, goal_cell: int, start_cell: int) -> None:
         """Everything from scratch for ``grid`` and the goal's cell."""
@@ -219,16 +224,12 @@ class IncrementalRoute:
             self.visits = np.zeros(g.shape)
         self._visited = []
         self.visits_flat = self.visits.reshape(-1)
-        self.tracker = MapTracker(grid)
-        self.status = self.tracker.status.reshape(-1)
         # the cost depends on the distance to an occupied cell only below block + soft,
         # on that to an undeclared one only below soft: beyond reach cells (d² > reach²,
         # so d·h exceeds the bound by more than h/(2·reach + 1)) it is that of FAR
         soft = self.route.soft_m
         reach = math.ceil((block_radius_m(self.radius_m, g.resolution) + soft) / g.resolution)
-        self.occupied = TruncatedDistance(self.tracker.status, OCCUPIED, OCCUPIED, reach)
-        self.unknown = TruncatedDistance(self.tracker.status, OCCUPIED | UNDECLARED,
-                                         UNDECLARED, math.ceil(soft / g.resolution))
+        self.space = FreeSpace(grid, reach, math.ceil(soft / g.resolution))
         self.previous = np.zeros(self.n, dtype=np.uint8)
         self._near_path = np.empty(0, dtype=np.int32)
         self.heuristic_scale = g.resolution * min(1.0, self.route.hysteresis) * HEURISTIC_SHRINK
@@ -266,16 +267,10 @@ class IncrementalRoute:
     def _sync(self, grid) -> np.ndarray:
         """Bring the status, the distance fields, the previous-path mark and the visits up
         to date; the cells whose cost may have changed (flat, each once)."""
-        assert self.tracker is not None
-        cells, before = self.tracker.sync(grid)
-        self.last["flips"] = len(cells)
+        assert self.space is not None
         self.stamp += 1
         stamp, changed = self.stamp, self.changed
-        n = self.occupied.apply(self.tracker.status, cells, before, self.mark, stamp,
-                                changed, 0)
-        n = self.unknown.apply(self.tracker.status, cells, before, self.mark, stamp,
-                               changed, n)
-        n = rk.append_unmarked(cells, self.mark, stamp, changed, n)
+        n, self.last["flips"] = self.space.sync(grid, self.mark, stamp, changed, 0)
         if self._visited:
             w, h = self.width, self.height
             centres = np.array(self._visited, dtype=np.int32)
@@ -283,10 +278,10 @@ class IncrementalRoute:
             ix = np.clip(centres[:, :1] + np.array([[-1, 0, 1]]), 0, w - 1)
             iy = np.clip(centres[:, 1:] + np.array([[-1, 0, 1]]), 0, h - 1)
             block = (iy[:, :, None] * w + ix[:, None, :]).reshape(-1).astype(np.int32)
-            n = rk.append_unmarked(block, self.mark, stamp, changed, n)
+            n = append_unmarked(block, self.mark, stamp, changed, n)
         moved = self._restencil(grid.geometry)
         self.last["moved"] = moved
-        n = rk.append_unmarked(self._path[:moved], self.mark, stamp, changed, n)
+        n = append_unmarked(self._path[:moved], self.mark, stamp, changed, n)
         return changed[:n]
 
     def _search(self, relax: bool, start: int) -> _Search:
@@ -429,3 +424,9 @@ class IncrementalRoute:
         search.published = weakref.ref(route)
         return route
 
+
+
+@register_global("dijkstra")
+def dijkstra(config: Config, radius_m: float) -> IncrementalRoute:
+    """The route of ``vfh-star-global``: ``IncrementalRoute`` with the ``route`` group."""
+    return IncrementalRoute(config.group(RouteConfig), radius_m)

@@ -695,18 +695,6 @@ def restencil(previous, old, path, w: int, h: int, new, changed, n_changed: int
 
 
 @kernel
-def append_unmarked(cells, mark, stamp: int, changed, n_changed: int) -> int:
-    """Append each of ``cells`` not yet marked ``stamp`` to ``changed`` (and mark it)."""
-    for k in range(cells.shape[0]):
-        i = cells[k]
-        if mark[i] != stamp:
-            mark[i] = stamp
-            changed[n_changed] = i
-            n_changed += 1
-    return n_changed
-
-
-@kernel
 def flood(cost, source: int, goal: int, w: int, h: int, budget: int, seen, stamp: int,
           out) -> int:
     """The cells connected to ``source`` (entered even if blocked) through open cells by

@@ -45,6 +45,7 @@ from sonarnav import detmath
 from sonarnav.config import Config, GridConfig
 from sonarnav.geometry import angle_diff
 from sonarnav.planning.base import Decision, Observation
+from sonarnav.planning.global_planner import make_global
 from sonarnav.planning.motion import LOOK_STEP, braking_speed, stopping_speed
 from sonarnav.planning.records import HistogramRecord
 from sonarnav.planning.recovery import Recovery, RecoveryConfig
@@ -56,7 +57,6 @@ from sonarnav.planning.route import (
     carrot,
     narrowest_gap_m,
 )
-from sonarnav.planning.route_incremental import IncrementalRoute
 from sonarnav.planning.route_kernels import LINE_INFLATED, LINE_OCCUPIED, line_clear
 from sonarnav.planning.vfh_star import VFHStarPlanner
 from sonarnav.types import Command
@@ -85,6 +85,7 @@ class GlobalVFHStarPlanner:
     docstring). ``reset`` forgets the route and the visited cells."""
 
     name = "vfh-star-global"
+    global_planner = "dijkstra"     # the global part (``planning.global_planner``)
 
     def __init__(self, config: Config) -> None:
         self.route_config = route = config.group(RouteConfig)
@@ -93,7 +94,8 @@ class GlobalVFHStarPlanner:
             model=route.map_model))
         self.local = VFHStarPlanner(self.config.replace(
             planner=dataclasses.replace(config.planner, brake_travel=True)))
-        self.engine = IncrementalRoute(route, self.config.vehicle.radius_m)
+        self.engine = make_global(self.global_planner, self.config,
+                                  self.config.vehicle.radius_m)
         self.recovery = Recovery(config.group(RecoveryConfig), route, self.config.vehicle)
         self._inflate: dict[float, np.ndarray] = {}
         self.reset()
@@ -107,7 +109,7 @@ class GlobalVFHStarPlanner:
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Forget the route, the visits and the local planner's state."""
         self.local.reset(rng)
-        self.engine.reset()
+        self.engine.reset(rng)
         self.recovery.reset()
         self.route: Route | None = None
         self._trapped = False
