@@ -48,7 +48,7 @@ IDS_0_1 = {"default": "c6cd31183ecf", "thesis-literal": "04d51bf0071e",
 def test_every_group_is_listed_held_ones_first_then_registered_by_name():
     assert list(groups()) == ["vehicle", "sonar", "grid", "planner", "sim", "faults",
                               "localization", "odometry", "bendy", "recovery", "route",
-                              "vff"]
+                              "sampling", "vff"]
     assert dict(GROUPS) == groups()
     assert groups()["bendy"] is BendyRulerConfig and groups()["route"] is RouteConfig
 

@@ -342,7 +342,7 @@ def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
     plan_now = engine.plan
     previous: list = [None]
 
-    def timed(grid, start_xy, goal_xy, t_s):
+    def timed(grid, start_xy, goal_xy, t_s, yaw=0.0):
         if len(incremental) % full_every == 0:
             visits = None if engine.visits is None else engine.visits.copy()
             started = time.perf_counter()
@@ -350,7 +350,7 @@ def _timed_plans(engine, full_every: int) -> tuple[list[float], list[float]]:
                        previous=previous[0], visits=visits)
             full.append(time.perf_counter() - started)
         started = time.perf_counter()
-        route = plan_now(grid, start_xy, goal_xy, t_s)
+        route = plan_now(grid, start_xy, goal_xy, t_s, yaw)
         incremental.append(time.perf_counter() - started)
         previous[0] = route
         return route

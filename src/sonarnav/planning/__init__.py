@@ -1,7 +1,8 @@
 """Planners: VFF (eq. 4.1–4.3), VFH (§4.1), VFH+ (eq. 4.7–4.20), VFH* (§4.2), VFH* that
 looks again before the trapped manoeuvre (``vfh-star-look``), an ArduPilot-style
-BendyRuler (``bendy_ruler``) and VFH* under a global route on the vehicle's own map
-(``vfh_star_global``).
+BendyRuler (``bendy_ruler``), VFH* under a global route on the vehicle's own map
+(``vfh_star_global``), and the same with an OMPL sampling planner as the global part
+(``sampling``: ``rrt``, ``rrt-connect``, ``rrt-star``, ``informed-rrt-star``).
 
 Each registers itself by name (``planning.registry.register``); importing this package
 registers the built-in ones. ``make_planner(name, config)`` builds one,
@@ -24,6 +25,7 @@ from sonarnav.planning.registry import (
     unregister,
 )
 from sonarnav.planning.route_incremental import IncrementalRoute  # global: "dijkstra"
+from sonarnav.planning.sampling import SampledRoute  # global: "rrt", "rrt-connect", …
 from sonarnav.planning.vff import VFFPlanner
 from sonarnav.planning.vfh import VFHPlanner
 from sonarnav.planning.vfh_plus import VFHPlusPlanner
@@ -32,7 +34,7 @@ from sonarnav.planning.vfh_star_global import GlobalVFHStarPlanner
 
 __all__ = ["BendyRulerPlanner", "Decision", "GlobalVFHStarPlanner", "IncrementalRoute",
            "LookAgainPlanner", "Observation", "Planner", "PlannerCheckError",
-           "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner",
+           "SampledRoute", "VFFPlanner", "VFHPlanner", "VFHPlusPlanner", "VFHStarPlanner",
            "canonical_name", "check_planner", "cruise_speed", "global_names",
            "make_global", "make_planner", "planner_aliases", "planner_names",
            "planner_summary", "register", "register_global", "unregister"]

@@ -25,8 +25,9 @@ from sonarnav.planning.route import Route
 class GlobalPlanner(Protocol):
     """The global part of a layered planner.
 
-    ``plan`` returns the route from ``start_xy`` (m) towards ``goal`` (m) on ``grid``
-    (the vehicle's own certainty grid) at time ``t_s`` (s): ``Route.reachable`` False
+    ``plan`` returns the route from ``start_xy`` (m, the vehicle heading ``yaw`` rad)
+    towards ``goal`` (m) on ``grid`` (the vehicle's own certainty grid) at time ``t_s``
+    (s): ``Route.reachable`` False
     when it leads only towards the goal; ``Route.cost`` inf where the vehicle may not
     be. ``visit`` is told each position of the vehicle, ``mark_tried`` a place it could
     not pass (recovery); ``visits`` is the memory of visits per cell (None if kept by
@@ -42,7 +43,7 @@ class GlobalPlanner(Protocol):
     def mark_tried(self, grid, x: float, y: float, radius_m: float,
                    visits: float) -> None: ...
 
-    def plan(self, grid, start_xy, goal, t_s: float) -> Route: ...
+    def plan(self, grid, start_xy, goal, t_s: float, yaw: float = 0.0) -> Route: ...
 
 
 F = TypeVar("F", bound=Callable[[Config, float], GlobalPlanner])

@@ -296,8 +296,9 @@ class IncrementalRoute:
 
     # ------------------------------------------------------------ planning
 
-    def plan(self, grid, start_xy, goal, t_s: float) -> Route:
-        """``plan_route`` for this grid, start and goal (class docstring)."""
+    def plan(self, grid, start_xy, goal, t_s: float, yaw: float = 0.0) -> Route:
+        """``plan_route`` for this grid, start and goal (class docstring); the ``yaw``
+        is not used (the route is a path of positions)."""
         g = grid.geometry
         sx, sy = clip_cell(g, *start_xy)
         gx, gy = clip_cell(g, *goal)

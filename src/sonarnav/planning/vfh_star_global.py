@@ -133,7 +133,8 @@ class GlobalVFHStarPlanner:
             # plan_route(grid, …, previous=self.route, visits=self.visits), repaired; the
             # old route is let go first, so that its cost map need not be copied
             self.route = None
-            self.route = self.engine.plan(grid, pose.xy, observation.goal, observation.t_s)
+            self.route = self.engine.plan(grid, pose.xy, observation.goal, observation.t_s,
+                                          yaw=pose.yaw)
             subgoal = self._subgoal(observation)
         assert self.route is not None and subgoal is not None
         narrow = self._narrow_ahead(grid)
