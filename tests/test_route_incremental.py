@@ -447,7 +447,7 @@ def test_the_free_space_layer_is_the_brute_force_one_after_every_change(seed):
     for step in range(1, 15):
         _edit(rng, grid)
         assert space.follows(grid)
-        n, flips = space.sync(grid, mark, step, changed, 0)
+        n, _ = space.sync(grid, mark, step, changed, 0)
         clearance = clearance_field(grid.counts >= grid.config.threshold, res)
         for radius in (2 * res, 3 * res):           # on cell distances: <= matters
             assert np.array_equal(space.blocked(radius), clearance <= radius)

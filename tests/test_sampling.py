@@ -20,7 +20,7 @@ from sonarnav.evaluation.store import TIMING_COLUMNS, ResultStore
 from sonarnav.evaluation.tasks import Task
 from sonarnav.geometry import GridGeometry, Pose
 from sonarnav.mapping.certainty import CertaintyGrid
-from sonarnav.planning import make_planner, make_global, planner_names, sampling
+from sonarnav.planning import make_global, make_planner, planner_names, sampling
 from sonarnav.planning.route import (
     RouteConfig,
     block_radius_m,
@@ -167,7 +167,7 @@ def _door_between(width_cells: int):
 def test_a_door_the_smear_narrowed_is_passed_with_the_relaxed_radius_as_the_route_does():
     doors = [(k, plan_route(_door_between(k), (1.0, 3.0), (7.0, 3.0), ROUTE, RADIUS, 0.0))
              for k in range(2, 30)]
-    width, reference = next((k, r) for k, r in doors if r.reachable and r.relaxed)
+    width = next(k for k, r in doors if r.reachable and r.relaxed)
     grid = _door_between(width)
     route = _engine("rrt-connect").plan(grid, (1.0, 3.0), (7.0, 3.0), 0.0)
     assert route.reachable and route.relaxed
