@@ -58,10 +58,13 @@ def _fly_env(env, seed, start=None, goal=None):
 def _tasks():
     """Built-in tasks and random course tasks with Monte Carlo seeds, flown by VFH*
     (close quarters: with stop-and-turn manoeuvres, whose 180° heading no normalised
-    action could carry) and by VFH (circling in front of the long wall)."""
+    action could carry), by VFH (circling in front of the long wall), by
+    ``vfh-star-global`` (its own, finer map) and by an OMPL planner (its process-wide
+    seed reseeded per plan)."""
     config = Config()
     tasks = [("vfh-star", "fig3-1", None, None, 0), ("vfh-star", "close-quarters", None, None, 0),
-             ("vfh", "long-wall", None, None, 0)]
+             ("vfh", "long-wall", None, None, 0), ("vfh-star-global", "fig3-1", None, None, 0),
+             ("rrt-connect", "fig3-1", None, None, 0)]
     for task in sample_tasks(load_world("course-b"), 2, np.random.default_rng(7), config):
         tasks.append(("vfh-star", "course-b", task.start, task.goal,
                       episode_seed(7, task.task_id, 0)))

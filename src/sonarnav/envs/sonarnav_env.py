@@ -22,7 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sonarnav import detmath
-from sonarnav.config import PRESETS, Config, VehicleConfig
+from sonarnav.config import PRESETS, Config, GridConfig, VehicleConfig
 from sonarnav.evaluation.tasks import sample_tasks
 from sonarnav.geometry import Pose, angle_diff, wrap_angle
 from sonarnav.mapping.certainty import CertaintyGrid
@@ -98,6 +98,12 @@ class _Pilot:
         self.command = Command(heading=0.0, speed=0.0)
         self.driver: Planner | None = None
         self.decision: Decision | None = None
+
+    @property
+    def grid_config(self) -> GridConfig | None:
+        """The driving planner's own map (``planning.base.map_config``), if it names one:
+        ``vfh-star-global`` and the sampling planners map on finer cells."""
+        return getattr(self.driver, "grid_config", None)
 
     def reset(self, rng: np.random.Generator) -> None:
         self.decision = None
