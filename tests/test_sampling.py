@@ -330,3 +330,26 @@ def test_every_sampling_planner_is_registered_and_flies_the_demo():
         episode = run_episode(world, make_planner(name, config), config,
                               np.random.default_rng(1), record=False)
         assert episode.outcome == "reached", name
+
+
+def test_a_recording_and_the_inspection_show_the_sampled_path(tmp_path):
+    pytest.importorskip("mcap")
+    from sonarnav.plotting.inspect import inspect_episode
+    from sonarnav.recording.mcap_recorder import McapRecorder, read_recording
+
+    config = Config().with_overrides(["sim.time_limit_s=4"])
+    world = load_world("fig3-1")
+    path = tmp_path / "flight.mcap"
+    recorder = McapRecorder(path, world, world.goal, config)
+    episode = run_episode(world, make_planner("rrt-connect", config), config,
+                          np.random.default_rng(1), recorders=[recorder])
+    routes = [m for m in read_recording(path) if m.topic == "/route/path"]
+    decisions = episode.trace.decisions
+    assert len(routes) == len(decisions) > 10
+    last = decisions[-1].decision.record.route
+    assert [(p["position"]["x"], p["position"]["y"]) for p in routes[-1].message["poses"]] \
+        == [tuple(map(float, xy)) for xy in last.path]
+    figure = inspect_episode(episode, len(decisions) // 2, tmp_path / "inspect.png",
+                             planner_name="rrt-connect")
+    assert figure.stat().st_size > 10_000
+
