@@ -11,6 +11,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sonarnav import planning as planners
@@ -22,14 +23,18 @@ from sonarnav.evaluation.experiment import (
     make_experiment,
     open_executor,
     random_experiment,
+    run_episode_spec,
     run_experiment,
 )
 from sonarnav.evaluation.store import TIMING_COLUMNS, ResultStore, StoreError
-from sonarnav.evaluation.summary import summarize
+from sonarnav.evaluation.summary import markdown_report, summarize
 from sonarnav.evaluation.tasks import Task, TaskError
 from sonarnav.geometry import Pose
+from sonarnav.planning import make_planner
 from sonarnav.planning.base import Decision
+from sonarnav.sim.simulator import run_episode
 from sonarnav.types import Command
+from sonarnav.world import load_world
 
 FAST = Config().with_overrides(["sim.time_limit_s=3", "sim.trapped_time_s=2"])
 
@@ -316,3 +321,41 @@ def test_a_killed_worker_stops_the_run_keeping_finished_rows(tiny, tmp_path):
         with pool, pytest.raises(ExperimentError, match=r"worker process died.*--resume"):
             run_experiment(crashing, store, executor=pool, resume=True)
         assert [r["planner"] for r in store.episodes()] == ["vfh"]
+
+
+# --------------------------------------------------------------------------- BARN protocol
+
+def test_an_episode_the_no_progress_rule_ended_is_also_flown_to_the_time_limit():
+    # close quarters, no progress for 10 s ends an episode of at most 40 s: some flights
+    # stall for good, one reaches the goal later (a slow detour, not a stall)
+    world = load_world("close-quarters")
+    config = Config().with_overrides(["sim.time_limit_s=40", "sim.trapped_time_s=10"])
+    without = config.with_overrides(["sim.trapped_time_s=40"])
+    tasks = [Task("close-quarters", world.start, world.goal, "cq")]
+    experiment = make_experiment(tasks, ["vfh-star", "vfh"], runs=3, seed=1, config=config)
+    rows = []
+    for spec in experiment.specs():
+        row, _ = run_episode_spec(spec)
+        rows.append(row)
+        oracle = run_episode(world, make_planner(spec.planner, without), without,
+                             np.random.default_rng(spec.seed), start=world.start,
+                             goal=world.goal, record=False)
+        if row["outcome"] == "trapped":
+            expected = "timeout" if oracle.outcome == "trapped" else oracle.outcome
+            assert (row["time_limit_outcome"], row["time_limit_time_s"]) == \
+                (expected, oracle.time_s)
+            assert row["time_limit_time_s"] > row["time_s"]
+        else:
+            assert (row["time_limit_outcome"], row["time_limit_time_s"]) == \
+                (row["outcome"], row["time_s"])
+    trapped = [r["time_limit_outcome"] for r in rows if r["outcome"] == "trapped"]
+    assert {"reached", "timeout"} <= set(trapped)       # both kinds are exercised
+    stats = summarize(rows)["planners"]["vfh-star"]
+    mine = [r for r in rows if r["planner"] == "vfh-star"]
+    assert stats["time_limit_successes"] == sum(r["time_limit_outcome"] == "reached"
+                                                for r in mine)
+    assert sum(stats["trapped_then"].values()) == stats["trapped"]
+    report = markdown_report(summarize(rows), rows)
+    assert "With the time limit as the only end (BARN protocol)" in report
+    assert "reached later" in report and "stalled" in report
+

@@ -50,6 +50,15 @@ def test_unknown_columns_are_refused(tmp_path):
         store.add(_row(colour="red"))
 
 
+@pytest.mark.parametrize("ending", ["trapped", "lost"])
+def test_a_time_limit_outcome_that_is_no_outcome_without_the_rule_is_refused(ending,
+                                                                             tmp_path):
+    with ResultStore(tmp_path / "r.db") as store:
+        store.add(_row(time_limit_outcome=ending))
+        with pytest.raises(StoreError, match="column time_limit_outcome"):
+            store.episodes()
+
+
 def test_csv_export_has_every_column(tmp_path):
     with ResultStore(tmp_path / "r.db") as store:
         store.add(_row())
@@ -99,9 +108,10 @@ def test_missing_db_is_not_created_when_reading(tmp_path):
     assert not path.exists()
 
 
-@pytest.mark.parametrize("version", [1, 2])
+@pytest.mark.parametrize("version", [1, 2, 3])
 def test_an_older_file_is_read_as_it_is_and_upgraded_when_written(version, tmp_path):
-    """Version 1 had no pose error, version 2 no recoveries."""
+    """Version 1 had no pose error, version 2 no recoveries, version 3 no outcome with
+    the time limit as the only end."""
     from sonarnav.evaluation.store import ADDED
 
     path = tmp_path / f"v{version}.db"
@@ -121,10 +131,12 @@ def test_an_older_file_is_read_as_it_is_and_upgraded_when_written(version, tmp_p
     assert old["time_s"] == 12.5 and not set(dropped) & set(old)
     assert _hash(path) == before                         # reading changes nothing
     with ResultStore(path) as store:
-        store.add(_row(run=1, ate_rmse_m=0.25, recoveries=2))
+        store.add(_row(run=1, ate_rmse_m=0.25, recoveries=2, time_limit_outcome="reached",
+                       time_limit_time_s=12.5))
         rows = {r["run"]: r for r in store.episodes()}
     assert all(rows[0][name] is None for name in dropped)
     assert rows[1]["ate_rmse_m"] == 0.25 and rows[1]["recoveries"] == 2
+    assert rows[1]["time_limit_outcome"] == "reached"
     conn = sqlite3.connect(path)
     assert conn.execute("SELECT version FROM schema_version").fetchone() == (SCHEMA_VERSION,)
     conn.close()

@@ -32,6 +32,7 @@ running.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import logging
@@ -329,6 +330,25 @@ def _path_polyline(trace) -> list[list[float]]:
     return [[round(float(trace.x[i]), 3), round(float(trace.y[i]), 3)] for i in picks]
 
 
+def _time_limit_only(spec: EpisodeSpec, world, stats) -> tuple[str, float]:
+    """The outcome and flight time (s) of the episode with the time limit as its only
+    end besides reaching the goal and colliding (the BARN protocol): the episode's own
+    unless the no-progress rule ended it ("trapped"), which is then flown again, the
+    same flight to that moment, without the rule. A slow honest detour (reached later)
+    and a stall (the time limit) are then told apart."""
+    if stats.outcome != "trapped":
+        return stats.outcome, stats.time_s
+    sim = spec.config.sim
+    # the rule's window as long as the time limit: it cannot end the flight earlier
+    config = spec.config.replace(sim=dataclasses.replace(sim,
+                                                         trapped_time_s=sim.time_limit_s))
+    again = run_episode(world, make_planner(spec.planner, config), config,
+                        np.random.default_rng(spec.seed), start=spec.task.start,
+                        goal=spec.task.goal, record=False).stats
+    # no progress over the whole time limit is the time limit
+    return ("timeout" if again.outcome == "trapped" else again.outcome), again.time_s
+
+
 def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
     """Fly one episode; returns its store row and its path (or None).
 
@@ -353,11 +373,13 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
         episode = run_episode(world, make_planner(spec.planner, spec.config),
                               spec.config, np.random.default_rng(spec.seed), start=task.start,
                               goal=task.goal, record=spec.record_path)
+        ending = _time_limit_only(spec, world, episode.stats)
     except Exception as exc:  # recorded, not raised: the experiment goes on
         row.update(outcome="error", reached=0, collided=0,
                    message=f"{type(exc).__name__}: {exc}"[:1000])
     else:
         row.update(episode.stats.row())
+        row["time_limit_outcome"], row["time_limit_time_s"] = ending
         if episode.trace is not None:
             path = _path_polyline(episode.trace)
     row["wall_s"] = time.perf_counter() - started

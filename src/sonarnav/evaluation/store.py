@@ -3,10 +3,11 @@
 (Over 400 lines: the schema, its checks and every fault the store survives belong to
 one file format.)
 
-Tables (``SCHEMA_VERSION`` 3):
+Tables (``SCHEMA_VERSION`` 4):
 
 * ``schema_version(version)``: one row. A file of version 1 (before the pose error was
-  stored) or 2 (before the recoveries were) is read as it is and upgraded in place when
+  stored), 2 (before the recoveries were) or 3 (before the outcome with the time limit as
+  the only end was) is read as it is and upgraded in place when
   an experiment is written to it: the columns ``ADDED`` in the later versions are added,
   empty for its earlier rows. A file of another version is refused, unchanged.
 * ``experiments``: one row per experiment definition (id, seed, runs, planners, number
@@ -14,7 +15,10 @@ Tables (``SCHEMA_VERSION`` 3):
 * ``episodes``: ``EPISODE_COLUMNS``, primary key (experiment_id, planner, task_id, run).
   Units: times in s, lengths in m, yaw in rad. ``seed`` is the episode's own seed: the
   flight is replayed by ``sonarnav fly --seed SEED`` with the same world, start, goal and
-  parameters. ``shortest_path_m`` is the shortest collision-free path for the vehicle on
+  parameters. ``time_limit_outcome`` and ``time_limit_time_s`` are the outcome and
+  flight time (s) of the same episode with the time limit as its only end besides the
+  goal and a collision (the BARN protocol; the episode's own unless it was "trapped").
+  ``shortest_path_m`` is the shortest collision-free path for the vehicle on
   the truth map until within the goal tolerance (``tasks.FreeSpace``); ``params`` is the
   JSON of ``Config.to_dict()``; ``extra`` the JSON of the task's extra CSV columns.
 * ``paths``: the flown path of recorded episodes, ``[[x, y], …]`` (m) every 0.2 s.
@@ -39,10 +43,11 @@ from pathlib import Path
 from sonarnav import __version__
 from sonarnav.sim.episode import OUTCOMES, TIMING_FIELDS, EpisodeStats
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 # the episode columns each version added, for upgrading an older file in place
-ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m"), 3: ("recoveries",)}
-READABLE_VERSIONS = (1, 2, 3)
+ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m"), 3: ("recoveries",),
+         4: ("time_limit_outcome", "time_limit_time_s")}
+READABLE_VERSIONS = (1, 2, 3, 4)
 _SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
 
 EPISODE_COLUMNS = (
@@ -57,6 +62,8 @@ EPISODE_COLUMNS = (
     *((f.name, _SQL_TYPES[str(f.type)]) for f in dataclasses.fields(EpisodeStats)
       if f.name != "outcome"),
     ("shortest_path_m", "REAL"), ("message", "TEXT"),
+    # the outcome and time with the time limit as the only end (experiment._time_limit_only)
+    ("time_limit_outcome", "TEXT"), ("time_limit_time_s", "REAL"),
     ("extra", "TEXT"), ("params", "TEXT"), ("wall_s", "REAL"), ("finished_utc", "TEXT"),
 )
 COLUMN_NAMES = tuple(name for name, _ in EPISODE_COLUMNS)
@@ -378,6 +385,11 @@ class ResultStore:
                 raise StoreError(f"results DB {self.path}: table episodes, row {rowid}, "
                                  f"column outcome: {outcome!r} is not one of "
                                  f"{', '.join(OUTCOMES)}")
+            ending = values.get("time_limit_outcome")
+            if ending is not None and (ending not in OUTCOMES or ending == "trapped"):
+                raise StoreError(f"results DB {self.path}: table episodes, row {rowid}, "
+                                 f"column time_limit_outcome: {ending!r} is not one of "
+                                 f"{', '.join(o for o in OUTCOMES if o != 'trapped')}")
             if (values["reached"], values["collided"]) != (int(outcome == "reached"),
                                                            int(outcome == "collision")):
                 raise StoreError(f"results DB {self.path}: table episodes, row {rowid}: "

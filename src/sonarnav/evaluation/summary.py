@@ -7,7 +7,9 @@ reasons, path length relative to the shortest path, paired comparisons; JSON and
                          "collisions", "timeouts", "trapped", "errors",
                          "path_ratio_median", "ate_rmse_m_mean", "ate_rmse_m_median",
                          "pose_error_final_m_median", "recoveries",
-                         "episodes_with_recoveries", "per_world": {WORLD: {same keys}}}},
+                         "episodes_with_recoveries", "time_limit_successes",
+                         "time_limit_episodes", "trapped_then",
+                         "per_world": {WORLD: {same keys}}}},
      "paired": [{"a", "b", "both", "only_a", "only_b", "neither", "p_value"}]}
 
 Success = reaching the goal with no collision (thesis §5.3). ``path_ratio`` is the flown
@@ -17,6 +19,10 @@ on-board estimate's distance from the true position; ``pose_error_final_m`` at t
 is over every episode; 0 on the known pose (``localization.method = truth``).
 ``recoveries``: the recovery behaviours begun over all episodes (``planning.recovery``;
 None if the rows predate them), ``episodes_with_recoveries`` the episodes with one.
+``time_limit_successes`` of ``time_limit_episodes``: reached with the time limit as the
+only end (the BARN protocol: ``experiment._time_limit_only``), and ``trapped_then`` the
+outcomes without the no-progress rule of the episodes it ended (``{"reached": n, …}``);
+None if the rows predate them.
 """
 
 from __future__ import annotations
@@ -25,7 +31,7 @@ import json
 import math
 import re
 import shlex
-from collections import defaultdict
+from collections import Counter, defaultdict
 from collections.abc import Sequence
 from itertools import combinations
 
@@ -97,6 +103,10 @@ def _stats(rows: list[dict]) -> dict:
     finals = [r["pose_error_final_m"] for r in rows
               if r.get("pose_error_final_m") is not None]
     recoveries = [r["recoveries"] for r in rows if r.get("recoveries") is not None]
+    # the time limit as the only end (the BARN protocol): None if the rows predate it
+    endings = [(r["outcome"], r["time_limit_outcome"]) for r in rows
+               if r.get("time_limit_outcome") is not None]
+    late = Counter(ending for outcome, ending in endings if outcome == "trapped")
     return {
         "episodes": n, "successes": k, "success_rate": k / n if n else 0.0,
         "ci95": [round(lo, 4), round(hi, 4)],
@@ -111,6 +121,12 @@ def _stats(rows: list[dict]) -> dict:
         "pose_error_final_m_median": round(float(np.median(finals)), 4) if finals else None,
         "recoveries": sum(recoveries) if recoveries else None,
         "episodes_with_recoveries": sum(1 for c in recoveries if c) if recoveries else None,
+        "time_limit_successes": (sum(1 for _, e in endings if e == "reached")
+                                 if endings else None),
+        "time_limit_episodes": len(endings) if endings else None,
+        # the episodes the no-progress rule ended, by their outcome without it: a slow
+        # honest detour (reached), a stall (the time limit), or a later collision
+        "trapped_then": dict(sorted(late.items())) if endings else None,
     }
 
 
@@ -241,7 +257,12 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
              "the error at the end: median.", _pose_error),
             ("recoveries", "Recoveries from a stall",
              "Recovery behaviours begun (back up, turn, mark the place tried: "
-             "`planning.recovery`) in all, and the episodes with one.", _recoveries)):
+             "`planning.recovery`) in all, and the episodes with one.", _recoveries),
+            ("time_limit_episodes", "With the time limit as the only end (BARN protocol)",
+             "The same episodes flown without the no-progress rule (60 s without 0.5 m "
+             "of progress): reached, and what became of the episodes the rule ended — "
+             "reached later (a slow detour), the time limit (a stall), a collision.",
+             _time_limit_only)):
         if any(p.get(key) for p in summary["planners"].values()):
             lines += ["", f"## {title}", "", intro, ""]
             body = [[world or "**All**"] + [cell(summary, p, world) for p in planners]
@@ -286,6 +307,17 @@ def _recoveries(summary: dict, planner: str, world: str | None) -> str:
     if stats is None or stats.get("recoveries") is None:
         return "—"
     return f"{stats['recoveries']} in {stats['episodes_with_recoveries']} episodes"
+
+
+def _time_limit_only(summary: dict, planner: str, world: str | None) -> str:
+    stats = _stats_of(summary, planner, world)
+    if stats is None or stats.get("time_limit_episodes") is None:
+        return "—"
+    k, n = stats["time_limit_successes"], stats["time_limit_episodes"]
+    later = stats["trapped_then"]
+    words = {"reached": "reached later", "timeout": "stalled", "collision": "collided"}
+    parts = [f"{count} {words.get(ending, ending)}" for ending, count in later.items()]
+    return f"{k}/{n} · {_pct(k / n)}" + (f"; trapped: {', '.join(parts)}" if parts else "")
 
 
 def _reasons(summary: dict, planner: str, world: str | None) -> str:
