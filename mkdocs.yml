@@ -76,6 +76,7 @@ nav:
       - VFH family: planners/vfh.md
       - BendyRuler: planners/bendy-ruler.md
       - vfh-star-global: planners/vfh-star-global.md
+      - Sampling planners (OMPL): planners/sampling.md
   - Experiments:
       - Monte Carlo: montecarlo.md
       - Reproducing Table 5.1: experiments/table-5-1.md
