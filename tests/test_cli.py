@@ -142,7 +142,8 @@ def test_planners_lists_the_registry(capsys):
     status, out, _ = run(capsys, "planners", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
     assert status == 0 and set(rows) == {"bendy-ruler", "vff", "vfh", "vfh-plus", "vfh-star",
-        "vfh-star-global", "vfh-star-look"}
+        "vfh-star-global", "vfh-star-look", "rrt", "rrt-connect", "rrt-star",
+        "informed-rrt-star", "dubins-rrt-star"}
     assert rows["vfh-star"]["aliases"] == ["vfh*"]
     assert rows["vfh-star"]["summary"].startswith("VFH*: the VFH+ planner whose choice comes "
                                                   "from an A* look-ahead when the straight line")

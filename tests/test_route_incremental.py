@@ -113,10 +113,10 @@ class Checked:
         self.previous = None
         self.cases: dict[str, int] = {}
 
-    def __call__(self, grid, start_xy, goal, t_s):
+    def __call__(self, grid, start_xy, goal, t_s, yaw=0.0):
         visits = None if self.engine.visits is None else self.engine.visits.copy()
         before = None if self.previous is None else self.previous.cost.copy()
-        route = self.plan(grid, start_xy, goal, t_s)
+        route = self.plan(grid, start_xy, goal, t_s, yaw)
         if before is not None:                              # a published route never changes
             assert np.array_equal(self.previous.cost, before)
         ref = plan_route(grid, start_xy, goal, self.engine.route, self.engine.radius_m, t_s,
@@ -164,7 +164,7 @@ def test_a_flight_flies_as_with_plan_route():
             engine = planner.engine
             previous = {}
 
-            def plan(grid, start_xy, goal, t_s):
+            def plan(grid, start_xy, goal, t_s, yaw=0.0):
                 route = plan_route(grid, start_xy, goal, ROUTE, RADIUS, t_s,
                                    previous=previous.get("route"), visits=engine.visits)
                 previous["route"] = route

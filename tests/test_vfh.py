@@ -29,7 +29,7 @@ def test_registry_names_and_aliases():
     cfg = Config()
     assert set(planner_names()) == {"bendy-ruler", "vff", "vfh", "vfh-plus", "vfh-star",
         "vfh-star-global", "vfh-star-look", "rrt", "rrt-connect", "rrt-star",
-        "informed-rrt-star"}
+        "informed-rrt-star", "dubins-rrt-star"}
     assert isinstance(make_planner("vfh", cfg), VFHPlanner)
     assert type(make_planner("vfh+", cfg)) is VFHPlusPlanner
     assert type(make_planner("VFH*", cfg)) is VFHStarPlanner

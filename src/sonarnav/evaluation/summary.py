@@ -259,9 +259,10 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
              "Recovery behaviours begun (back up, turn, mark the place tried: "
              "`planning.recovery`) in all, and the episodes with one.", _recoveries),
             ("time_limit_episodes", "With the time limit as the only end (BARN protocol)",
-             "The same episodes flown without the no-progress rule (60 s without 0.5 m "
-             "of progress): reached, and what became of the episodes the rule ended — "
-             "reached later (a slow detour), the time limit (a stall), a collision.",
+             "The same episodes flown without the no-progress rule (`sim.trapped_time_s` "
+             "without `sim.progress_m` of progress): reached, and what became of the "
+             "episodes the rule ended — reached later (a slow detour), the time limit (a "
+             "stall), a collision.",
              _time_limit_only)):
         if any(p.get(key) for p in summary["planners"].values()):
             lines += ["", f"## {title}", "", intro, ""]

@@ -61,7 +61,6 @@ import atexit
 import functools
 import itertools
 import logging
-import math
 import os
 import tempfile
 from dataclasses import dataclass
@@ -372,7 +371,7 @@ class SampledRoute:
         problem = ob.ProblemDefinition(si)
         # the goal's yaw (a Dubins space has one): that of the line from the start
         a = self._state(space, start, yaw)
-        b = self._state(space, aim, math.atan2(aim[1] - start[1], aim[0] - start[0]))
+        b = self._state(space, aim, detmath.atan2(aim[1] - start[1], aim[0] - start[0]))
         problem.setStartAndGoalStates(a, b, res)
         problem.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
         planner = getattr(og, self.ompl_name)(si)
