@@ -8,6 +8,7 @@ import multiprocessing
 import os
 import signal
 import time
+from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -358,4 +359,7 @@ def test_an_episode_the_no_progress_rule_ended_is_also_flown_to_the_time_limit()
     report = markdown_report(summarize(rows), rows)
     assert "With the time limit as the only end (BARN protocol)" in report
     assert "reached later" in report and "stalled" in report
+    kinds = Counter(r["failure"] for r in mine if r["failure"])
+    assert stats["failure_kinds"] == dict(sorted(kinds.items()))
+    assert "Failure kinds (from the vehicle's own final map)" in report
 

@@ -56,6 +56,7 @@ from typing import NoReturn
 import numpy as np
 
 from sonarnav.config import Config
+from sonarnav.evaluation.failures import failure_kind
 from sonarnav.evaluation.store import StoreError
 from sonarnav.evaluation.tasks import FreeSpace, Task, TaskError, sample_tasks, world_label
 from sonarnav.geometry import Pose
@@ -374,12 +375,16 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
                               spec.config, np.random.default_rng(spec.seed), start=task.start,
                               goal=task.goal, record=spec.record_path)
         ending = _time_limit_only(spec, world, episode.stats)
+        assert episode.final is not None
+        failure = failure_kind(episode.outcome, episode.grid, episode.final.xy, task.goal,
+                               spec.config.vehicle.radius_m)
     except Exception as exc:  # recorded, not raised: the experiment goes on
-        row.update(outcome="error", reached=0, collided=0,
+        row.update(outcome="error", reached=0, collided=0, failure="error",
                    message=f"{type(exc).__name__}: {exc}"[:1000])
     else:
         row.update(episode.stats.row())
         row["time_limit_outcome"], row["time_limit_time_s"] = ending
+        row["failure"] = failure
         if episode.trace is not None:
             path = _path_polyline(episode.trace)
     row["wall_s"] = time.perf_counter() - started

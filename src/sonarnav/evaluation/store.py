@@ -7,7 +7,7 @@ Tables (``SCHEMA_VERSION`` 4):
 
 * ``schema_version(version)``: one row. A file of version 1 (before the pose error was
   stored), 2 (before the recoveries were) or 3 (before the outcome with the time limit as
-  the only end was) is read as it is and upgraded in place when
+  the only end and the kind of failure were) is read as it is and upgraded in place when
   an experiment is written to it: the columns ``ADDED`` in the later versions are added,
   empty for its earlier rows. A file of another version is refused, unchanged.
 * ``experiments``: one row per experiment definition (id, seed, runs, planners, number
@@ -17,7 +17,9 @@ Tables (``SCHEMA_VERSION`` 4):
   flight is replayed by ``sonarnav fly --seed SEED`` with the same world, start, goal and
   parameters. ``time_limit_outcome`` and ``time_limit_time_s`` are the outcome and
   flight time (s) of the same episode with the time limit as its only end besides the
-  goal and a collision (the BARN protocol; the episode's own unless it was "trapped").
+  goal and a collision (the BARN protocol; the episode's own unless it was "trapped");
+  ``failure`` why it failed (``evaluation.failures``: collision, timeout, closed,
+  unexplored, stall, …; empty if reached).
   ``shortest_path_m`` is the shortest collision-free path for the vehicle on
   the truth map until within the goal tolerance (``tasks.FreeSpace``); ``params`` is the
   JSON of ``Config.to_dict()``; ``extra`` the JSON of the task's extra CSV columns.
@@ -41,12 +43,13 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from sonarnav import __version__
+from sonarnav.evaluation.failures import FAILURE_KINDS
 from sonarnav.sim.episode import OUTCOMES, TIMING_FIELDS, EpisodeStats
 
 SCHEMA_VERSION = 4
 # the episode columns each version added, for upgrading an older file in place
 ADDED = {2: ("ate_rmse_m", "pose_error_final_m", "pose_error_max_m"), 3: ("recoveries",),
-         4: ("time_limit_outcome", "time_limit_time_s")}
+         4: ("time_limit_outcome", "time_limit_time_s", "failure")}
 READABLE_VERSIONS = (1, 2, 3, 4)
 _SQL_TYPES = {"str": "TEXT", "float": "REAL", "int": "INTEGER"}
 
@@ -64,6 +67,8 @@ EPISODE_COLUMNS = (
     ("shortest_path_m", "REAL"), ("message", "TEXT"),
     # the outcome and time with the time limit as the only end (experiment._time_limit_only)
     ("time_limit_outcome", "TEXT"), ("time_limit_time_s", "REAL"),
+    # why it failed, told from the vehicle's own final map (evaluation.failures)
+    ("failure", "TEXT"),
     ("extra", "TEXT"), ("params", "TEXT"), ("wall_s", "REAL"), ("finished_utc", "TEXT"),
 )
 COLUMN_NAMES = tuple(name for name, _ in EPISODE_COLUMNS)
@@ -390,6 +395,11 @@ class ResultStore:
                 raise StoreError(f"results DB {self.path}: table episodes, row {rowid}, "
                                  f"column time_limit_outcome: {ending!r} is not one of "
                                  f"{', '.join(o for o in OUTCOMES if o != 'trapped')}")
+            failure = values.get("failure")
+            if failure is not None and failure not in FAILURE_KINDS:
+                raise StoreError(f"results DB {self.path}: table episodes, row {rowid}, "
+                                 f"column failure: {failure!r} is not one of "
+                                 f"{', '.join(FAILURE_KINDS)}")
             if (values["reached"], values["collided"]) != (int(outcome == "reached"),
                                                            int(outcome == "collision")):
                 raise StoreError(f"results DB {self.path}: table episodes, row {rowid}: "

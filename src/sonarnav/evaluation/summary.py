@@ -8,7 +8,7 @@ reasons, path length relative to the shortest path, paired comparisons; JSON and
                          "path_ratio_median", "ate_rmse_m_mean", "ate_rmse_m_median",
                          "pose_error_final_m_median", "recoveries",
                          "episodes_with_recoveries", "time_limit_successes",
-                         "time_limit_episodes", "trapped_then",
+                         "time_limit_episodes", "trapped_then", "failure_kinds",
                          "per_world": {WORLD: {same keys}}}},
      "paired": [{"a", "b", "both", "only_a", "only_b", "neither", "p_value"}]}
 
@@ -22,7 +22,8 @@ None if the rows predate them), ``episodes_with_recoveries`` the episodes with o
 ``time_limit_successes`` of ``time_limit_episodes``: reached with the time limit as the
 only end (the BARN protocol: ``experiment._time_limit_only``), and ``trapped_then`` the
 outcomes without the no-progress rule of the episodes it ended (``{"reached": n, …}``);
-None if the rows predate them.
+None if the rows predate them. ``failure_kinds``: the failures by kind
+(``evaluation.failures``, ``{"closed": n, …}``; None if the rows predate it).
 """
 
 from __future__ import annotations
@@ -107,6 +108,8 @@ def _stats(rows: list[dict]) -> dict:
     endings = [(r["outcome"], r["time_limit_outcome"]) for r in rows
                if r.get("time_limit_outcome") is not None]
     late = Counter(ending for outcome, ending in endings if outcome == "trapped")
+    kinds = Counter(r["failure"] for r in rows if r.get("failure") is not None)
+    judged = all(r["outcome"] == "reached" or r.get("failure") is not None for r in rows)
     return {
         "episodes": n, "successes": k, "success_rate": k / n if n else 0.0,
         "ci95": [round(lo, 4), round(hi, 4)],
@@ -127,6 +130,8 @@ def _stats(rows: list[dict]) -> dict:
         # the episodes the no-progress rule ended, by their outcome without it: a slow
         # honest detour (reached), a stall (the time limit), or a later collision
         "trapped_then": dict(sorted(late.items())) if endings else None,
+        # why the failures failed (evaluation.failures), None if the rows predate it
+        "failure_kinds": dict(sorted(kinds.items())) if judged else None,
     }
 
 
@@ -263,7 +268,12 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
              "without `sim.progress_m` of progress): reached, and what became of the "
              "episodes the rule ended — reached later (a slow detour), the time limit (a "
              "stall), a collision.",
-             _time_limit_only)):
+             _time_limit_only),
+            ("failure_kinds", "Failure kinds (from the vehicle's own final map)",
+             "`closed`: no way to the goal on its own map (a door or gap the beam arcs "
+             "closed); `unexplored`: the only way leads through cells no beam declared "
+             "free; `stall`: a way through declared-free cells was open "
+             "(`evaluation.failures`).", _failure_kinds)):
         if any(p.get(key) for p in summary["planners"].values()):
             lines += ["", f"## {title}", "", intro, ""]
             body = [[world or "**All**"] + [cell(summary, p, world) for p in planners]
@@ -319,6 +329,13 @@ def _time_limit_only(summary: dict, planner: str, world: str | None) -> str:
     words = {"reached": "reached later", "timeout": "stalled", "collision": "collided"}
     parts = [f"{count} {words.get(ending, ending)}" for ending, count in later.items()]
     return f"{k}/{n} · {_pct(k / n)}" + (f"; trapped: {', '.join(parts)}" if parts else "")
+
+
+def _failure_kinds(summary: dict, planner: str, world: str | None) -> str:
+    stats = _stats_of(summary, planner, world)
+    if stats is None or stats.get("failure_kinds") is None:
+        return "—"
+    return " · ".join(f"{n} {kind}" for kind, n in stats["failure_kinds"].items()) or "none"
 
 
 def _reasons(summary: dict, planner: str, world: str | None) -> str:

@@ -10,6 +10,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from sonarnav.geometry import Pose
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.sim.recorders import Trace
 
@@ -81,12 +82,14 @@ class PoseError:
 @dataclass(frozen=True)
 class Episode:
     """One flight: its ``stats``, the final certainty ``grid``, the ``pose_error`` of the
-    on-board estimate and, when recorded, the ``trace``. The statistics are also readable
-    as attributes (``episode.outcome``)."""
+    on-board estimate, when recorded, the ``trace``, and the vehicle's true ``final``
+    pose (for evaluation: the simulator's truth). The statistics are also readable as
+    attributes (``episode.outcome``)."""
 
     stats: EpisodeStats
     grid: CertaintyGrid
     trace: Trace | None = None
+    final: Pose | None = None
 
     @property
     def pose_error(self) -> PoseError:

@@ -242,7 +242,7 @@ class Simulator:
             searches=self.searches, trapped_count=self.trapped_count,
             ate_rmse_m=error.ate_rmse_m, pose_error_final_m=error.final_m,
             pose_error_max_m=error.max_m, recoveries=self.recoveries)
-        return Episode(stats, self.grid)
+        return Episode(stats, self.grid, final=self.state.pose)
 
     def _pose_error_summary(self) -> PoseError:
         """The pose error over every tick's start and the end of the flight."""
@@ -289,4 +289,4 @@ def run_episode(world, planner: Planner, config: Config, rng: np.random.Generato
     episode = simulator.episode()
     if recorder is None:
         return episode
-    return Episode(episode.stats, episode.grid, recorder.trace)
+    return Episode(episode.stats, episode.grid, recorder.trace, episode.final)
