@@ -31,6 +31,30 @@ def open_grid(cells: int = 80, resolution: float = RES) -> CertaintyGrid:
     return grid
 
 
+def drawn_map(width_m: float, height_m: float, resolution: float, walls=(), *,
+              declared=None, config=None) -> CertaintyGrid:
+    """A ``width_m`` × ``height_m`` map from (0, 0): the rectangles ``walls`` ((x0, y0, x1,
+    y1) m) occupied, echoed and explored; the cells within the rectangles ``declared``
+    declared free (every cell when None), the rest undeclared. ``config``: the
+    ``GridConfig`` (the default one if None)."""
+    w, h = round(width_m / resolution), round(height_m / resolution)
+    grid = CertaintyGrid(GridGeometry(0.0, 0.0, resolution, w, h), config)
+
+    def cells(x0, y0, x1, y1):
+        return (slice(round(y0 / resolution), round(y1 / resolution)),
+                slice(round(x0 / resolution), round(x1 / resolution)))
+
+    grid.explored[:] = declared is None
+    for rect in declared or ():
+        grid.explored[cells(*rect)] = True
+    grid.counts[:] = np.where(grid.explored, 0, grid.config.initial)
+    for rect in walls:
+        grid.counts[cells(*rect)] = grid.config.c_max
+        grid.explored[cells(*rect)] = grid.echoed[cells(*rect)] = True
+    grid.touch()
+    return grid
+
+
 def goal_at(bearing_deg: float, distance: float = 5.0, origin=(XY, XY)) -> tuple[float, float]:
     """The point ``distance`` (m) from ``origin`` in the map-frame direction ``bearing_deg``."""
     b = math.radians(bearing_deg)

@@ -1,15 +1,13 @@
 """The automatic kind of a failure (``evaluation.failures``) on maps built by hand, one per
 kind, and in a Monte Carlo row."""
 
-import numpy as np
 import pytest
 
+from helpers import drawn_map
 from sonarnav.config import Config, GridConfig
 from sonarnav.evaluation.experiment import make_experiment, run_episode_spec
 from sonarnav.evaluation.failures import FAILURE_KINDS, failure_kind
 from sonarnav.evaluation.tasks import Task
-from sonarnav.geometry import GridGeometry
-from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.world import load_world
 
 RES = 0.075
@@ -18,20 +16,8 @@ START, GOAL = (1.0, 3.0), (7.0, 3.0)
 
 
 def _map(*, walls=(), declared=None):
-    """An 8 × 6 m map: ``walls`` ((x0, y0, x1, y1) m) occupied; the cells within the
-    rectangles ``declared`` declared free (every cell when None), the rest undeclared."""
-    w, h = round(8.0 / RES), round(6.0 / RES)
-    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, w, h), GridConfig(cell_m=RES))
-    grid.explored[:] = declared is None
-    for x0, y0, x1, y1 in declared or ():
-        grid.explored[round(y0 / RES):round(y1 / RES), round(x0 / RES):round(x1 / RES)] = True
-    grid.counts[:] = np.where(grid.explored, 0, grid.config.initial)
-    for x0, y0, x1, y1 in walls:
-        sl = (slice(round(y0 / RES), round(y1 / RES)), slice(round(x0 / RES), round(x1 / RES)))
-        grid.counts[sl] = grid.config.c_max
-        grid.explored[sl] = grid.echoed[sl] = True
-    grid.touch()
-    return grid
+    """An 8 × 6 m map of 0.075 m cells (``helpers.drawn_map``)."""
+    return drawn_map(8.0, 6.0, RES, walls, declared=declared, config=GridConfig(cell_m=RES))
 
 
 WALL_WITH_DOOR = [(4.0, 0.0, 4.3, 2.6), (4.0, 3.6, 4.3, 6.0)]   # a 1 m door at y 2.6-3.6

@@ -14,12 +14,12 @@ import sys
 import numpy as np
 import pytest
 
+from helpers import drawn_map
 from sonarnav.config import Config, GridConfig
 from sonarnav.evaluation.experiment import make_experiment, open_executor, run_experiment
 from sonarnav.evaluation.store import TIMING_COLUMNS, ResultStore
 from sonarnav.evaluation.tasks import Task
-from sonarnav.geometry import GridGeometry, Pose
-from sonarnav.mapping.certainty import CertaintyGrid
+from sonarnav.geometry import Pose
 from sonarnav.planning import make_global, make_planner, planner_names, sampling
 from sonarnav.planning.route import (
     RouteConfig,
@@ -43,16 +43,8 @@ CARVING = GridConfig(cell_m=RES, model="carving", miss_shadow=True)
 def _grid(width_m: float, height_m: float, walls=(), *, explored: bool = True):
     """A map of ``width_m`` × ``height_m`` with the rectangles ``walls`` ((x0, y0, x1, y1)
     m) occupied; every cell declared free or occupied unless not ``explored``."""
-    w, h = round(width_m / RES), round(height_m / RES)
-    grid = CertaintyGrid(GridGeometry(0.0, 0.0, RES, w, h), CARVING)
-    grid.explored[:] = explored
-    grid.counts[:] = 0 if explored else grid.config.initial
-    for x0, y0, x1, y1 in walls:
-        sl = (slice(round(y0 / RES), round(y1 / RES)), slice(round(x0 / RES), round(x1 / RES)))
-        grid.counts[sl] = grid.config.c_max
-        grid.explored[sl] = grid.echoed[sl] = True
-    grid.touch()
-    return grid
+    return drawn_map(width_m, height_m, RES, walls, declared=None if explored else [],
+                     config=CARVING)
 
 
 def _engine(name: str, rng_seed: int = 0, **sampling_keys) -> SampledRoute:
