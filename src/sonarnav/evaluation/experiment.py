@@ -376,8 +376,8 @@ def run_episode_spec(spec: EpisodeSpec) -> tuple[dict, list | None]:
                               goal=task.goal, record=spec.record_path)
         ending = _time_limit_only(spec, world, episode.stats)
         assert episode.final is not None
-        failure = failure_kind(episode.outcome, episode.grid, episode.final.xy, task.goal,
-                               spec.config.vehicle.radius_m)
+        failure = failure_kind(episode.outcome, world, episode.grid, episode.final.xy,
+                               task.goal, spec.config.vehicle.radius_m)
     except Exception as exc:  # recorded, not raised: the experiment goes on
         row.update(outcome="error", reached=0, collided=0, failure="error",
                    message=f"{type(exc).__name__}: {exc}"[:1000])

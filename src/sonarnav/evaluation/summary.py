@@ -270,10 +270,10 @@ def markdown_report(summary: dict, rows: list[dict], *, title: str = "Monte Carl
              "stall), a collision.",
              _time_limit_only),
             ("failure_kinds", "Failure kinds (from the vehicle's own final map)",
-             "`closed`: no way to the goal on its own map (a door or gap the beam arcs "
-             "closed); `unexplored`: the only way leads through cells no beam declared "
-             "free; `stall`: a way through declared-free cells was open "
-             "(`evaluation.failures`).", _failure_kinds)):
+             "`door` and `thin gap`: no way to the goal left on its own map, the way the "
+             "truth has closed between larger obstacles or only thin ones; `exploration`: the "
+             "only way leads through cells no beam declared free; `stall`: a way through "
+             "declared-free cells was open (`evaluation.failures`).", _failure_kinds)):
         if any(p.get(key) for p in summary["planners"].values()):
             lines += ["", f"## {title}", "", intro, ""]
             body = [[world or "**All**"] + [cell(summary, p, world) for p in planners]

@@ -207,6 +207,22 @@ class FreeSpace:
             return False
         return bool(self.component[ia] == self.component[ib])
 
+    def shortest_path(self, start, goal) -> np.ndarray | None:
+        """The cell centres (N, 2, m) of the shortest free path from the cell of
+        ``start`` to that of ``goal``; None if there is none."""
+        i0, i1 = self.cell_index(*start), self.cell_index(*goal)
+        if i0 is None or i1 is None or not (self.free.flat[i0] and self.free.flat[i1]):
+            return None
+        _, predecessors = dijkstra(self.graph, indices=[i0], return_predecessors=True)
+        before = predecessors[0]
+        if i1 != i0 and before[i1] < 0:
+            return None
+        cells = [i1]
+        while cells[-1] != i0:
+            cells.append(int(before[cells[-1]]))
+        cells.reverse()
+        return np.column_stack([self.xc[cells], self.yc[cells]])
+
     def shortest_path_m(self, start, goal, tolerance_m: float = 0.0) -> float:
         """Length (m) of the shortest free path from ``start`` until within ``tolerance_m``
         of ``goal`` (the goal circle an episode ends on); ``math.inf`` if there is none."""
