@@ -77,5 +77,5 @@ def closed_kind(world, grid, final_xy, goal, radius_m: float) -> str:
     labels, _ = ndimage.label(world.occupied, structure=np.ones((3, 3), dtype=bool))
     cx, cy = w.cell_to_world(*np.meshgrid(np.arange(w.width), np.arange(w.height)))
     near = (labels > 0) & (detmath.hypot_array(cx - x, cy - y) <= LOOK_M + radius_m)
-    areas = np.bincount(labels.ravel()) * w.resolution ** 2
+    areas = np.bincount(labels.ravel()) * (w.resolution * w.resolution)
     return "thin gap" if np.all(areas[np.unique(labels[near])] < THIN_AREA_M2) else "door"
