@@ -161,8 +161,13 @@ def test_a_door_the_smear_narrowed_is_passed_with_the_relaxed_radius_as_the_rout
              for k in range(2, 30)]
     width = next(k for k, r in doors if r.reachable and r.relaxed)
     grid = _door_between(width)
-    route = _engine("rrt-connect").plan(grid, (1.0, 3.0), (7.0, 3.0), 0.0)
+    engine = _engine("rrt-connect")
+    route = engine.plan(grid, (1.0, 3.0), (7.0, 3.0), 0.0)
     assert route.reachable and route.relaxed
+    # the relaxed path is kept as long as it stays free with the radius it was planned on
+    kept = engine.plan(grid, tuple(route.path[2]), (7.0, 3.0), 1.0)
+    assert np.array_equal(kept.path, route.path[2:]) and kept.relaxed
+    assert engine.stats["kept"] == 1
     assert not _blocked(grid, RADIUS)[_cells(grid, route.path)].any()
     assert _blocked(grid, block_radius_m(RADIUS, RES))[_cells(grid, route.path)].any()
     # one cell wider: no need to relax

@@ -223,19 +223,24 @@ class SampledRoute:
 
     # ------------------------------------------------------------ the map
 
-    def _free(self, grid, block_m: float) -> np.ndarray:
-        """Boolean ``[iy, ix]``: the cells the vehicle's centre may be in."""
+    def _sync(self, grid) -> None:
+        """Bring the free-space layer up to date with ``grid`` (built afresh for a grid
+        of another lineage or shape)."""
         g = grid.geometry
         if self.space is None or not self.space.follows(grid):
             reach = int(np.ceil(block_radius_m(self.radius_m, g.resolution) / g.resolution))
             self.space = FreeSpace(grid, reach + 1, 1)
-            self._mark, self._changed = np.zeros(g.width * g.height, dtype=np.int32), None
-        else:
-            assert self._mark is not None
-            if self._changed is None:
-                self._changed = np.empty(self._mark.size, dtype=np.int32)
-            self._stamp += 1
-            self.space.sync(grid, self._mark, self._stamp, self._changed, 0)
+            self._mark = np.zeros(g.width * g.height, dtype=np.int32)
+            self._changed = np.empty(g.width * g.height, dtype=np.int32)
+            return
+        assert self._mark is not None and self._changed is not None
+        self._stamp += 1
+        self.space.sync(grid, self._mark, self._stamp, self._changed, 0)
+
+    def _free(self, g, block_m: float) -> np.ndarray:
+        """Boolean ``[iy, ix]``: the cells the vehicle's centre may be in, with occupied
+        cells blocking within ``block_m`` (m)."""
+        assert self.space is not None
         free = ~self.space.blocked(block_m)
         if self.sampling.unknown == "forbidden":
             free &= ~self.space.undeclared()
@@ -255,17 +260,17 @@ class SampledRoute:
         goal = (float(goal[0]), float(goal[1]))
         if goal != self._goal:
             self.previous, self._goal = None, goal
-        block = block_radius_m(self.radius_m, g.resolution)
-        free = self._free(grid, block)
-        kept = self._kept(g, free, start_xy, t_s)
-        if kept is not None:
-            self.stats["kept"] += 1
-            return kept
+        self._sync(grid)
+        radii = ((False, block_radius_m(self.radius_m, g.resolution)), (True, self.radius_m))
+        if self.previous is not None:
+            free = self._free(g, radii[self.previous.relaxed][1])
+            kept = self._kept(g, free, start_xy, t_s)
+            if kept is not None:
+                self.stats["kept"] += 1
+                return kept
         route = None
-        for relaxed, radius in ((False, block), (True, self.radius_m)):
-            if relaxed:
-                free = self._free(grid, radius)
-            route = self._solve(g, free, start_xy, yaw, goal, relaxed, t_s)
+        for relaxed, radius in radii:
+            route = self._solve(g, self._free(g, radius), start_xy, yaw, goal, relaxed, t_s)
             if route.reachable:
                 break
         assert route is not None
@@ -274,11 +279,10 @@ class SampledRoute:
 
     def _kept(self, g, free: np.ndarray, start_xy, t_s: float) -> Route | None:
         """The previous route from its point nearest the vehicle on, if every point of
-        it from there is in a free cell and that point within ``sampling.keep_m``; else
-        None."""
+        it from there is in a ``free`` cell (blocked with the radius it was planned
+        with) and that point within ``sampling.keep_m``; else None."""
         previous = self.previous
-        if previous is None:
-            return None
+        assert previous is not None
         path = previous.path
         d = detmath.hypot_array(path[:, 0] - start_xy[0], path[:, 1] - start_xy[1])
         nearest = int(np.argmin(d))
