@@ -30,6 +30,11 @@ Each decision:
    no faster than v_max·cos(bearing error of the sub-goal): the vehicle slows to turn
    when the route points away from its nose.
 
+The route comes from the global planner the class names (``global_planner``, registered
+in ``planning.global_planner``): ``dijkstra`` here; the sampling planners
+(``planning.sampling``: ``rrt``, ``rrt-star``, …) are this class with an OMPL planner as
+the global part, everything else shared.
+
 ``Decision.record`` is a ``RouteRecord``: the local planner's ``HistogramRecord`` with
 the route (path, target, cost map), the sub-goal and whether the narrow mode ran.
 """
