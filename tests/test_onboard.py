@@ -42,7 +42,7 @@ def reachable(root, limit: int = 200_000) -> list:
 
 
 @pytest.mark.parametrize("method", ["dead-reckoning", "nn-correction", "particle-filter"])
-@pytest.mark.parametrize("planner", ["vfh-star", "vfh-star-global", "bendy-ruler"])
+@pytest.mark.parametrize("planner", ["vfh-star", "vfh-star-global", "bendy-ruler", "rrt-connect"])
 def test_nothing_on_board_reads_the_world_or_holds_the_true_state(method, planner,
                                                                      monkeypatch):
     sim = flight(f"localization.method={method}", "faults.failsafe=true", planner=planner)
