@@ -350,3 +350,15 @@ def test_a_recording_and_the_inspection_show_the_sampled_path(tmp_path):
                              planner_name="rrt-connect")
     assert figure.stat().st_size > 10_000
 
+
+def test_the_global_planners_are_registered_by_name_once():
+    from sonarnav.config.schema import ConfigError
+    from sonarnav.planning import global_names, register_global
+
+    assert global_names() == sorted(["dijkstra", *OMPL_PLANNERS])
+    with pytest.raises(ConfigError, match=r"unknown global planner 'rrt-conect'; did you "
+                                          r"mean 'rrt-connect'\?"):
+        make_global("rrt-conect", Config(), RADIUS)
+    with pytest.raises(ValueError, match="'dijkstra' is registered already"):
+        register_global("dijkstra")(lambda config, radius_m: None)
+

@@ -18,8 +18,8 @@ Tables (``SCHEMA_VERSION`` 4):
   parameters. ``time_limit_outcome`` and ``time_limit_time_s`` are the outcome and
   flight time (s) of the same episode with the time limit as its only end besides the
   goal and a collision (the BARN protocol; the episode's own unless it was "trapped");
-  ``failure`` why it failed (``evaluation.failures``: collision, timeout, closed,
-  unexplored, stall, …; empty if reached).
+  ``failure`` why it failed (``evaluation.failures.FAILURE_KINDS``: collision, timeout,
+  stall, door, exploration, thin gap, …; empty if reached).
   ``shortest_path_m`` is the shortest collision-free path for the vehicle on
   the truth map until within the goal tolerance (``tasks.FreeSpace``); ``params`` is the
   JSON of ``Config.to_dict()``; ``extra`` the JSON of the task's extra CSV columns.

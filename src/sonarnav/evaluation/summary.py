@@ -23,7 +23,7 @@ None if the rows predate them), ``episodes_with_recoveries`` the episodes with o
 only end (the BARN protocol: ``experiment._time_limit_only``), and ``trapped_then`` the
 outcomes without the no-progress rule of the episodes it ended (``{"reached": n, …}``);
 None if the rows predate them. ``failure_kinds``: the failures by kind
-(``evaluation.failures``, ``{"closed": n, …}``; None if the rows predate it).
+(``evaluation.failures``, ``{"stall": n, …}``; None if the rows predate it).
 """
 
 from __future__ import annotations
