@@ -119,3 +119,36 @@ def test_a_local_cluster_closes_cleanly_when_its_process_is_slow(tmp_path):
     assert done.stdout.strip() == "3"
     assert "Traceback" not in done.stderr, done.stderr
     assert "heartbeat" not in done.stderr, done.stderr
+
+
+@pytest.mark.skipif(not DASK, reason="dask[distributed] is not installed")
+def test_an_episode_cancelled_as_the_cluster_closes_logs_no_traceback():
+    """distributed's executor may raise FutureCancelledError inside a tornado callback
+    for an episode that finished as an interrupted run closed the client (a race seen
+    once in 1000s of runs); tornado logs that with a traceback. The record is dropped
+    while a Dask executor is open, and any other callback error still reaches the log."""
+    import logging
+
+    from distributed.client import FutureCancelledError
+
+    from sonarnav.evaluation.experiment import open_executor
+
+    seen: list[logging.LogRecord] = []
+
+    class Keep(logging.Handler):
+        def emit(self, record):
+            seen.append(record)
+
+    log, keep = logging.getLogger("tornado.application"), Keep()
+    log.addHandler(keep)
+    try:
+        with open_executor(1, dask="local", planners=()):
+            for error in (FutureCancelledError("run_episode_spec-1", "unknown"),
+                          RuntimeError("a real bug")):
+                try:
+                    raise error
+                except Exception:
+                    log.error("Exception in callback %r", "cascade", exc_info=True)
+    finally:
+        log.removeHandler(keep)
+    assert [r.exc_info[1].args for r in seen] == [("a real bug",)]

@@ -850,6 +850,19 @@ class _HeartbeatAtShutdown(logging.Filter):
             "Failed to communicate with scheduler during heartbeat")
 
 
+class _CancelledAtShutdown(logging.Filter):
+    """Drops tornado's "Exception in callback" record for an episode cancelled as an
+    interrupted run closes its Dask client: distributed's ``ClientExecutor`` waits on
+    each task with ``_result(raiseit=False)``, which still raises
+    ``FutureCancelledError`` for a cancelled one, and tornado logs that with a traceback
+    although the cancel was ours and the run says what it kept."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (exc is not None
+                    and type(exc).__name__ == "FutureCancelledError")
+
+
 def _stop_heartbeat(dask_worker) -> None:
     dask_worker.periodic_callbacks["heartbeat"].stop()
 
@@ -895,6 +908,8 @@ def _dask_executor(address: str, workers: int | None, planners: Sequence[str]):
         raise ExecutorError(f"cannot reach the Dask scheduler at {address!r} "
                             f"({type(exc).__name__}: {exc}); give tcp://HOST:PORT of a "
                             "running scheduler or 'local'") from None
+    callbacks, cancelled = logging.getLogger("tornado.application"), _CancelledAtShutdown()
+    callbacks.addFilter(cancelled)
     try:
         yield client.get_executor(pure=False)
     finally:
@@ -903,3 +918,4 @@ def _dask_executor(address: str, workers: int | None, planners: Sequence[str]):
         client.close()
         if cluster is not None:
             cluster.close()
+        callbacks.removeFilter(cancelled)
