@@ -105,7 +105,9 @@ if __name__ == "__main__":
         for _ in range(4):
             threading.Thread(target=spin, args=(stop,), daemon=True).start()
         time.sleep(1.5)              # heartbeats in flight when the cluster closes
-    stop.set()
+        # slow through the first seconds of the close, not all of it: starved for
+        # good, the client's close would pass its own 60 s timeout
+        threading.Timer(5.0, stop.set).start()
 """
 
 
@@ -122,16 +124,33 @@ def test_a_local_cluster_closes_cleanly_when_its_process_is_slow(tmp_path):
 
 
 @pytest.mark.skipif(not DASK, reason="dask[distributed] is not installed")
-def test_an_episode_cancelled_as_the_cluster_closes_logs_no_traceback():
-    """distributed's executor may raise FutureCancelledError inside a tornado callback
-    for an episode that finished as an interrupted run closed the client (a race seen
-    once in 1000s of runs); tornado logs that with a traceback. The record is dropped
-    while a Dask executor is open, and any other callback error still reaches the log."""
+def _heartbeating(dask_worker) -> bool:
+    return dask_worker.periodic_callbacks["heartbeat"].is_running()
+
+
+def _drops_a_failed_heartbeat(dask_worker) -> bool:
+    import logging
+    log = logging.getLogger("distributed.worker")
+    failed, other = (log.makeRecord(log.name, logging.ERROR, __file__, 0, msg, (), None)
+                     for msg in ("Failed to communicate with scheduler during heartbeat.",
+                                 "Compute Failed"))
+    return not log.filter(failed) and bool(log.filter(other))
+
+
+@pytest.mark.skipif(not DASK, reason="dask[distributed] is not installed")
+def test_a_closing_cluster_stops_heartbeats_and_drops_a_cancelled_episode_traceback():
+    """The workers' heartbeats stop before the cluster closes, and a worker drops the
+    failed-heartbeat record should one still be in flight (the slow-process test above
+    cannot make that race happen on demand). distributed's executor may raise
+    FutureCancelledError inside a tornado callback for an episode that finished as an
+    interrupted run closed the client (seen once in CI); tornado would log it with a
+    traceback. That record is dropped while a Dask executor is open; any other callback
+    error still reaches the log."""
     import logging
 
     from distributed.client import FutureCancelledError
 
-    from sonarnav.evaluation.experiment import open_executor
+    from sonarnav.evaluation.experiment import _quiet_shutdown, open_executor
 
     seen: list[logging.LogRecord] = []
 
@@ -142,7 +161,12 @@ def test_an_episode_cancelled_as_the_cluster_closes_logs_no_traceback():
     log, keep = logging.getLogger("tornado.application"), Keep()
     log.addHandler(keep)
     try:
-        with open_executor(1, dask="local", planners=()):
+        with open_executor(1, dask="local", planners=()) as executor:
+            client = executor._client
+            assert all(client.run(_drops_a_failed_heartbeat).values())
+            assert all(client.run(_heartbeating).values())
+            _quiet_shutdown(client)            # what the close does first
+            assert not any(client.run(_heartbeating).values())
             for error in (FutureCancelledError("run_episode_spec-1", "unknown"),
                           RuntimeError("a real bug")):
                 try:
