@@ -22,6 +22,7 @@ from sonarnav.planning.route import (
     cost_map,
     descend,
     grid_dijkstra,
+    hysteresis_path,
     narrowest_gap_m,
     plan_route,
 )
@@ -195,3 +196,32 @@ def test_the_vehicle_maps_with_the_grid_its_planner_names(name, overrides, cell,
     assert map_config(planner, config) is grid.config
     if name == "vfh-star-global":
         assert planner.local.config.grid.cell_m == cell
+
+
+def test_the_hysteresis_covers_the_length_of_the_previous_path_it_is_given():
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [2.0, 1.0]])   # 1 m, 2 m, 3 m
+    assert hysteresis_path(path, 0.0) is path                       # 0: all of it
+    assert len(hysteresis_path(path, 0.1)) == 1                     # the first, always
+    assert len(hysteresis_path(path, 1.5)) == 2
+    assert len(hysteresis_path(path, 2.0)) == 3                     # a point at 2 m is in
+    assert len(hysteresis_path(path, 50.0)) == 4
+    np.testing.assert_array_equal(hysteresis_path(path, 2.5), path[:3])
+
+
+def test_a_shorter_hysteresis_discounts_only_the_start_of_the_previous_path():
+    """The cells near the far part of the previous path cost what they would without it."""
+    grid = open_grid(60, 0.1)
+    radius = 0.2
+    previous = plan_route(grid, (0.5, 3.0), (5.5, 3.0), RouteConfig(), radius, 0.0)
+    costs = {}
+    for length in (0.0, 1.0):
+        route = RouteConfig(hysteresis_m=length)
+        again = plan_route(grid, (0.5, 3.0), (5.5, 3.0), route, radius, 0.1,
+                           previous=previous)
+        costs[length] = again.cost
+    fresh = previous.cost
+    near, far = (30, 10), (30, 45)          # (iy, ix): 0.5 m and 4 m along the path
+    assert costs[0.0][near] == pytest.approx(0.7 * fresh[near])
+    assert costs[0.0][far] == pytest.approx(0.7 * fresh[far])
+    assert costs[1.0][near] == pytest.approx(0.7 * fresh[near])
+    assert costs[1.0][far] == fresh[far]

@@ -246,7 +246,8 @@ def _run_sequence(seed: int, steps: int = 12, *, width=None, height=None, res=No
     grid = _random_grid(rng, width, height, res)
     _walls(rng, grid, density if density is not None else int(rng.integers(0, 12)))
     route = RouteConfig(hysteresis=float(rng.choice([0.7, 1.0, 0.4])),
-                        visit_cost=float(rng.choice([0.2, 0.0, 1.5])))
+                        visit_cost=float(rng.choice([0.2, 0.0, 1.5])),
+                        hysteresis_m=(0.0, 0.5, 2.0)[seed % 3])   # no draw: same sequences
     engine = IncrementalRoute(route, RADIUS)
     checked = Checked(engine)
     goal = (float(rng.uniform(0, width * res)), float(rng.uniform(0, height * res)))

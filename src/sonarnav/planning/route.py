@@ -78,6 +78,9 @@ class RouteConfig:
                                 1e3)
     hysteresis: float = param(0.7, "", "cost factor near the previous path (< 1 keeps it)",
                               0, 1, open_lo=True)
+    hysteresis_m: float = param(0.0, "m", "the hysteresis covers this length of the "
+                                "previous path from where it began (0: all of it; the "
+                                "shorter, the cheaper each repair)", 0, 1e3)
     visit_cost: float = param(0.2, "", "extra path cost per visit of a cell (memory)", 0,
                               1e3)
     visit_m: float = param(0.5, "m", "goal out of reach: each visit of a cell counts this "
@@ -253,6 +256,15 @@ def line_open(blocked, x0: float, y0: float, x1: float, y1: float, origin_x: flo
     return True
 
 
+def hysteresis_path(path: np.ndarray, length_m: float) -> np.ndarray:
+    """The points of ``path`` (N × 2, m) the hysteresis covers: those within
+    ``length_m`` (m) of its start along it, the first always; all of them for 0."""
+    if length_m <= 0 or len(path) < 2:
+        return path
+    along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
+    return path[:max(int(np.searchsorted(along, length_m, side="right")), 1)]
+
+
 def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: float, *,
                previous: Route | None = None, visits: np.ndarray | None = None) -> Route:
     """The route from ``start_xy`` to ``goal`` (m) on the current certainty grid."""
@@ -261,7 +273,8 @@ def plan_route(grid, start_xy, goal, route: RouteConfig, radius_m: float, t_s: f
     near_previous = None
     if previous is not None and len(previous.path):
         near_previous = np.zeros(g.shape, dtype=bool)
-        ix, iy = g.world_to_cell(previous.path[:, 0], previous.path[:, 1])
+        kept = hysteresis_path(previous.path, route.hysteresis_m)
+        ix, iy = g.world_to_cell(kept[:, 0], kept[:, 1])
         inside = g.contains_cell(ix, iy)
         near_previous[iy[inside], ix[inside]] = True
         near_previous = ndimage.binary_dilation(near_previous, iterations=2)

@@ -46,7 +46,14 @@ from sonarnav.mapping.distance import append_unmarked
 from sonarnav.mapping.free_space import FreeSpace
 from sonarnav.planning import route_kernels as rk
 from sonarnav.planning.global_planner import register_global
-from sonarnav.planning.route import Route, RouteConfig, block_radius_m, clip_cell, route_of
+from sonarnav.planning.route import (
+    Route,
+    RouteConfig,
+    block_radius_m,
+    clip_cell,
+    hysteresis_path,
+    route_of,
+)
 
 ENTRY_REACH = 3           # cells: plan_route enters the route from a cell this near
 FLOOD_BUDGET = 8_000      # cells: a part of the grid this small is flooded, not searched
@@ -319,7 +326,7 @@ class IncrementalRoute:
         route = self._plan(g, start, (sx, sy), (gx, gy), goal, t_s)
         self.last["expanded"] = (sum(s.expanded for s in self.searches.values())
                                  - self.last["expanded"])
-        self._last_xy = route.path
+        self._last_xy = hysteresis_path(route.path, self.route.hysteresis_m)
         return route
 
     def _plan(self, g, start: int, start_ix, goal_ix, goal, t_s: float) -> Route:
