@@ -34,10 +34,11 @@ TURN_M = 0.4
 
 
 def patrol(method: str, seconds: float, seed: int, world_name: str = "course-b",
-           planner: str = "vfh-star-global"):
-    """Fly out and back for ``seconds``; returns (times, errors, trace, grid, outcome)."""
+           planner: str = "vfh-star-global", overrides: tuple[str, ...] = ()):
+    """Fly out and back for ``seconds`` (``overrides``: more ``--set`` items); returns
+    (times, errors, trace, grid, outcome)."""
     config = Config().with_overrides([f"localization.method={method}",
-                                      f"sim.time_limit_s={seconds}"])
+                                      f"sim.time_limit_s={seconds}", *overrides])
     world = load_world(world_name)
     recorder = TraceRecorder(world, world.start, world.goal, config.vehicle.altitude_m,
                              snapshot_every=10**9)
