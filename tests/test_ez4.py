@@ -322,15 +322,22 @@ def test_a_silent_serial_sonar_makes_the_watchdog_hover(monkeypatch):
     assert not companion.stale and companion.decisions == 1
 
 
-def test_the_companion_refuses_a_serial_pan_sonar_and_lockstep():
+def test_the_companion_refuses_a_serial_pan_sonar_without_its_servo_and_lockstep():
     from sonarnav.mavlink.companion import Companion
+    from sonarnav.mavlink.pan import PanServo
     from sonarnav.planning import make_planner
     config = Config()
     here, _ = mavlink_link.memory_pair(mavlink_link.COMPANION_ID, mavlink_link.VEHICLE_ID)
     planner = make_planner("vfh", config)
-    with pytest.raises(ValueError, match="only be forward"):
+    with pytest.raises(ValueError, match="only be forward, pan"):
+        Companion(here, planner, config, (12, 9), (0, 0, 14, 11),
+                  serial_sonars={"down": Readings()})
+    with pytest.raises(ValueError, match="needs the servo that pans it"):
         Companion(here, planner, config, (12, 9), (0, 0, 14, 11),
                   serial_sonars={"pan": Readings()})
+    with pytest.raises(ValueError, match="needs the servo that pans it"):
+        Companion(here, planner, config, (12, 9), (0, 0, 14, 11),
+                  serial_sonars={"forward": Readings()}, pan_servo=PanServo(9))
     with pytest.raises(ValueError, match="lockstep"):
         Companion(here, planner, config, (12, 9), (0, 0, 14, 11), lockstep=True,
                   serial_sonars={"forward": Readings()})
@@ -355,9 +362,22 @@ COMPANION = ["companion", "--connect", "udpout:127.0.0.1:9", "--goal", "12", "9"
 
 
 @pytest.mark.parametrize("extra, option, says", [
-    (["--sonar-serial", "pan=/dev/ttyUSB1"], "--sonar-serial", "panning sonar"),
+    (["--sonar-serial", "pan=/dev/ttyUSB1"], "--sonar-serial", "give --pan-servo N"),
     (["--sonar-serial", "forward=loop://", "pan=loop://"], "--sonar-serial",
-     "panning sonar"),
+     "give --pan-servo N"),
+    (["--pan-servo", "9"], "--pan-servo", "give --sonar-serial pan=DEVICE"),
+    (["--pan-lag", "0.1"], "--pan-lag", "give --sonar-serial pan=DEVICE"),
+    (["--sonar-serial", "pan=loop://", "--pan-servo", "0"], "--pan-servo", "1 … 32"),
+    (["--sonar-serial", "pan=loop://", "--pan-actuator", "7"], "--pan-actuator",
+     "1 … 6"),
+    (["--sonar-serial", "pan=loop://", "--pan-servo", "9", "--pan-pwm", "1500", "1500"],
+     "--pan-pwm", "must differ"),
+    (["--sonar-serial", "pan=loop://", "--pan-servo", "9", "--pan-pwm", "100", "2000"],
+     "--pan-pwm", "500 … 2500"),
+    (["--sonar-serial", "pan=loop://", "--pan-actuator", "1", "--pan-pwm", "1000",
+      "2000"], "--pan-pwm", "--pan-actuator sends -1 … 1"),
+    (["--sonar-serial", "pan=loop://", "--pan-servo", "9", "--pan-lag", "-1"],
+     "--pan-lag", "0 … 1 s"),
     (["--sonar-serial", "forward"], "--sonar-serial", "expected SONAR=DEVICE"),
     (["--sonar-serial", "forward="], "--sonar-serial", "expected SONAR=DEVICE"),
     (["--sonar-serial", "=/dev/ttyUSB0"], "--sonar-serial", "expected SONAR=DEVICE"),
@@ -385,9 +405,8 @@ def test_bad_serial_sonar_options_are_one_line_naming_the_option(extra, option, 
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"sonarnav: error: {option}"), err
     assert says in err, err
-    if says in ("panning sonar", "expected SONAR=DEVICE", "no sonar 'left'",
-                "given twice"):
-        assert "accepted: forward=DEVICE" in err, err
+    if says in ("expected SONAR=DEVICE", "no sonar 'left'", "given twice"):
+        assert "accepted: forward=DEVICE pan=DEVICE" in err, err
 
 
 def test_a_bad_baud_rate_word_is_argparse_s_one_line(capsys):
@@ -418,3 +437,115 @@ def test_the_serial_sonar_reaches_the_companion_and_is_closed_after(baud, monkey
     assert list(seen[0]) == ["forward"] and url == "loop://"
     assert rate == (baud or 9600) and not port.is_open
     assert "forward sonar on serial loop://" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ the pan servo
+
+def test_a_serial_pan_sonar_sweeps_its_servo_and_reads_at_the_angle_sent_before(
+        monkeypatch):
+    """The companion sends DO_SET_SERVO every sonar period along the sweep of the
+    simulated servo, and a serial pan reading gets the angle of the newest command sent
+    at least the lag before it; one before any such command is dropped and counted."""
+    from sonarnav.mavlink import wire
+    from sonarnav.mavlink.companion import Companion
+    from sonarnav.mavlink.pan import PanServo
+    from sonarnav.planning import make_planner
+    from sonarnav.sensing.array import pan_angle
+    from sonarnav.types import VehicleState
+    config = Config()
+    here, there = mavlink_link.memory_pair(mavlink_link.COMPANION_ID,
+                                           mavlink_link.VEHICLE_ID)
+    source = Readings()
+    servo = PanServo(9, pwm_right_us=1100, pwm_left_us=1900, lag_s=0.02)
+    companion = Companion(here, make_planner("vfh", config), config, (12, 9),
+                          (0, 0, 14, 11), serial_sonars={"pan": source}, pan_servo=servo)
+    handed = []
+    original = companion.autopilot.on_measurements
+    monkeypatch.setattr(companion.autopilot, "on_measurements",
+                        lambda ms, t: handed.append(list(ms)) or original(ms, t))
+    clock = [100.0]
+    monkeypatch.setattr("sonarnav.mavlink.companion.time.monotonic", lambda: clock[0])
+    there.mav.send(there.mav.heartbeat_encode(2, 12, 0, 0, 4))
+    for t_s in (0.0, 1.0):                        # the take-off, then vehicle time 1 s
+        for msg in wire.pose_messages(there.mav, t_s, VehicleState(1.0, 1.0, 0.0)):
+            there.mav.send(msg)
+        companion.poll()
+    while there.recv(0.0) is not None:            # what the take-off sent
+        pass
+    sent = []
+    for _ in range(4):                     # vehicle times 1.000, 1.030, 1.060, 1.090 s
+        companion.poll_sonars()
+        while (msg := there.recv(0.0)) is not None:
+            if msg.get_type() == "COMMAND_LONG":
+                sent.append((round(companion.now_ms + (clock[0] - companion.now_wall)
+                                   * 1000), msg.command, msg.param1, msg.param2))
+        clock[0] += 0.03
+    # due at 1000 ms, then every 50 ms of the vehicle's clock: 1000 and 1060 (1050 due)
+    limit = math.radians(config.sonar.pan_limit_deg)
+    pwm = [round(1500 + 400 * pan_angle(t / 1000, config.sonar) / limit)
+           for t in (1000, 1060)]
+    assert sent == [(1000, 183, 9.0, pwm[0]), (1060, 183, 9.0, pwm[1])]
+    assert companion.summary()["pan_commands"] == 2
+    wall = companion.now_wall
+    source.queue = [EZ4Reading(wall + 0.010, "pan", 100, 2.54),    # 1010 ms: none 20 ms before
+                    EZ4Reading(wall + 0.025, "pan", 101, 2.5654),  # 1025 ms: the first
+                    EZ4Reading(wall + 0.085, "pan", 102, 2.5908)]  # 1085 ms: the second
+    companion.poll_sonars()
+    companion._flush()
+    got = [(m.t_s, m.sonar, m.bearing) for batch in handed for m in batch]
+    angles = [(p - 1500) / 400 * limit for p in pwm]
+    assert got == [(1.025, "pan", angles[0]), (1.085, "pan", angles[1])]
+    assert companion.counts["pan_angle_unknown"] == 1
+
+
+def test_a_pan_actuator_sends_do_set_actuator_with_the_others_unchanged():
+    from sonarnav.mavlink.pan import PanServo
+    mav, parser = mavlink_link.mavlink.MAVLink(None), mavlink_link.mavlink.MAVLink(None)
+    servo = PanServo(3, "actuator")
+    msg = parser.parse_buffer(servo.message(mav, (1, 1), -0.5).pack(mav))[0]
+    params = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6]
+    assert msg.command == 187 and params[2] == -0.5 and msg.param7 == 0
+    assert all(math.isnan(p) for i, p in enumerate(params) if i != 2)
+
+
+@pytest.mark.parametrize("command, angle_deg, value", [
+    ("servo", -90.0, 1000.0), ("servo", 90.0, 2000.0), ("servo", 0.0, 1500.0),
+    ("servo", 45.0, 1750.0), ("servo", 100.0, 2000.0),    # clamped to the sweep's end
+    ("servo", 0.1, 1501.0),                               # whole µs: 1500.56 → 1501
+    ("actuator", -90.0, -1.0), ("actuator", 45.0, 0.5)])
+def test_a_pan_command_is_linear_in_the_angle_between_the_sweep_s_ends(command, angle_deg,
+                                                                       value):
+    from sonarnav.mavlink.pan import PanServo
+    servo, limit = PanServo(1, command), math.radians(90.0)
+    assert servo.value(math.radians(angle_deg), limit) == value
+    back = servo.angle(value, limit)
+    assert abs(back - math.radians(max(-90.0, min(90.0, angle_deg)))) <= (
+        0.5 / 500 * limit if command == "servo" else 1e-12)
+
+
+def test_reversed_pulse_widths_sweep_the_other_way():
+    from sonarnav.mavlink.pan import PanServo
+    servo, limit = PanServo(1, pwm_right_us=2000, pwm_left_us=1000), math.radians(90.0)
+    assert servo.value(-limit, limit) == 2000.0 and servo.value(limit, limit) == 1000.0
+    assert servo.angle(1250.0, limit) == pytest.approx(0.5 * limit)
+
+
+def test_the_pan_servo_options_reach_the_companion(monkeypatch, capsys):
+    from sonarnav.cli import main
+    from sonarnav.mavlink.companion import Companion
+    from sonarnav.mavlink.pan import PanServo
+    seen = []
+
+    def run(self, connect_timeout_s=30.0):
+        seen.append((sorted(self.serial_sonars), self.pan.servo))
+        return 1
+
+    monkeypatch.setattr(Companion, "warm_up", lambda self: 0.0)
+    monkeypatch.setattr(Companion, "run", run)
+    assert main([*COMPANION, "--sonar-serial", "pan=loop://", "--pan-actuator", "2",
+                 "--pan-lag", "0.05"]) == 1
+    assert main([*COMPANION, "--sonar-serial", "pan=loop://", "forward=loop://",
+                 "--pan-servo", "10", "--pan-pwm", "1900", "1100"]) == 1
+    assert seen == [(["pan"], PanServo(2, "actuator", lag_s=0.05)),
+                    (["forward", "pan"], PanServo(10, "servo", 1900, 1100, 0.02))]
+    assert "sweeping the pan servo on servo output 10" in capsys.readouterr().err

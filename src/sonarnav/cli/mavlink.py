@@ -99,13 +99,28 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     companion.add_argument("--sonar-serial", nargs="+", metavar="SONAR=DEVICE",
                            help="read the sonar's LV-MaxSonar-EZ4 serial output (TX pin 5, "
                                 "RS232 levels: a TTL UART needs an inverter) instead of "
-                                "its DISTANCE_SENSOR: forward=DEVICE, a device such as "
-                                "/dev/ttyUSB0 or a pyserial URL; the forward sonar only "
-                                "(the panning sonar's angle comes with its "
-                                "DISTANCE_SENSOR); real time only, not with --lockstep")
+                                "its DISTANCE_SENSOR: forward=DEVICE and/or pan=DEVICE, "
+                                "a device such as /dev/ttyUSB0 or a pyserial URL (pan "
+                                "needs --pan-servo or --pan-actuator: the companion "
+                                "sweeps the servo); real time only, not with --lockstep")
     companion.add_argument("--sonar-baud", type=int, metavar="BAUD",
                            help=f"baud rate of --sonar-serial (default {ez4.BAUD}, the "
                                 "EZ4's, 8N1)")
+    pan = companion.add_mutually_exclusive_group()
+    pan.add_argument("--pan-servo", type=int, metavar="N",
+                     help="--sonar-serial pan: sweep the pan servo on the autopilot's "
+                          "servo output N with MAV_CMD_DO_SET_SERVO (ArduPilot; "
+                          "SERVOn_FUNCTION = 0)")
+    pan.add_argument("--pan-actuator", type=int, metavar="N",
+                     help="--sonar-serial pan: sweep it with MAV_CMD_DO_SET_ACTUATOR on "
+                          "the output of function 'Peripheral via Actuator Set N' (PX4; "
+                          "N = 1 … 6)")
+    companion.add_argument("--pan-pwm", type=int, nargs=2, metavar=("RIGHT", "LEFT"),
+                           help="--pan-servo: pulse widths (µs) at the right and left "
+                                "ends of the sweep (1000 2000)")
+    companion.add_argument("--pan-lag", type=float, metavar="S",
+                           help="--sonar-serial pan: a reading points where the servo "
+                                "was sent S s before it (0.02; measure it on the vehicle)")
     companion.add_argument("--json", action="store_true",
                            help="print a JSON summary at the end")
     add_config_options(companion)
@@ -149,10 +164,6 @@ def _serial_sonars(args: argparse.Namespace) -> tuple[dict[str, str], int]:
         if not (equals and name and device):
             raise CliError(f"--sonar-serial {item}: expected SONAR=DEVICE, accepted: "
                            f"{accepted} (e.g. forward=/dev/ttyUSB0)")
-        if name == "pan":
-            raise CliError(f"--sonar-serial {item}: the panning sonar cannot be read over "
-                           "serial (its beam angle is not in the EZ4's output: it comes "
-                           f"with its DISTANCE_SENSOR); accepted: {accepted}")
         if name not in ez4.SERIAL_SONARS:
             raise CliError(f"--sonar-serial {item}: no sonar {name!r}; accepted: "
                            f"{accepted}")
@@ -166,6 +177,37 @@ def _serial_sonars(args: argparse.Namespace) -> tuple[dict[str, str], int]:
         raise CliError(f"--sonar-baud must be a baud rate > 0 (the EZ4's is {ez4.BAUD}), "
                        f"got {baud}")
     return sonars, ez4.BAUD if baud is None else baud
+
+
+def _pan_servo(args: argparse.Namespace, sonars: dict[str, str]):
+    """The ``PanServo`` of ``--pan-servo``/``--pan-actuator``, ``--pan-pwm`` and
+    ``--pan-lag`` for a serial panning sonar, else None; a one-line error naming the
+    option for a bad or missing one."""
+    from sonarnav.mavlink.pan import PanServo, PanServoError
+    output = args.pan_servo if args.pan_servo is not None else args.pan_actuator
+    option = "--pan-servo" if args.pan_servo is not None else "--pan-actuator"
+    if "pan" not in sonars:
+        for given, name in ((output, option), (args.pan_pwm, "--pan-pwm"),
+                            (args.pan_lag, "--pan-lag")):
+            if given is not None:
+                raise CliError(f"{name} drives the servo of a panning sonar read over "
+                               "serial: give --sonar-serial pan=DEVICE too")
+        return None
+    if output is None:
+        raise CliError(f"--sonar-serial pan={sonars['pan']}: the EZ4's output has no beam "
+                       "angle, so the companion sweeps the servo: give --pan-servo N "
+                       "(ArduPilot servo output) or --pan-actuator N (PX4 actuator set)")
+    if args.pan_pwm is not None and args.pan_actuator is not None:
+        raise CliError("--pan-pwm is the pulse width of --pan-servo: --pan-actuator "
+                       "sends -1 … 1")
+    right, left = args.pan_pwm or (1000, 2000)
+    try:
+        return PanServo(output, "servo" if args.pan_servo is not None else "actuator",
+                        right, left, 0.02 if args.pan_lag is None else args.pan_lag)
+    except PanServoError as exc:
+        bad = {"lag_s": "--pan-lag", "pwm_right_us": "--pan-pwm",
+               "pwm_left_us": "--pan-pwm"}.get(exc.field, option)
+        raise CliError(f"{bad}: {exc}") from None
 
 
 def _open_sonars(sonars: dict[str, str], baud: int) -> dict[str, ez4.EZ4Reader]:
@@ -255,6 +297,7 @@ def cmd_companion(args: argparse.Namespace) -> int:
     if not args.fence_margin >= 0:
         raise CliError(f"--fence-margin must be a distance >= 0 m, got {args.fence_margin:g}")
     sonars, sonar_baud = _serial_sonars(args)
+    pan_servo = _pan_servo(args, sonars)
     if args.record is not None:
         output_file(args.record, "--record", (".mcap",))
         require_mcap("--record")
@@ -288,7 +331,8 @@ def cmd_companion(args: argparse.Namespace) -> int:
                                   lockstep=args.lockstep, arm=args.arm,
                                   max_age_s=args.max_age, link_timeout_s=args.link_timeout,
                                   fence_margin_m=args.fence_margin,
-                                  serial_sonars=readers, recorder=recorder, say=_note)
+                                  serial_sonars=readers, pan_servo=pan_servo,
+                                  recorder=recorder, say=_note)
             companion.warm_up()
             if key is None:
                 _note("warning: the link is not authenticated (no --key, no MAVLink 2 "
@@ -296,6 +340,9 @@ def cmd_companion(args: argparse.Namespace) -> int:
             for name, reader in readers.items():
                 _note(f"{name} sonar on serial {reader.url} at {reader.baud} baud (its "
                       "DISTANCE_SENSOR ignored)")
+            if pan_servo is not None:
+                _note(f"sweeping the pan servo on {pan_servo.command} output "
+                      f"{pan_servo.output}")
             try:
                 status = companion.run()
             finally:   # a recording is closed, and so readable, however the run ends

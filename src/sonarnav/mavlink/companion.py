@@ -6,7 +6,8 @@ It waits for the vehicle's ``HEARTBEAT``, resets the stack on the take-off pose
 system's pose with ``localization.method = truth``, else ``ODOMETRY``'s body velocity and
 yaw rate) → ``on_odometry``; ``DISTANCE_SENSOR`` of the forward and panning sonars →
 ``on_measurements`` (all of one time together), of the downward one → ``on_altitude``.
-The forward sonar can come over serial instead (``serial_sonars``, below).
+The forward and panning sonars can come over serial instead (``serial_sonars``,
+below).
 Every ``sim.planner_period_s`` of the vehicle's time it decides and sends the command as
 a ``SET_POSITION_TARGET_LOCAL_NED`` (``wire.setpoint``): 5 Hz with the defaults. With
 ``lockstep`` a decision falls due at the vehicle's ``TIMESYNC`` request that ends a tick
@@ -36,13 +37,15 @@ counted (``counts``).
 It never holds the world: it knows the map's area (``bounds``), the goal and its
 configuration, and hears only what crosses the wire.
 
-Serial sonars (``serial_sonars``, real time only): the forward sonar's readings can
-come from its own serial output (``mavlink.ez4``: an ``EZ4Reader``, or anything whose
-``poll()`` returns ``EZ4Reading``s), read without waiting each time round the loop; its
+Serial sonars (``serial_sonars``, real time only): a sonar's readings can come from
+its own serial output (``mavlink.ez4``: an ``EZ4Reader``, or anything whose ``poll()``
+returns ``EZ4Reading``s), read without waiting each time round the loop; its
 ``DISTANCE_SENSOR``s, if the vehicle sends any, are then ignored and counted
-(``replaced_by_serial``). Only the forward sonar: the panning sonar's beam angle is
-not in the EZ4's serial output, so the panning sonar keeps coming over MAVLink, its
-angle in its ``DISTANCE_SENSOR``'s quaternion. A reading is stamped with the vehicle's
+(``replaced_by_serial``). The panning sonar's beam angle is not in the EZ4's serial
+output: read over serial, its servo is the companion's to sweep (``pan_servo``,
+``mavlink.pan``): a servo command every sonar period along the simulated servo's
+sweep, and each reading given the angle commanded the servo's lag before it (a reading
+with none is dropped and counted, ``pan_angle_unknown``). A reading is stamped with the vehicle's
 time: that of the newest message handled plus the wall-clock time (``time.monotonic``)
 from its handling to the reading (early by the link's latency, a few ms), never earlier
 than the sonar's previous reading; its range is ``ez4.stack_range``'s. Readings before
@@ -67,6 +70,7 @@ from sonarnav.config import Config
 from sonarnav.mapping.certainty import CertaintyGrid
 from sonarnav.mavlink import ez4, wire
 from sonarnav.mavlink.link import VEHICLE_ID, Link, mavlink
+from sonarnav.mavlink.pan import PanServo, PanSweep
 from sonarnav.onboard.autopilot import Autopilot
 from sonarnav.planning.base import Planner, map_config
 from sonarnav.planning.motion import stopping_speed
@@ -119,14 +123,16 @@ class SonarSource(Protocol):
 
 class Companion:
     """The companion on ``link`` (module docstring); ``say`` gets its one-line notices;
-    ``serial_sonars`` maps a sonar's name (``ez4.SERIAL_SONARS``: "forward") to the
-    source its readings come from instead of MAVLink."""
+    ``serial_sonars`` maps a sonar's name (``ez4.SERIAL_SONARS``: "forward", "pan") to
+    the source its readings come from instead of MAVLink; a serial "pan" needs
+    ``pan_servo``, the servo the companion sweeps it with."""
 
     def __init__(self, link: Link, planner: Planner, config: Config, goal, bounds, *,
                  seed: int = 0, lockstep: bool = False, arm: bool = False,
                  max_age_s: float = 0.5, link_timeout_s: float = 3.0,
                  fence_margin_m: float = 0.0,
                  serial_sonars: Mapping[str, SonarSource] | None = None,
+                 pan_servo: PanServo | None = None,
                  recorder: McapRecorder | None = None,
                  say: Callable[[str], None] = lambda line: None) -> None:
         self.serial_sonars = dict(serial_sonars or {})
@@ -137,6 +143,11 @@ class Companion:
                              f"not {', '.join(unknown)}")
         if self.serial_sonars and lockstep:
             raise ValueError("serial sonars read in real time: not with lockstep")
+        if ("pan" in self.serial_sonars) != (pan_servo is not None):
+            raise ValueError("a panning sonar over serial needs the servo that pans it "
+                             "(pan_servo), and a pan servo a panning sonar over serial")
+        self.pan = None if pan_servo is None else PanSweep(pan_servo, config.sonar)
+        self.pan_commands = 0   # servo commands sent
         self.link, self.config, self.say = link, config, say
         self.autopilot = Autopilot(planner, config)
         self.goal = (float(goal[0]), float(goal[1]))
@@ -345,6 +356,8 @@ class Companion:
         self.wall_takeoff = time.monotonic()
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
         self.last_serial_ms = {name: 0 for name in self.serial_sonars}
+        if self.pan is not None:
+            self.pan = PanSweep(self.pan.servo, self.config.sonar)
         self._record_state(0.0)
         self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
                  f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
@@ -375,8 +388,15 @@ class Companion:
         self.now_ms = max(self.now_ms, t_ms)
 
     def poll_sonars(self) -> None:
-        """Hand the stack what the serial sonars have sent since the last call (each
-        reading stamped with the vehicle's time, module docstring)."""
+        """Sweep the pan servo if a command is due, and hand the stack what the serial
+        sonars have sent since the last call (each reading stamped with the vehicle's
+        time, a serial pan reading with its angle: module docstring)."""
+        if self.pan is not None and self.started:
+            t_ms = self.now_ms + round((time.monotonic() - self.now_wall) * 1000.0)
+            if self.pan.due(t_ms):
+                self.link.send(self.pan.servo.message(self.link.mav, self.target,
+                                                      self.pan.command(t_ms)))
+                self.pan_commands += 1
         for name, source in self.serial_sonars.items():
             for reading in source.poll():
                 if not self.started:
@@ -384,11 +404,20 @@ class Companion:
                     continue
                 t_ms = max(self.now_ms + round((reading.t_s - self.now_wall) * 1000.0),
                            self.last_serial_ms[name])
+                bearing = 0.0
+                if name == "pan":
+                    assert self.pan is not None
+                    angle = self.pan.angle_at(t_ms)
+                    if angle is None:
+                        self.counts["pan_angle_unknown"] += 1
+                        continue
+                    bearing = angle
                 if t_ms != self.pending_ms:
                     self._flush()
                 self.pending_ms = t_ms
-                self.pending.append(Measurement(t_ms / 1000.0, name, 0.0, ez4.stack_range(
-                    reading.range_m, self.config.sonar)))
+                self.pending.append(Measurement(t_ms / 1000.0, name, bearing,
+                                                ez4.stack_range(reading.range_m,
+                                                                self.config.sonar)))
                 self.last_serial_ms[name] = t_ms
 
     def _flush(self) -> None:
@@ -521,4 +550,6 @@ class Companion:
         if self.serial_sonars:
             summary["serial_sonars"] = {name: dict(getattr(source, "counts", {}))
                                         for name, source in self.serial_sonars.items()}
+        if self.pan is not None:
+            summary["pan_commands"] = self.pan_commands
         return summary

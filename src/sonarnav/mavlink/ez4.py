@@ -40,7 +40,7 @@ BITS_PER_BYTE = 10         # 8N1: a start bit, 8 data bits, a stop bit
 MIN_INCHES = 6             # the least value the sensor sends (anything nearer reads 6)
 MAX_INCHES = 255           # the greatest value the sensor sends
 NO_TARGET_INCHES = 254     # from this value up: no target (nan)
-SERIAL_SONARS = ("forward",)   # the sonars the companion can read over serial
+SERIAL_SONARS = ("forward", "pan")   # the sonars the companion can read over serial
 
 _START, _CR = ord("R"), 0x0D
 _DIGITS = range(ord("0"), ord("9") + 1)

@@ -52,6 +52,22 @@ def noisy_range(true_range_m: float, config: SonarConfig, rng: np.random.Generat
     return _quantise_clamp(r, config)
 
 
+def pan_angle(t_s: float, config: SonarConfig) -> float:
+    """Pan angle (rad) of the panning sonar relative to the body x axis at time ``t_s``
+    (s): a triangular sweep at ``config.pan_rate_deg_s``, ``−pan_limit`` (right) at
+    t = 0, 0 after half a sweep, ``+pan_limit`` (left) after one sweep, then back. The
+    schedule the simulated servo follows and the one a companion sweeps a real servo
+    along (``mavlink.pan``)."""
+    limit = math.radians(config.pan_limit_deg)
+    if limit == 0.0:
+        return 0.0
+    sweep_s = 2.0 * config.pan_limit_deg / config.pan_rate_deg_s
+    phase = math.fmod(t_s / sweep_s, 2.0)
+    if phase < 0:
+        phase += 2.0
+    return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
+
+
 class SonarArray:
     """The three sonars of the vehicle: forward, panning and downward (thesis §2.2).
 
@@ -79,18 +95,9 @@ class SonarArray:
         return 2.0 * self.config.pan_limit_deg / self.config.pan_rate_deg_s
 
     def pan_angle(self, t_s: float) -> float:
-        """Pan angle (rad) relative to the body x axis at time ``t_s`` (s).
-
-        A triangular sweep at ``pan_rate_deg_s``: ``−pan_limit`` (right) at t = 0,
-        0 after half a sweep, ``+pan_limit`` (left) after one sweep, then back.
-        """
-        limit = math.radians(self.config.pan_limit_deg)
-        if limit == 0.0:
-            return 0.0
-        phase = math.fmod(t_s / self.sweep_s, 2.0)
-        if phase < 0:
-            phase += 2.0
-        return -limit + 2.0 * limit * (phase if phase <= 1.0 else 2.0 - phase)
+        """Pan angle (rad) relative to the body x axis at time ``t_s`` (s)
+        (``pan_angle``)."""
+        return pan_angle(t_s, self.config)
 
     def measure(self, world, pose: Pose, t_s: float,
                 rng: np.random.Generator) -> list[Measurement]:
