@@ -203,3 +203,13 @@ def test_groups_added_later_are_stored_only_when_changed():
     assert "odometry" not in changed                 # still at its defaults
     assert Config.from_dict(changed) == Config().with_overrides(
         ["localization.method=dead-reckoning"])
+
+
+def test_a_key_added_to_a_stored_group_is_stored_only_away_from_its_default():
+    """route.hysteresis_m came after experiments were stored: at its default it is left
+    out (their ids stay), set it is stored and read back."""
+    assert "hysteresis_m" not in Config().to_dict()["route"]
+    changed = Config().with_overrides(["route.hysteresis_m=5"])
+    assert changed.to_dict()["route"]["hysteresis_m"] == 5.0
+    assert Config.from_dict(changed.to_dict()) == changed
+    assert Config.from_dict(Config().to_dict()) == Config()

@@ -198,15 +198,20 @@ class Config:
         DBs and recordings store and experiment ids hash.
 
         A key that moved is written under its old spelling (``schema.ALIASES``:
-        ``planner.bendy_lookahead_m``, not ``bendy.lookahead_m``), so that a stored
-        experiment keeps its id; ``from_dict`` reads either, ``sonarnav config show``
-        prints the new one.
+        ``planner.bendy_lookahead_m``, not ``bendy.lookahead_m``), and a group or key
+        added later (``stored_default=False``) only when it is not at its default, so
+        that a stored experiment keeps its id; ``from_dict`` reads either spelling,
+        ``sonarnav config show`` prints the new one.
         """
         out: dict[str, dict[str, Any]] = {}
         for name, values in self._values().items():
             if name in UNSTORED_AT_DEFAULT and values == dataclasses.asdict(groups()[name]()):
                 continue
+            unstored = {f.name: f.default for f in dataclasses.fields(groups()[name])
+                        if not f.metadata.get("stored_default", True)}
             for key, value in values.items():
+                if key in unstored and value == unstored[key]:
+                    continue                       # added later, at its default
                 group, spelled = stored_spelling(name, key)
                 out.setdefault(group, {})[spelled] = value
         return out

@@ -90,13 +90,16 @@ class Range:
 
 def param(default: Any, unit: str, meaning: str, lo: float | None = None,
           hi: float | None = None, *, open_lo: bool = False, open_hi: bool = False,
-          choices: tuple[str, ...] | None = None) -> Any:
+          choices: tuple[str, ...] | None = None, stored_default: bool = True) -> Any:
     """A config field with its unit, one-line meaning and accepted range (for numbers) or
     ``choices`` (for words); ``check_ranges`` enforces them and ``sonarnav config show``
-    prints all three."""
+    prints all three. A key added to a group after experiments were stored takes
+    ``stored_default=False``: ``Config.to_dict`` then leaves it out while it holds its
+    default, so that every experiment stored before keeps its id."""
     accepted = None if isinstance(default, bool | str) else Range(lo, hi, open_lo, open_hi)
     return field(default=default, metadata={"unit": unit, "meaning": meaning,
-                                            "range": accepted, "choices": choices})
+                                            "range": accepted, "choices": choices,
+                                            "stored_default": stored_default})
 
 
 def describe(f: dataclasses.Field) -> dict[str, Any]:

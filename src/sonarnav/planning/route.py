@@ -80,7 +80,8 @@ class RouteConfig:
                               0, 1, open_lo=True)
     hysteresis_m: float = param(0.0, "m", "the hysteresis covers this length of the "
                                 "previous path from where it began (0: all of it; the "
-                                "shorter, the cheaper each repair)", 0, 1e3)
+                                "shorter, the cheaper each repair)", 0, 1e3,
+                                stored_default=False)
     visit_cost: float = param(0.2, "", "extra path cost per visit of a cell (memory)", 0,
                               1e3)
     visit_m: float = param(0.5, "m", "goal out of reach: each visit of a cell counts this "
@@ -261,7 +262,7 @@ def hysteresis_path(path: np.ndarray, length_m: float) -> np.ndarray:
     ``length_m`` (m) of its start along it, the first always; all of them for 0."""
     if length_m <= 0 or len(path) < 2:
         return path
-    along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))))
+    along = np.concatenate(([0.0], np.cumsum(detmath.hypot_array(*np.diff(path, axis=0).T))))
     return path[:max(int(np.searchsorted(along, length_m, side="right")), 1)]
 
 
