@@ -21,6 +21,7 @@ from sonarnav.cli.common import (
 )
 from sonarnav.cli.paths import output_file
 from sonarnav.mavlink import ez4
+from sonarnav.mavlink.pan import PanServo, PanServoError
 from sonarnav.planning import make_planner
 from sonarnav.recording.mcap_recorder import McapRecorder, require_mcap
 from sonarnav.world import load_world
@@ -183,7 +184,6 @@ def _pan_servo(args: argparse.Namespace, sonars: dict[str, str]):
     """The ``PanServo`` of ``--pan-servo``/``--pan-actuator``, ``--pan-pwm`` and
     ``--pan-lag`` for a serial panning sonar, else None; a one-line error naming the
     option for a bad or missing one."""
-    from sonarnav.mavlink.pan import PanServo, PanServoError
     output = args.pan_servo if args.pan_servo is not None else args.pan_actuator
     option = "--pan-servo" if args.pan_servo is not None else "--pan-actuator"
     if "pan" not in sonars:
