@@ -537,7 +537,7 @@ def test_the_pan_servo_options_reach_the_companion(monkeypatch, capsys):
     seen = []
 
     def run(self, connect_timeout_s=30.0):
-        seen.append((sorted(self.serial_sonars), self.pan.servo))
+        seen.append((sorted(self.serial_sonars), self.pan_servo))
         return 1
 
     monkeypatch.setattr(Companion, "warm_up", lambda self: 0.0)

@@ -46,19 +46,18 @@ def main() -> None:
     parser.add_argument("--patrols", type=int, default=5, help="patrol seeds (5)")
     args = parser.parse_args()
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    rows = [("dead-reckoning", ["localization.method=dead-reckoning"], "dead-reckoning", ())]
-    rows += [(f"nn-correction, σ = {s:g} m", ["localization.method=nn-correction",
-                                               f"localization.sigma_m={s}"],
-              "nn-correction", (f"localization.sigma_m={s}",)) for s in args.sigmas]
+    # (label, DB name, estimator, its further --set items)
+    rows = [("dead-reckoning", "sigma-dr", "dead-reckoning", ())]
+    rows += [(f"nn-correction, σ = {s:g} m", f"sigma-{s}", "nn-correction",
+              (f"localization.sigma_m={s}",)) for s in args.sigmas]
     print("| estimator | reached | collisions | ATE mean · median (m) | patrols: "
           "5 min flown | patrol ATE RMS, mean · worst (m) | patrol max error (m) |")
     print("|---|---|---|---|---|---|---|")
-    for label, overrides, method, patrol_overrides in rows:
-        name = overrides[-1].split("=")[-1] if method == "nn-correction" else "dr"
-        s = one_way(args.tasks, args.out, f"sigma-{name}", overrides)
+    for label, name, method, overrides in rows:
+        s = one_way(args.tasks, args.out, name, [f"localization.method={method}", *overrides])
         rms, worst, flown = [], 0.0, 0
         for seed in range(args.patrols):
-            _, errors, _, _, outcome = patrol(method, 300.0, seed, overrides=patrol_overrides)
+            _, errors, _, _, outcome = patrol(method, 300.0, seed, overrides=overrides)
             rms.append(math.sqrt(float(np.mean(errors ** 2))))
             worst = max(worst, float(errors.max()))
             flown += outcome.startswith("5 min")

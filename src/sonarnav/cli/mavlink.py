@@ -200,10 +200,13 @@ def _pan_servo(args: argparse.Namespace, sonars: dict[str, str]):
     if args.pan_pwm is not None and args.pan_actuator is not None:
         raise CliError("--pan-pwm is the pulse width of --pan-servo: --pan-actuator "
                        "sends -1 … 1")
-    right, left = args.pan_pwm or (1000, 2000)
-    try:
+    given = {} if args.pan_pwm is None else dict(zip(("pwm_right_us", "pwm_left_us"),
+                                                     args.pan_pwm, strict=True))
+    if args.pan_lag is not None:
+        given["lag_s"] = args.pan_lag
+    try:          # what is not given takes PanServo's defaults
         return PanServo(output, "servo" if args.pan_servo is not None else "actuator",
-                        right, left, 0.02 if args.pan_lag is None else args.pan_lag)
+                        **given)
     except PanServoError as exc:
         bad = {"lag_s": "--pan-lag", "pwm_right_us": "--pan-pwm",
                "pwm_left_us": "--pan-pwm"}.get(exc.field, option)

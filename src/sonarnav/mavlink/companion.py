@@ -146,8 +146,9 @@ class Companion:
         if ("pan" in self.serial_sonars) != (pan_servo is not None):
             raise ValueError("a panning sonar over serial needs the servo that pans it "
                              "(pan_servo), and a pan servo a panning sonar over serial")
-        self.pan = None if pan_servo is None else PanSweep(pan_servo, config.sonar)
-        self.pan_commands = 0   # servo commands sent
+        self.pan_servo = pan_servo
+        self.pan: PanSweep | None = None   # the sweep of the flight, from the take-off
+        self.pan_commands = 0              # servo commands sent
         self.link, self.config, self.say = link, config, say
         self.autopilot = Autopilot(planner, config)
         self.goal = (float(goal[0]), float(goal[1]))
@@ -356,8 +357,8 @@ class Companion:
         self.wall_takeoff = time.monotonic()
         self.last_pose_ms = self.last_sonar_ms = self.now_ms = 0
         self.last_serial_ms = {name: 0 for name in self.serial_sonars}
-        if self.pan is not None:
-            self.pan = PanSweep(self.pan.servo, self.config.sonar)
+        if self.pan_servo is not None:
+            self.pan = PanSweep(self.pan_servo, self.config.sonar)
         self._record_state(0.0)
         self.say(f"took off at ({start.x:.2f}, {start.y:.2f}) for the goal "
                  f"({self.goal[0]:.2f}, {self.goal[1]:.2f})")
@@ -391,7 +392,7 @@ class Companion:
         """Sweep the pan servo if a command is due, and hand the stack what the serial
         sonars have sent since the last call (each reading stamped with the vehicle's
         time, a serial pan reading with its angle: module docstring)."""
-        if self.pan is not None and self.started:
+        if self.pan is not None:
             t_ms = self.now_ms + round((time.monotonic() - self.now_wall) * 1000.0)
             if self.pan.due(t_ms):
                 self.link.send(self.pan.servo.message(self.link.mav, self.target,
@@ -550,6 +551,6 @@ class Companion:
         if self.serial_sonars:
             summary["serial_sonars"] = {name: dict(getattr(source, "counts", {}))
                                         for name, source in self.serial_sonars.items()}
-        if self.pan is not None:
+        if self.pan_servo is not None:
             summary["pan_commands"] = self.pan_commands
         return summary
